@@ -1,0 +1,6 @@
+# Pure computation: attitude maths, strapdown, vehicle attitude, calibration.
+add_library(rotahrs_estimator
+  frames.cpp
+  strapdown.cpp
+  ahrs.cpp)
+target_link_libraries(rotahrs_estimator PUBLIC rotahrs_flags Eigen3::Eigen)

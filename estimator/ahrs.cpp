@@ -1,0 +1,40 @@
+#include "estimator/ahrs.hpp"
+
+#include <cmath>
+
+namespace rotahrs {
+
+Euler level_from_accel(const Vec3& f) {
+  Euler e;
+  e.pitch_rad = std::atan2(f.y(), std::hypot(f.x(), f.z()));
+  e.roll_rad = std::atan2(-f.x(), f.z());
+  e.yaw_rad = 0.0;
+  return e;
+}
+
+Ahrs::Ahrs(const AhrsSettings& settings) : settings_(settings), strapdown_(settings.strapdown) {}
+
+Mat3 Ahrs::imu_attitude_for(const Mat3& C_d_n, const TableAngles& table) const {
+  // Inverse of C_d_n = C_b_n C_b_r^T C_r_d^T.
+  return C_d_n * rotahrs::C_r_d(table) * settings_.C_b_r;
+}
+
+void Ahrs::set_vehicle_attitude(const Mat3& C_d_n, const TableAngles& table) {
+  strapdown_.reset(Quat(imu_attitude_for(C_d_n, table)));
+}
+
+void Ahrs::align(const Vec3& mean_accel_b, double vehicle_heading_deg, const TableAngles& table) {
+  const Mat3 C_b_n_levelled = dcm_from_euler(level_from_accel(mean_accel_b));
+  const Mat3 C_d_n_levelled = C_b_n_levelled * settings_.C_b_r.transpose() * rotahrs::C_r_d(table).transpose();
+  // A turn about n-up changes yaw and nothing else in the 3-1-2 sequence, so
+  // one left-multiplication puts the vehicle on the commanded heading.
+  const double yaw_now = euler_from_dcm(C_d_n_levelled).yaw_rad;
+  const Mat3 C_d_n = Rz(yaw_rad_from_heading(vehicle_heading_deg) - yaw_now) * C_d_n_levelled;
+  set_vehicle_attitude(C_d_n, table);
+}
+
+Mat3 Ahrs::C_d_n(const TableAngles& table) const {
+  return strapdown_.C_b_n() * settings_.C_b_r.transpose() * rotahrs::C_r_d(table).transpose();
+}
+
+}  // namespace rotahrs

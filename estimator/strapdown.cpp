@@ -1,0 +1,26 @@
+#include "estimator/strapdown.hpp"
+
+namespace rotahrs {
+
+Strapdown::Strapdown(const StrapdownSettings& settings)
+    : settings_(settings), w_in_n_rad_s_(rotahrs::earth_rate_n_rad_s(settings.latitude_deg * kDegToRad)) {}
+
+void Strapdown::reset(const Quat& q_b_n) {
+  q_b_n_ = q_b_n.normalized();
+  prev_dtheta_rad_.setZero();
+}
+
+void Strapdown::update(const Vec3& gyro_rad_s, double dt_s) {
+  const Vec3 dtheta = gyro_rad_s * dt_s;
+  Vec3 phi = dtheta;
+  if (settings_.coning_correction) phi += prev_dtheta_rad_.cross(dtheta) / 12.0;
+  prev_dtheta_rad_ = dtheta;
+
+  // The n frame turns with the Earth (transport rate neglected, brief sec. 2).
+  const Quat q_n_turn = quat_from_rotation_vector(-w_in_n_rad_s_ * dt_s);
+  q_b_n_ = q_n_turn * q_b_n_ * quat_from_rotation_vector(phi);
+  // Renormalising every step keeps rounding from accumulating as a norm drift.
+  q_b_n_.normalize();
+}
+
+}  // namespace rotahrs

@@ -1,0 +1,38 @@
+#pragma once
+// Quaternion strapdown attitude update (DESIGN-BRIEF.md sec. 3):
+//   q_b_n(k) = q(-w_in_n T) (x) q_b_n(k-1) (x) q(phi_k)
+// with the one-sample-plus-previous-sample coning correction
+//   phi_k = dth_k + (1/12) dth_(k-1) x dth_k.
+#include "estimator/frames.hpp"
+
+namespace rotahrs {
+
+struct StrapdownSettings {
+  double latitude_deg = 30.0;     // deg, north positive; sets the Earth rate
+  bool coning_correction = true;  // off only to show what it buys
+};
+
+class Strapdown {
+ public:
+  explicit Strapdown(const StrapdownSettings& settings);
+
+  // Starts from a known attitude and forgets the previous increment.
+  void reset(const Quat& q_b_n);
+
+  // One IMU interval: gyro_rad_s is the mean body rate w_ib_b over the
+  // interval (what a decimating MEMS gyro reports), dt_s its length.
+  // No allocation, no branches on data beyond the small-angle series.
+  void update(const Vec3& gyro_rad_s, double dt_s);
+
+  const Quat& q_b_n() const { return q_b_n_; }
+  Mat3 C_b_n() const { return q_b_n_.toRotationMatrix(); }
+  const Vec3& earth_rate_n_rad_s() const { return w_in_n_rad_s_; }
+
+ private:
+  StrapdownSettings settings_;
+  Vec3 w_in_n_rad_s_;
+  Quat q_b_n_ = Quat::Identity();
+  Vec3 prev_dtheta_rad_ = Vec3::Zero();
+};
+
+}  // namespace rotahrs

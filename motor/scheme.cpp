@@ -1,0 +1,121 @@
+#include "motor/scheme.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace rotahrs::motor {
+
+RotaryScheme RotaryScheme::paper16(double step_duration_s) {
+  using G = Gimbal;
+  // Steps 1-8 of the brief's table; 9-16 repeat the gimbals with every sense
+  // reversed, which cancels the scale-factor and misalignment terms.
+  const std::pair<G, int> first_half[] = {{G::kOuterZ, +1}, {G::kInnerY, +1}, {G::kOuterZ, -1}, {G::kInnerY, -1},
+                                          {G::kInnerY, +1}, {G::kOuterZ, +1}, {G::kInnerY, -1}, {G::kOuterZ, -1}};
+  RotaryScheme s;
+  for (int half = 0; half < 2; ++half) {
+    for (const auto& [g, sense] : first_half) {
+      s.steps.push_back({g, half == 0 ? sense : -sense, 180.0, step_duration_s, 0.0});
+    }
+  }
+  return s;
+}
+
+RotaryScheme RotaryScheme::parse(const std::vector<std::string>& tokens, double angle_deg, double step_duration_s,
+                                 double dwell_s) {
+  RotaryScheme s;
+  for (std::size_t i = 0; i < tokens.size(); ++i) {
+    const std::string& t = tokens[i];
+    if (t.size() != 2 || (t[0] != 'z' && t[0] != 'y' && t[0] != 'Z' && t[0] != 'Y') || (t[1] != '+' && t[1] != '-')) {
+      throw std::invalid_argument("scheme step " + std::to_string(i + 1) + " '" + t +
+                                  "': expected a gimbal (z or y) and a sense (+ or -), e.g. \"z+\"");
+    }
+    s.steps.push_back({(t[0] == 'z' || t[0] == 'Z') ? Gimbal::kOuterZ : Gimbal::kInnerY, t[1] == '+' ? +1 : -1,
+                       angle_deg, step_duration_s, dwell_s});
+  }
+  return s;
+}
+
+double RotaryScheme::cycle_s() const {
+  double c = 0.0;
+  for (const auto& st : steps) c += st.duration_s + st.dwell_s;
+  return c;
+}
+
+TableAngles RotaryScheme::net_angles() const {
+  TableAngles a;
+  for (const auto& st : steps) {
+    (st.gimbal == Gimbal::kOuterZ ? a.outer_z_rad : a.inner_y_rad) += st.sense * st.angle_deg * kDegToRad;
+  }
+  return a;
+}
+
+std::string RotaryScheme::validate() const {
+  if (steps.empty()) return "the scheme has no steps";
+  for (std::size_t i = 0; i < steps.size(); ++i) {
+    const auto& st = steps[i];
+    const std::string where = "step " + std::to_string(i + 1) + ": ";
+    if (st.sense != 1 && st.sense != -1) return where + "sense must be +1 or -1";
+    if (!(st.angle_deg > 0.0) || !std::isfinite(st.angle_deg)) return where + "angle_deg must be > 0";
+    if (!(st.duration_s > 0.0) || !std::isfinite(st.duration_s)) return where + "duration_s must be > 0";
+    if (!(st.dwell_s >= 0.0) || !std::isfinite(st.dwell_s)) return where + "dwell_s must be >= 0";
+  }
+  const TableAngles net = net_angles();
+  if (std::abs(net.outer_z_rad) > 1e-9 || std::abs(net.inner_y_rad) > 1e-9) {
+    // A scheme that does not come home winds the cables up cycle after cycle.
+    return "the scheme does not return to its start (net outer " + std::to_string(net.outer_z_rad * kRadToDeg) +
+           " deg, inner " + std::to_string(net.inner_y_rad * kRadToDeg) + " deg per cycle)";
+  }
+  return {};
+}
+
+ProfilePoint raised_cosine(double u) {
+  // angle(t) = pi t/T - 0.5 sin(2 pi t/T) for a 180 deg step (brief sec. 4),
+  // i.e. fraction(u) = u - sin(2 pi u) / (2 pi).
+  u = std::clamp(u, 0.0, 1.0);
+  const double w = 2.0 * kPi * u;
+  return {u - std::sin(w) / (2.0 * kPi), 1.0 - std::cos(w)};
+}
+
+Sequencer::Sequencer(RotaryScheme scheme) : scheme_(std::move(scheme)) {
+  if (const std::string why = scheme_.validate(); !why.empty()) throw std::invalid_argument("rotary scheme: " + why);
+  TableAngles a;
+  double t = 0.0;
+  for (const auto& st : scheme_.steps) {
+    step_start_s_.push_back(t);
+    angles_before_.push_back(a);
+    t += st.duration_s + st.dwell_s;
+    (st.gimbal == Gimbal::kOuterZ ? a.outer_z_rad : a.inner_y_rad) += st.sense * st.angle_deg * kDegToRad;
+  }
+  cycle_s_ = t;
+}
+
+GimbalState Sequencer::at(double t_s) const {
+  GimbalState g;
+  if (t_s < 0.0) t_s = 0.0;
+  const double cycles = std::floor(t_s / cycle_s_);
+  g.cycle = static_cast<std::size_t>(cycles);
+  const double tc = t_s - cycles * cycle_s_;
+  // upper_bound - 1: the last step that started at or before tc.
+  const auto it = std::upper_bound(step_start_s_.begin(), step_start_s_.end(), tc);
+  const std::size_t i = static_cast<std::size_t>(std::max<std::ptrdiff_t>(0, (it - step_start_s_.begin()) - 1));
+  const SchemeStep& st = scheme_.steps[i];
+  const double u = (tc - step_start_s_[i]) / st.duration_s;
+  const ProfilePoint p = raised_cosine(u);
+  const double step_rad = st.sense * st.angle_deg * kDegToRad;
+  const double rate = u < 1.0 ? step_rad * p.d_fraction_du / st.duration_s : 0.0;
+
+  g.angles = angles_before_[i];
+  g.step_index = i;
+  g.step_phase = std::min(u, 1.0);
+  if (st.gimbal == Gimbal::kOuterZ) {
+    g.angles.outer_z_rad += step_rad * p.fraction;
+    g.outer_z_rate_rad_s = rate;
+  } else {
+    g.angles.inner_y_rad += step_rad * p.fraction;
+    g.inner_y_rate_rad_s = rate;
+  }
+  return g;
+}
+
+}  // namespace rotahrs::motor

@@ -1,0 +1,75 @@
+#pragma once
+// The rotary scheme as data (DESIGN-BRIEF.md sec. 4), the raised-cosine step
+// profile, and a sequencer that gives commanded gimbal angles and rates at any
+// time. Pure computation; the stepper hardware lives elsewhere.
+#include <cstddef>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "estimator/frames.hpp"
+
+namespace rotahrs::motor {
+
+enum class Gimbal { kOuterZ, kInnerY };
+
+struct SchemeStep {
+  Gimbal gimbal = Gimbal::kOuterZ;
+  int sense = +1;            // +1 or -1, right-handed about the gimbal axis
+  double angle_deg = 180.0;  // magnitude of the turn, deg
+  double duration_s = 8.0;   // duration of the turn, s
+  double dwell_s = 0.0;      // rest after the turn, s
+};
+
+struct RotaryScheme {
+  std::vector<SchemeStep> steps;
+
+  // The brief's 16-step, 128 s scheme: 180 deg steps of step_duration_s.
+  static RotaryScheme paper16(double step_duration_s = 8.0);
+  // A scheme from tokens such as "z+ y+ z- y-": gimbal letter, then sense.
+  // Throws std::invalid_argument naming the bad token.
+  static RotaryScheme parse(const std::vector<std::string>& tokens, double angle_deg, double step_duration_s,
+                            double dwell_s);
+
+  double cycle_s() const;
+  // Net gimbal angles after one cycle (deg); a closed scheme returns to zero.
+  TableAngles net_angles() const;
+  // Empty string when usable, else why not (empty, bad sense, non-positive
+  // duration, angle, or a scheme that does not return home).
+  std::string validate() const;
+};
+
+// Raised-cosine step: zero rate and zero acceleration at both ends.
+// u in [0, 1] is the fraction of the step duration; returns the fraction of
+// the step angle done and its derivative with respect to u.
+struct ProfilePoint {
+  double fraction = 0.0;       // of the step angle
+  double d_fraction_du = 0.0;  // derivative with respect to u
+};
+ProfilePoint raised_cosine(double u);
+
+struct GimbalState {
+  TableAngles angles;          // commanded angles, rad
+  double outer_z_rate_rad_s = 0.0;
+  double inner_y_rate_rad_s = 0.0;
+  std::size_t step_index = 0;  // step being executed (or dwelt after)
+  double step_phase = 0.0;     // 0..1 through the turn; 1 while dwelling
+  std::size_t cycle = 0;       // completed cycles
+};
+
+// Commanded table motion for a scheme repeated forever from t = 0.
+class Sequencer {
+ public:
+  explicit Sequencer(RotaryScheme scheme);
+  GimbalState at(double t_s) const;
+  const RotaryScheme& scheme() const { return scheme_; }
+  double cycle_s() const { return cycle_s_; }
+
+ private:
+  RotaryScheme scheme_;
+  std::vector<double> step_start_s_;       // within a cycle
+  std::vector<TableAngles> angles_before_;  // at each step start
+  double cycle_s_ = 0.0;
+};
+
+}  // namespace rotahrs::motor

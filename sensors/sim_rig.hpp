@@ -1,0 +1,55 @@
+#pragma once
+// The simulated rig's truth: vehicle motion, table motion and Earth rotation
+// combined into what an ideal IMU on the table senses. The table motion is a
+// function of time, so the offline simulator (a scheme sequencer) and the
+// daemon (whatever its motor thread commanded) share one model.
+#include <functional>
+
+#include "estimator/frames.hpp"
+#include "motor/scheme.hpp"
+#include "sensors/vehicle_motion.hpp"
+
+namespace rotahrs::sensors {
+
+struct RigSettings {
+  double latitude_deg = 30.0;        // deg
+  double gravity_m_s2 = 0.0;         // m/s^2; 0 means normal gravity at the latitude
+  Mat3 C_b_r = Mat3::Identity();     // true installation DCM
+};
+
+using TableMotion = std::function<motor::GimbalState(double t_s)>;
+// The table held at zero (AHNR).
+TableMotion table_held_at_zero();
+TableMotion table_following(const motor::Sequencer& seq);
+
+struct RigState {
+  Mat3 C_b_n;              // IMU attitude
+  Mat3 C_d_n;              // vehicle attitude
+  Vec3 w_ib_b_rad_s;       // inertial body rate
+  Vec3 f_b_m_s2;           // specific force
+  motor::GimbalState table;
+};
+
+struct IdealImu {
+  Vec3 gyro_rad_s;   // mean w_ib_b over the interval
+  Vec3 accel_m_s2;   // mean f_b over the interval
+};
+
+class SimRig {
+ public:
+  SimRig(const RigSettings& settings, VehicleMotion vehicle, TableMotion table);
+  RigState at(double t_s) const;
+  // Interval means by 3-point Gauss-Legendre: exact for rates polynomial to
+  // degree 5 within the interval, which the smooth profiles are to ~1e-12.
+  IdealImu ideal_imu(double t0_s, double t1_s) const;
+  double gravity_m_s2() const { return g_m_s2_; }
+
+ private:
+  RigSettings settings_;
+  VehicleMotion vehicle_;
+  TableMotion table_;
+  Vec3 w_ie_n_rad_s_;
+  double g_m_s2_;
+};
+
+}  // namespace rotahrs::sensors

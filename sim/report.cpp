@@ -1,0 +1,171 @@
+#include "sim/report.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <iomanip>
+#include <ostream>
+#include <sstream>
+#include <stdexcept>
+
+namespace rotahrs::sim {
+namespace fs = std::filesystem;
+
+namespace {
+std::string f3(double v) {
+  if (std::isnan(v)) return "-";
+  std::ostringstream o;
+  o << std::fixed << std::setprecision(3) << v;
+  return o.str();
+}
+}  // namespace
+
+void print_table(std::ostream& out, const StudyResult& r) {
+  // A private stream: no format flags leak into or out of the caller's.
+  std::ostringstream os;
+  const Scenario& sc = r.scenario;
+  os << "scenario " << sc.name << ": " << sc.description << "\n"
+     << "  " << sc.duration_s << " s at " << sc.sample_rate_hz << " Hz, " << sc.runs << " run(s), seed " << sc.seed
+     << ", latitude " << sc.rig.latitude_deg << " deg, cycle " << sc.scheme.cycle_s() << " s\n";
+  os << (sc.runs > 1 ? "  errors in deg; statistics over time of the mean of all runs; sigma = 1-sigma envelope across runs\n"
+                     : "  errors in deg; statistics over time\n");
+  os << "  " << std::left << std::setw(9) << "angle" << std::setw(10) << "mode" << std::right << std::setw(9) << "mean"
+     << std::setw(9) << "STD" << std::setw(9) << "max" << std::setw(9) << "min" << std::setw(9) << "final"
+     << std::setw(10) << "cyc1 pk" << std::setw(10) << "last pk";
+  if (sc.runs > 1) os << std::setw(10) << "sig end" << std::setw(10) << "sig max";
+  os << "\n";
+  for (int a = 0; a < 3; ++a) {
+    for (const ModeResult& m : r.modes) {
+      const AngleSummary& s = m.summary[a];
+      os << "  " << std::left << std::setw(9) << kAngleNames[a] << std::setw(10) << to_string(m.mode) << std::right
+         << std::setw(9) << f3(s.mean) << std::setw(9) << f3(s.std) << std::setw(9) << f3(s.max) << std::setw(9)
+         << f3(s.min) << std::setw(9) << f3(s.final_error) << std::setw(10) << f3(s.first_cycle_peak) << std::setw(10)
+         << f3(s.last_cycle_peak);
+      if (sc.runs > 1) os << std::setw(10) << f3(s.sigma_final) << std::setw(10) << f3(s.sigma_max);
+      os << "\n";
+      const auto ref = sc.reference.find(m.mode);
+      if (ref != sc.reference.end()) {
+        const auto it = ref->second.by_angle.find(kAngleNames[a]);
+        if (it != ref->second.by_angle.end()) {
+          os << "  " << std::left << std::setw(9) << "" << std::setw(10) << "  (paper)" << std::right;
+          for (double v : it->second) os << std::setw(9) << f3(v);
+          os << "\n";
+        }
+      }
+    }
+  }
+  // The paper's headline: rotation makes the error at least 5 times smaller.
+  const ModeResult* rot = nullptr;
+  const ModeResult* fix = nullptr;
+  for (const auto& m : r.modes) (m.mode == TableMode::kRotating ? rot : fix) = &m;
+  if (rot && fix) {
+    os << "  peak |error| fixed / rotating:";
+    for (int a = 0; a < 3; ++a) {
+      const double pr = std::max(std::abs(rot->summary[a].max), std::abs(rot->summary[a].min));
+      const double pf = std::max(std::abs(fix->summary[a].max), std::abs(fix->summary[a].min));
+      os << " " << kAngleNames[a] << " " << std::setprecision(3) << (pr > 0 ? pf / pr : 0.0);
+    }
+    os << "\n";
+  }
+  os << "  wall time: truth " << std::setprecision(3) << r.truth_s << " s, runs " << r.runs_s << " s\n";
+  out << os.str();
+}
+
+nlohmann::json to_json(const StudyResult& r) {
+  const Scenario& sc = r.scenario;
+  nlohmann::json j;
+  j["scenario"] = sc.name;
+  j["description"] = sc.description;
+  j["duration_s"] = sc.duration_s;
+  j["sample_rate_hz"] = sc.sample_rate_hz;
+  j["runs"] = sc.runs;
+  j["seed"] = sc.seed;
+  j["latitude_deg"] = sc.rig.latitude_deg;
+  j["cycle_s"] = sc.scheme.cycle_s();
+  j["wall_truth_s"] = r.truth_s;
+  j["wall_runs_s"] = r.runs_s;
+  auto num = [](double v) { return std::isnan(v) ? nlohmann::json(nullptr) : nlohmann::json(v); };
+  for (const ModeResult& m : r.modes) {
+    nlohmann::json jm;
+    for (int a = 0; a < 3; ++a) {
+      const AngleSummary& s = m.summary[a];
+      jm[kAngleNames[a]] = {{"mean_deg", s.mean},
+                            {"std_deg", s.std},
+                            {"max_deg", s.max},
+                            {"min_deg", s.min},
+                            {"final_deg", s.final_error},
+                            {"sigma_final_deg", s.sigma_final},
+                            {"sigma_max_deg", s.sigma_max},
+                            {"sigma_mean_deg", s.sigma_mean},
+                            {"first_cycle_peak_deg", num(s.first_cycle_peak)},
+                            {"last_cycle_peak_deg", num(s.last_cycle_peak)}};
+    }
+    j["modes"][to_string(m.mode)] = jm;
+  }
+  return j;
+}
+
+void write_csv(const fs::path& file, const StudyResult& r) {
+  std::ofstream out(file);
+  if (!out) throw std::runtime_error("cannot write " + file.string());
+  out << "t_s";
+  for (const auto& m : r.modes)
+    for (const char* a : kAngleNames) out << "," << to_string(m.mode) << "_" << a << "_mean_deg," << to_string(m.mode) << "_" << a << "_sigma_deg";
+  out << "\n" << std::setprecision(9);
+  const std::size_t n = r.modes.empty() ? 0 : r.modes.front().t_s.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    out << r.modes.front().t_s[i];
+    for (const auto& m : r.modes)
+      for (int a = 0; a < 3; ++a) out << "," << m.mean_deg[a][i] << "," << m.sigma_deg[a][i];
+    out << "\n";
+  }
+  if (!out.flush()) throw std::runtime_error("write failed: " + file.string());
+}
+
+std::string write_plot(const fs::path& dir, const StudyResult& r, const fs::path& csv) {
+  const std::string name = r.scenario.name;
+  const fs::path gp = dir / (name + ".gp");
+  const fs::path png = dir / (name + ".png");
+  {
+    std::ofstream g(gp);
+    if (!g) return "cannot write " + gp.string();
+    // Like the paper's figures: one panel per angle, both modes; dashed
+    // 1-sigma envelope when there are several runs.
+    g << "set terminal pngcairo size 1000,900 font ',10'\n"
+      << "set output '" << png.string() << "'\n"
+      << "set datafile separator ','\nset key outside right top\nset grid\n"
+      << "set multiplot layout 3,1 title '" << name << " (" << r.scenario.runs << " run(s))'\n";
+    for (int a = 0; a < 3; ++a) {
+      g << "set ylabel '" << kAngleNames[a] << " error (deg)'\n";
+      if (a == 2) g << "set xlabel 'time (s)'\n";
+      g << "plot ";
+      int col = 2;
+      bool first = true;
+      for (const auto& m : r.modes) {
+        const int c = col + 2 * a;
+        const std::string mode = to_string(m.mode);
+        g << (first ? "" : ", ") << "'" << csv.string() << "' every ::1 using 1:" << c << " with lines lw 1.5 title '" << mode << "'";
+        if (r.scenario.runs > 1) {
+          g << ", '' every ::1 using 1:($" << c << "+$" << c + 1 << ") with lines dt 2 lc rgb 'gray40' title '" << mode << " +1 sigma'"
+            << ", '' every ::1 using 1:($" << c << "-$" << c + 1 << ") with lines dt 2 lc rgb 'gray40' notitle";
+        }
+        first = false;
+        col += 6;
+      }
+      g << "\n";
+    }
+    g << "unset multiplot\n";
+  }
+  const std::string cmd = "gnuplot '" + gp.string() + "' 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return "cannot run gnuplot";
+  std::string output;
+  char buf[256];
+  while (fgets(buf, sizeof buf, p)) output += buf;
+  const int rc = pclose(p);
+  if (rc != 0) return "gnuplot failed (is gnuplot-nox installed?): " + output;
+  return {};
+}
+
+}  // namespace rotahrs::sim

@@ -1,0 +1,22 @@
+#pragma once
+// Study output: the paper-style table, JSON for scripts, CSV time series and
+// gnuplot PNG figures.
+#include <filesystem>
+#include <iosfwd>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "sim/study.hpp"
+
+namespace rotahrs::sim {
+
+void print_table(std::ostream& os, const StudyResult& r);
+nlohmann::json to_json(const StudyResult& r);
+// One CSV per study: t_s, then mean and sigma of each angle per mode.
+void write_csv(const std::filesystem::path& file, const StudyResult& r);
+// Writes <dir>/<name>.gp and runs gnuplot on it for <dir>/<name>.png.
+// Returns an empty string on success, else why no figure was made.
+std::string write_plot(const std::filesystem::path& dir, const StudyResult& r, const std::filesystem::path& csv);
+
+}  // namespace rotahrs::sim

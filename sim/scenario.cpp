@@ -1,0 +1,362 @@
+#include "sim/scenario.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <set>
+#include <sstream>
+
+#include <toml++/toml.h>
+
+namespace rotahrs::sim {
+namespace fs = std::filesystem;
+
+const char* to_string(TableMode m) { return m == TableMode::kRotating ? "rotating" : "fixed"; }
+
+namespace {
+
+// Every key a scenario may hold; anything else is a typo and an error.
+const std::map<std::string, std::set<std::string>>& schema() {
+  static const std::map<std::string, std::set<std::string>> s = {
+      {"", {"name", "description"}},
+      {"run", {"duration_s", "sample_rate_hz", "output_interval_s", "runs", "seed", "modes"}},
+      {"site", {"latitude_deg", "gravity_m_s2"}},
+      {"scheme", {"preset", "steps", "step_angle_deg", "step_duration_s", "dwell_s"}},
+      {"gyro",
+       {"bias_deg_h", "scale_factor_ppm", "misalignment_deg", "drift_sigma_deg_h", "drift_corner_hz",
+        "noise_deg_s_rthz", "scale_factor_noise_ppm"}},
+      {"accel", {"bias_mg", "scale_factor_ppm", "misalignment_deg", "noise_ug_rthz"}},
+      {"encoder", {"resolution_deg", "delay_s"}},
+      {"install", {"true_euler_deg", "assumed_euler_deg"}},
+      {"motion",
+       {"kind", "pitch_deg", "roll_deg", "heading_deg", "swing_amplitude_deg", "swing_frequency_hz", "waypoints"}},
+      {"reference", {"rotating", "fixed"}},
+  };
+  return s;
+}
+
+class Reader {
+ public:
+  Reader(toml::table& root, std::string source, std::set<std::string> overridden)
+      : root_(root), source_(std::move(source)), overridden_(std::move(overridden)) {}
+
+  [[noreturn]] void fail(const std::string& key, const std::string& what) const {
+    throw ScenarioError(source_ + ": key '" + key + "'" + where(key) + ": " + what);
+  }
+
+  std::string where(const std::string& key) const {
+    if (overridden_.count(key)) return " (from --set)";
+    if (const toml::node* n = find(key); n && n->source().begin.line > 0)
+      return " (line " + std::to_string(n->source().begin.line) + ")";
+    return "";
+  }
+
+  const toml::node* find(const std::string& key) const {
+    return root_.at_path(key).node();
+  }
+
+  double number(const std::string& key, double fallback) const {
+    const toml::node* n = find(key);
+    if (!n) return fallback;
+    return as_number(key, *n);
+  }
+
+  double as_number(const std::string& key, const toml::node& n) const {
+    std::optional<double> v = n.value<double>();
+    if (!v || n.is_boolean()) fail(key, "expected a number");
+    if (!std::isfinite(*v)) fail(key, "must be finite, got " + std::to_string(*v));
+    return *v;
+  }
+
+  double positive(const std::string& key, double fallback) const {
+    const double v = number(key, fallback);
+    if (!(v > 0.0)) fail(key, "must be > 0, got " + fmt(v));
+    return v;
+  }
+
+  double non_negative(const std::string& key, double fallback) const {
+    const double v = number(key, fallback);
+    if (v < 0.0) fail(key, "must be >= 0, got " + fmt(v));
+    return v;
+  }
+
+  std::string string(const std::string& key, const std::string& fallback) const {
+    const toml::node* n = find(key);
+    if (!n) return fallback;
+    if (!n->is_string()) fail(key, "expected a string");
+    return **n->as_string();
+  }
+
+  // A 3-vector; a scalar means the same value on all three axes.
+  Vec3 vec3(const std::string& key, const Vec3& fallback) const { return vecn<3>(key, fallback); }
+
+  template <int N>
+  Eigen::Matrix<double, N, 1> vecn(const std::string& key, const Eigen::Matrix<double, N, 1>& fallback) const {
+    const toml::node* n = find(key);
+    if (!n) return fallback;
+    Eigen::Matrix<double, N, 1> v;
+    if (const toml::array* a = n->as_array()) {
+      if (static_cast<int>(a->size()) != N) fail(key, "expected " + std::to_string(N) + " numbers, got " + std::to_string(a->size()));
+      for (int i = 0; i < N; ++i) v[i] = as_number(key, *a->get(static_cast<std::size_t>(i)));
+    } else {
+      v.setConstant(as_number(key, *n));
+    }
+    return v;
+  }
+
+  std::vector<std::string> strings(const std::string& key, const std::vector<std::string>& fallback) const {
+    const toml::node* n = find(key);
+    if (!n) return fallback;
+    const toml::array* a = n->as_array();
+    if (!a) fail(key, "expected an array of strings");
+    std::vector<std::string> out;
+    for (const auto& e : *a) {
+      if (!e.is_string()) fail(key, "expected an array of strings");
+      out.push_back(**e.as_string());
+    }
+    return out;
+  }
+
+  static std::string fmt(double v) {
+    std::ostringstream o;
+    o << v;
+    return o.str();
+  }
+
+  toml::table& root_;
+  std::string source_;
+  std::set<std::string> overridden_;
+};
+
+void check_schema(const Reader& r) {
+  const auto& s = schema();
+  for (const auto& [k, node] : r.root_) {
+    const std::string key(k.str());
+    if (s.at("").count(key)) continue;
+    const auto sec = s.find(key);
+    if (sec == s.end() || key.empty()) r.fail(key, "unknown key or section");
+    if (!node.is_table()) r.fail(key, "expected a section [" + key + "]");
+    for (const auto& [k2, n2] : *node.as_table()) {
+      const std::string sub(k2.str());
+      if (!sec->second.count(sub)) r.fail(key + "." + sub, "unknown key");
+    }
+  }
+}
+
+Mat3 misalignment_matrix(const Reader& r, const std::string& key) {
+  // Order (xy, xz, yx, yz, zx, zy), deg; dK(i,j) is sensor i's response to axis j.
+  using Vec6 = Eigen::Matrix<double, 6, 1>;
+  const Vec6 m = r.vecn<6>(key, Vec6::Zero()) * kDegToRad;
+  Mat3 dK = Mat3::Zero();
+  dK(0, 1) = m[0];
+  dK(0, 2) = m[1];
+  dK(1, 0) = m[2];
+  dK(1, 2) = m[3];
+  dK(2, 0) = m[4];
+  dK(2, 1) = m[5];
+  return dK;
+}
+
+Mat3 dcm_from_euler_key(const Reader& r, const std::string& key) {
+  const Vec3 e = r.vec3(key, Vec3::Zero());
+  for (int i = 0; i < 3; ++i)
+    if (std::abs(e[i]) > 10.0) r.fail(key, "installation angles must be within +-10 deg");
+  return dcm_from_euler({e[0] * kDegToRad, e[1] * kDegToRad, e[2] * kDegToRad});
+}
+
+void apply_override(toml::table& root, const std::string& item) {
+  const auto eq = item.find('=');
+  const auto dot = item.find('.');
+  if (eq == std::string::npos || eq == 0) throw ScenarioError("--set '" + item + "': expected section.key=value");
+  const std::string path = item.substr(0, eq);
+  const std::string value = item.substr(eq + 1);
+  toml::table parsed;
+  try {
+    parsed = toml::parse("v = " + value);
+  } catch (const toml::parse_error&) {
+    // A bare word (rotating, static) is taken as a string.
+    parsed = toml::table{{"v", value}};
+  }
+  toml::table* target = &root;
+  std::string key = path;
+  if (dot != std::string::npos && dot < eq) {
+    const std::string section = path.substr(0, dot);
+    key = path.substr(dot + 1);
+    if (!root.contains(section)) root.insert(section, toml::table{});
+    target = root[section].as_table();
+    if (!target) throw ScenarioError("--set '" + item + "': '" + section + "' is not a section");
+  }
+  target->insert_or_assign(key, *parsed.get("v"));
+}
+
+std::map<std::string, std::array<double, 4>> reference_block(const Reader& r, const std::string& key) {
+  std::map<std::string, std::array<double, 4>> out;
+  for (const char* angle : {"pitch", "roll", "heading"}) {
+    const std::string k = key + "." + angle;
+    if (!r.find(k)) continue;
+    using Vec4 = Eigen::Matrix<double, 4, 1>;
+    const Vec4 v = r.vecn<4>(k, Vec4::Zero());
+    out[angle] = {v[0], v[1], v[2], v[3]};
+  }
+  return out;
+}
+
+Scenario build(toml::table& root, const std::string& source, const std::vector<std::string>& overrides) {
+  std::set<std::string> overridden;
+  for (const auto& o : overrides) {
+    apply_override(root, o);
+    overridden.insert(o.substr(0, o.find('=')));
+  }
+  const Reader r(root, source, overridden);
+  check_schema(r);
+
+  Scenario s;
+  s.source = source;
+  s.name = r.string("name", fs::path(source).stem().string());
+  s.description = r.string("description", "");
+
+  s.duration_s = r.positive("run.duration_s", s.duration_s);
+  s.sample_rate_hz = r.positive("run.sample_rate_hz", s.sample_rate_hz);
+  s.output_interval_s = r.positive("run.output_interval_s", s.output_interval_s);
+  if (s.output_interval_s * s.sample_rate_hz < 1.0 - 1e-9) r.fail("run.output_interval_s", "must be at least one sample period");
+  const double runs = r.positive("run.runs", s.runs);
+  if (runs != std::floor(runs) || runs > 100000) r.fail("run.runs", "must be a whole number from 1 to 100000");
+  s.runs = static_cast<int>(runs);
+  const double seed = r.non_negative("run.seed", 1.0);
+  if (seed != std::floor(seed) || seed > 9007199254740992.0) r.fail("run.seed", "must be a whole number >= 0");
+  s.seed = static_cast<std::uint64_t>(seed);
+  const auto modes = r.strings("run.modes", {"rotating", "fixed"});
+  if (modes.empty()) r.fail("run.modes", "name at least one of \"rotating\", \"fixed\"");
+  s.modes.clear();
+  for (const auto& m : modes) {
+    if (m == "rotating") s.modes.push_back(TableMode::kRotating);
+    else if (m == "fixed") s.modes.push_back(TableMode::kFixed);
+    else r.fail("run.modes", "unknown mode '" + m + "' (use \"rotating\" or \"fixed\")");
+  }
+
+  s.rig.latitude_deg = r.number("site.latitude_deg", 30.0);
+  if (std::abs(s.rig.latitude_deg) > 89.0) r.fail("site.latitude_deg", "must be within +-89");
+  s.rig.gravity_m_s2 = r.non_negative("site.gravity_m_s2", 0.0);
+
+  const std::string preset = r.string("scheme.preset", "paper16");
+  const double step_angle = r.positive("scheme.step_angle_deg", 180.0);
+  const double step_duration = r.positive("scheme.step_duration_s", 8.0);
+  const double dwell = r.non_negative("scheme.dwell_s", 0.0);
+  if (r.find("scheme.steps")) {
+    try {
+      s.scheme = motor::RotaryScheme::parse(r.strings("scheme.steps", {}), step_angle, step_duration, dwell);
+    } catch (const std::invalid_argument& e) {
+      r.fail("scheme.steps", e.what());
+    }
+  } else if (preset == "paper16") {
+    s.scheme = motor::RotaryScheme::paper16(step_duration);
+    for (auto& st : s.scheme.steps) {
+      st.angle_deg = step_angle;
+      st.dwell_s = dwell;
+    }
+  } else {
+    r.fail("scheme.preset", "unknown preset '" + preset + "' (known: paper16)");
+  }
+  if (const std::string why = s.scheme.validate(); !why.empty()) r.fail("scheme.steps", why);
+
+  s.gyro.bias = r.vec3("gyro.bias_deg_h", Vec3::Zero()) * kDegPerHourToRadPerSec;
+  s.gyro.dK = misalignment_matrix(r, "gyro.misalignment_deg");
+  s.gyro.dK.diagonal() = r.vec3("gyro.scale_factor_ppm", Vec3::Zero()) * 1e-6;
+  s.gyro.drift_sigma = r.non_negative("gyro.drift_sigma_deg_h", 0.0) * kDegPerHourToRadPerSec;
+  s.gyro.drift_tau_s = 1.0 / (2.0 * kPi * r.positive("gyro.drift_corner_hz", 0.002));
+  s.gyro.noise_density = r.non_negative("gyro.noise_deg_s_rthz", 0.0) * kDegToRad;
+  s.gyro.sf_noise_half_width = r.non_negative("gyro.scale_factor_noise_ppm", 0.0) * 1e-6;
+
+  constexpr double kMilliG = 9.80665e-3;
+  s.accel.bias = r.vec3("accel.bias_mg", Vec3::Zero()) * kMilliG;
+  s.accel.dK = misalignment_matrix(r, "accel.misalignment_deg");
+  s.accel.dK.diagonal() = r.vec3("accel.scale_factor_ppm", Vec3::Zero()) * 1e-6;
+  s.accel.noise_density = r.non_negative("accel.noise_ug_rthz", 0.0) * 1e-3 * kMilliG;
+
+  s.encoder.resolution_deg = r.non_negative("encoder.resolution_deg", 0.03);
+  s.encoder.delay_s = r.number("encoder.delay_s", 0.0);
+  if (std::abs(s.encoder.delay_s) > 1.0) r.fail("encoder.delay_s", "must be within +-1 s");
+
+  s.rig.C_b_r = dcm_from_euler_key(r, "install.true_euler_deg");
+  s.C_b_r_assumed = dcm_from_euler_key(r, "install.assumed_euler_deg");
+
+  const std::string kind = r.string("motion.kind", "static");
+  using K = sensors::VehicleMotionSettings::Kind;
+  if (kind == "static") s.motion.kind = K::kStatic;
+  else if (kind == "swing") s.motion.kind = K::kSwing;
+  else if (kind == "script") s.motion.kind = K::kScript;
+  else r.fail("motion.kind", "unknown kind '" + kind + "' (static, swing, script)");
+  s.motion.initial = {r.number("motion.pitch_deg", 0.0), r.number("motion.roll_deg", 0.0),
+                      r.number("motion.heading_deg", 0.0)};
+  s.motion.swing_amplitude_deg = r.number("motion.swing_amplitude_deg", 15.0);
+  s.motion.swing_frequency_hz = r.number("motion.swing_frequency_hz", 0.1);
+  if (const toml::node* wp = r.find("motion.waypoints")) {
+    const toml::array* a = wp->as_array();
+    if (!a) r.fail("motion.waypoints", "expected an array of [t_s, pitch_deg, roll_deg, heading_deg]");
+    for (std::size_t i = 0; i < a->size(); ++i) {
+      const toml::array* row = a->get(i)->as_array();
+      if (!row || row->size() != 4) r.fail("motion.waypoints", "row " + std::to_string(i) + ": expected [t_s, pitch_deg, roll_deg, heading_deg]");
+      double v[4];
+      for (std::size_t j = 0; j < 4; ++j) v[j] = r.as_number("motion.waypoints", *row->get(j));
+      s.motion.waypoints.push_back({v[0], {v[1], v[2], v[3]}});
+    }
+  }
+  if (const std::string why = sensors::validate(s.motion); !why.empty()) r.fail("motion", why);
+
+  s.reference[TableMode::kRotating].by_angle = reference_block(r, "reference.rotating");
+  s.reference[TableMode::kFixed].by_angle = reference_block(r, "reference.fixed");
+  return s;
+}
+
+}  // namespace
+
+std::string default_scenario_dir() {
+  if (const char* env = std::getenv("ROTAHRS_SCENARIO_DIR"); env && *env) return env;
+#ifdef ROTAHRS_INSTALLED_SCENARIOS
+  if (fs::is_directory(ROTAHRS_INSTALLED_SCENARIOS)) return ROTAHRS_INSTALLED_SCENARIOS;
+#endif
+#ifdef ROTAHRS_SOURCE_SCENARIOS
+  return ROTAHRS_SOURCE_SCENARIOS;
+#else
+  return "scenarios";
+#endif
+}
+
+std::vector<std::string> list_scenarios(const std::string& dir) {
+  std::vector<std::string> names;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(dir, ec))
+    if (e.path().extension() == ".toml") names.push_back(e.path().stem().string());
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+Scenario parse_scenario(const std::string& text, const std::string& source, const std::vector<std::string>& overrides) {
+  toml::table root;
+  try {
+    root = toml::parse(text, source);
+  } catch (const toml::parse_error& e) {
+    throw ScenarioError(source + " (line " + std::to_string(e.source().begin.line) + "): " + std::string(e.description()));
+  }
+  return build(root, source, overrides);
+}
+
+Scenario load_scenario(const std::string& name_or_path, const std::string& dir, const std::vector<std::string>& overrides) {
+  fs::path p(name_or_path);
+  if (p.extension() != ".toml") p = fs::path(dir) / (name_or_path + ".toml");
+  if (!fs::is_regular_file(p)) {
+    std::string known;
+    for (const auto& n : list_scenarios(dir)) known += (known.empty() ? "" : ", ") + n;
+    throw ScenarioError("unknown scenario '" + name_or_path + "' (looked for " + p.string() + "; known: " +
+                        (known.empty() ? "none" : known) + ")");
+  }
+  toml::table root;
+  try {
+    root = toml::parse_file(p.string());
+  } catch (const toml::parse_error& e) {
+    throw ScenarioError(p.string() + " (line " + std::to_string(e.source().begin.line) + "): " + std::string(e.description()));
+  }
+  return build(root, p.string(), overrides);
+}
+
+}  // namespace rotahrs::sim

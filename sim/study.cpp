@@ -1,0 +1,182 @@
+#include "sim/study.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <mutex>
+#include <thread>
+
+#include "estimator/ahrs.hpp"
+#include "sensors/sim_rig.hpp"
+
+namespace rotahrs::sim {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// What every run of one mode shares: the ideal IMU stream and the truth at the
+// output times. Computed once; the runs only add their own errors.
+struct Truth {
+  std::vector<Vec3> gyro_rad_s;           // sample k covers (t_{k}, t_{k+1}]
+  std::vector<Attitude> attitude;         // at output j
+  std::vector<TableAngles> encoder;       // measured (quantised, delayed) at output j
+  TableAngles encoder_start;
+  Mat3 C_d_n_start;
+  long samples_per_output = 1;
+};
+
+Truth make_truth(const Scenario& sc, TableMode mode) {
+  const motor::Sequencer seq(sc.scheme);
+  const sensors::SimRig rig(sc.rig, sensors::VehicleMotion(sc.motion),
+                            mode == TableMode::kRotating ? sensors::table_following(seq) : sensors::table_held_at_zero());
+  const double dt = sc.dt_s();
+  const long n = std::lround(sc.duration_s / dt);
+  Truth tr;
+  tr.samples_per_output = std::max(1L, std::lround(sc.output_interval_s / dt));
+  tr.gyro_rad_s.resize(static_cast<std::size_t>(n));
+  for (long k = 0; k < n; ++k) tr.gyro_rad_s[static_cast<std::size_t>(k)] = rig.ideal_imu(static_cast<double>(k) * dt, static_cast<double>(k + 1) * dt).gyro_rad_s;
+
+  auto measured = [&](double t) {
+    const TableAngles a = rig.at(t - sc.encoder.delay_s).table.angles;
+    return TableAngles{sensors::quantise_angle_rad(a.outer_z_rad, sc.encoder.resolution_deg),
+                       sensors::quantise_angle_rad(a.inner_y_rad, sc.encoder.resolution_deg)};
+  };
+  tr.encoder_start = measured(0.0);
+  tr.C_d_n_start = rig.at(0.0).C_d_n;
+  for (long k = tr.samples_per_output; k <= n; k += tr.samples_per_output) {
+    const double t = static_cast<double>(k) * dt;
+    tr.attitude.push_back(attitude_from_dcm(rig.at(t).C_d_n));
+    tr.encoder.push_back(measured(t));
+  }
+  return tr;
+}
+
+// One run: errors (deg) at each output time, written to out[angle][j].
+void run_once(const Scenario& sc, const Truth& tr, std::uint64_t run_seed, std::array<double*, 3> out) {
+  sensors::TriadErrorModel gyro(sc.gyro, sensors::derive_seed(run_seed, 1));
+  AhrsSettings settings;
+  settings.strapdown.latitude_deg = sc.rig.latitude_deg;
+  settings.C_b_r = sc.C_b_r_assumed;
+  Ahrs ahrs(settings);
+  // The paper starts from the turntable's attitude: initial error zero.
+  ahrs.set_vehicle_attitude(tr.C_d_n_start, tr.encoder_start);
+
+  const double dt = sc.dt_s();
+  const std::size_t n = tr.gyro_rad_s.size();
+  const auto per = static_cast<std::size_t>(tr.samples_per_output);
+  std::size_t j = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    ahrs.update(gyro.apply(tr.gyro_rad_s[k], dt), dt);
+    if ((k + 1) % per == 0) {
+      const Attitude est = ahrs.vehicle_attitude(tr.encoder[j]);
+      const Attitude& truth = tr.attitude[j];
+      out[0][j] = est.pitch_deg - truth.pitch_deg;
+      out[1][j] = est.roll_deg - truth.roll_deg;
+      out[2][j] = wrap_deg_180(est.heading_deg - truth.heading_deg);
+      ++j;
+    }
+  }
+}
+
+AngleSummary summarise(const std::vector<double>& t, const std::vector<double>& mean, const std::vector<double>& sigma,
+                       double cycle_s) {
+  AngleSummary s;
+  const std::size_t n = mean.size();
+  if (n == 0) return s;
+  double sum = 0.0, sum2 = 0.0;
+  s.max = -std::numeric_limits<double>::infinity();
+  s.min = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < n; ++i) {
+    sum += mean[i];
+    s.max = std::max(s.max, mean[i]);
+    s.min = std::min(s.min, mean[i]);
+    s.sigma_max = std::max(s.sigma_max, sigma[i]);
+    s.sigma_mean += sigma[i] / static_cast<double>(n);
+  }
+  s.mean = sum / static_cast<double>(n);
+  for (double v : mean) sum2 += (v - s.mean) * (v - s.mean);
+  s.std = std::sqrt(sum2 / static_cast<double>(n));
+  s.sigma_final = sigma.back();
+  s.final_error = mean.back();
+
+  const auto cycles = static_cast<long>(std::floor(t.back() / cycle_s + 1e-9));
+  s.first_cycle_peak = s.last_cycle_peak = std::numeric_limits<double>::quiet_NaN();
+  if (cycles >= 2) {
+    s.first_cycle_peak = s.last_cycle_peak = 0.0;
+    const double last_start = (static_cast<double>(cycles) - 1.0) * cycle_s;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (t[i] <= cycle_s + 1e-9) s.first_cycle_peak = std::max(s.first_cycle_peak, std::abs(mean[i]));
+      if (t[i] > last_start + 1e-9 && t[i] <= last_start + cycle_s + 1e-9)
+        s.last_cycle_peak = std::max(s.last_cycle_peak, std::abs(mean[i]));
+    }
+  }
+  return s;
+}
+
+}  // namespace
+
+StudyResult run_study(const Scenario& sc, const RunOptions& options) {
+  StudyResult result;
+  result.scenario = sc;
+  const int jobs = options.jobs > 0 ? options.jobs : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  std::mutex progress_mutex;
+
+  for (const TableMode mode : sc.modes) {
+    auto t0 = Clock::now();
+    const Truth tr = make_truth(sc, mode);
+    auto t1 = Clock::now();
+    result.truth_s += std::chrono::duration<double>(t1 - t0).count();
+
+    const std::size_t m = tr.attitude.size();
+    const auto runs = static_cast<std::size_t>(sc.runs);
+    // errors[run][angle * m + j]: each run writes only its own row, so the
+    // aggregate does not depend on which thread ran what.
+    std::vector<std::vector<double>> errors(runs, std::vector<double>(3 * m));
+    std::atomic<std::size_t> next{0};
+    std::atomic<int> done{0};
+    auto worker = [&] {
+      for (std::size_t r; (r = next.fetch_add(1)) < runs;) {
+        double* row = errors[r].data();
+        run_once(sc, tr, sensors::derive_seed(sc.seed, r), {row, row + m, row + 2 * m});
+        const int d = ++done;
+        if (options.progress) {
+          const std::lock_guard<std::mutex> lock(progress_mutex);
+          options.progress(mode, d, sc.runs);
+        }
+      }
+    };
+    std::vector<std::thread> pool;
+    const int n_threads = std::min<int>(jobs, sc.runs);
+    for (int i = 1; i < n_threads; ++i) pool.emplace_back(worker);
+    worker();
+    for (auto& th : pool) th.join();
+    result.runs_s += std::chrono::duration<double>(Clock::now() - t1).count();
+
+    ModeResult mr;
+    mr.mode = mode;
+    for (std::size_t j = 0; j < m; ++j)
+      mr.t_s.push_back(static_cast<double>((j + 1) * static_cast<std::size_t>(tr.samples_per_output)) * sc.dt_s());
+    for (int a = 0; a < 3; ++a) {
+      auto& mean = mr.mean_deg[a];
+      auto& sigma = mr.sigma_deg[a];
+      mean.assign(m, 0.0);
+      sigma.assign(m, 0.0);
+      for (std::size_t j = 0; j < m; ++j) {
+        double s = 0.0, s2 = 0.0;
+        for (std::size_t r = 0; r < runs; ++r) s += errors[r][a * m + j];
+        const double mu = s / static_cast<double>(runs);
+        for (std::size_t r = 0; r < runs; ++r) s2 += (errors[r][a * m + j] - mu) * (errors[r][a * m + j] - mu);
+        mean[j] = mu;
+        // Sample standard deviation across runs (n - 1).
+        sigma[j] = runs > 1 ? std::sqrt(s2 / static_cast<double>(runs - 1)) : 0.0;
+      }
+      mr.summary[a] = summarise(mr.t_s, mean, sigma, sc.scheme.cycle_s());
+    }
+    result.modes.push_back(std::move(mr));
+  }
+  return result;
+}
+
+}  // namespace rotahrs::sim

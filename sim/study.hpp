@@ -1,0 +1,51 @@
+#pragma once
+// Runs a scenario: the simulated rig gives truth and ideal IMU samples, the
+// error model corrupts them, the estimator (the same code as in the daemon)
+// integrates them, and the errors against truth are collected. Monte Carlo
+// runs go in parallel and are deterministic per seed whatever the job count.
+#include <array>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "sim/scenario.hpp"
+
+namespace rotahrs::sim {
+
+inline constexpr std::array<const char*, 3> kAngleNames{"pitch", "roll", "heading"};
+
+struct AngleSummary {
+  // Statistics over time of the (Monte Carlo mean) error curve, deg.
+  double mean = 0.0, std = 0.0, max = 0.0, min = 0.0;
+  // Monte Carlo 1-sigma envelope, deg (0 for a single run).
+  double sigma_final = 0.0, sigma_max = 0.0, sigma_mean = 0.0;
+  // Peak |mean error| in the first and in the last whole table cycle, deg:
+  // equal when errors do not grow from cycle to cycle. NaN if < 2 cycles.
+  double first_cycle_peak = 0.0, last_cycle_peak = 0.0;
+  double final_error = 0.0;  // mean error at the end, deg
+};
+
+struct ModeResult {
+  TableMode mode = TableMode::kRotating;
+  std::vector<double> t_s;                     // output times
+  std::array<std::vector<double>, 3> mean_deg;   // [angle][time], mean over runs
+  std::array<std::vector<double>, 3> sigma_deg;  // [angle][time], 1-sigma over runs
+  std::array<AngleSummary, 3> summary;
+};
+
+struct StudyResult {
+  Scenario scenario;
+  std::vector<ModeResult> modes;
+  double truth_s = 0.0;  // wall time spent generating truth
+  double runs_s = 0.0;   // wall time of the runs
+};
+
+struct RunOptions {
+  int jobs = 0;  // worker threads; 0 = one per core
+  // Called from worker threads as runs finish (serialised by the runner).
+  std::function<void(TableMode mode, int done, int total)> progress;
+};
+
+StudyResult run_study(const Scenario& scenario, const RunOptions& options = {});
+
+}  // namespace rotahrs::sim
