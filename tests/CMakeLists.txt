@@ -12,10 +12,11 @@ function(rotahrs_test name)
     ENVIRONMENT "CYCLONEDDS_URI=file://${PROJECT_SOURCE_DIR}/config/cyclonedds-loopback.xml")
 endfunction()
 
-rotahrs_test(test_estimator SOURCES estimator/test_frames.cpp estimator/test_strapdown.cpp
-  LIBS rotahrs_estimator LABELS unit)
-rotahrs_test(test_motor SOURCES motor/test_scheme.cpp LIBS rotahrs_motor LABELS unit)
-rotahrs_test(test_sensors SOURCES sensors/test_error_model.cpp sensors/test_sim_rig.cpp
-  LIBS rotahrs_sensors LABELS unit)
-rotahrs_test(test_sim SOURCES sim/test_scenario.cpp sim/test_paper_studies.cpp
-  LIBS rotahrs_sim LABELS study)
+# One folder per area, mirroring the source tree.
+add_subdirectory(estimator)
+add_subdirectory(motor)
+add_subdirectory(sensors)
+add_subdirectory(sim)
+add_subdirectory(ipc)
+add_subdirectory(daemon)
+add_subdirectory(hardware)

@@ -1,5 +1,5 @@
 # The rotahrs command-line tool.
-add_executable(rotahrs rotahrs.cpp)
+add_executable(rotahrs rotahrs.cpp cmd_sim.cpp cmd_scheme_check.cpp)
 target_link_libraries(rotahrs PRIVATE rotahrs_sim rotahrs_motor CLI11::CLI11)
 install(TARGETS rotahrs RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/scenarios/ DESTINATION ${CMAKE_INSTALL_DATADIR}/rotahrs/scenarios

@@ -1,0 +1,1 @@
+# daemon/ (added with its issue)

@@ -1,0 +1,1 @@
+# idl/ (added with its issue)

@@ -1,0 +1,1 @@
+# ipc/ (added with its issue)

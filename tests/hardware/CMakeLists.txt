@@ -1,0 +1,1 @@
+# tests for hardware/ (added with that issue)

@@ -1,0 +1,1 @@
+# tests for ipc/ (added with that issue)

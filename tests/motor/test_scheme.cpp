@@ -1,0 +1,95 @@
+// Rotary scheme, profile, sequencer and table kinematics against the brief's
+// table, closed forms and numerical differentiation.
+#include <gtest/gtest.h>
+
+#include "motor/kinematics.hpp"
+#include "motor/scheme.hpp"
+#include "motor/scheme_analysis.hpp"
+
+using namespace rotahrs;
+using namespace rotahrs::motor;
+
+TEST(Scheme, Paper16FollowsTheBriefsTable) {
+  // (az, ay) after each step, deg: DESIGN-BRIEF.md sec. 4.
+  const double after[16][2] = {{180, 0},   {180, 180},   {0, 180},  {0, 0},    {0, 180},  {180, 180},
+                               {180, 0},   {0, 0},       {-180, 0}, {-180, -180}, {0, -180}, {0, 0},
+                               {0, -180},  {-180, -180}, {-180, 0}, {0, 0}};
+  const Sequencer seq(RotaryScheme::paper16());
+  EXPECT_DOUBLE_EQ(seq.cycle_s(), 128.0);
+  for (int i = 0; i < 16; ++i) {
+    const GimbalState g = seq.at(8.0 * (i + 1) - 1e-9);
+    EXPECT_NEAR(g.angles.outer_z_rad * kRadToDeg, after[i][0], 1e-6) << "step " << i + 1;
+    EXPECT_NEAR(g.angles.inner_y_rad * kRadToDeg, after[i][1], 1e-6) << "step " << i + 1;
+    // Never more than half a turn: cables stay unwound.
+    EXPECT_LE(std::abs(g.angles.outer_z_rad), kPi + 1e-12);
+    EXPECT_LE(std::abs(g.angles.inner_y_rad), kPi + 1e-12);
+  }
+}
+
+TEST(Profile, RaisedCosineClosedForm) {
+  EXPECT_DOUBLE_EQ(raised_cosine(0.0).fraction, 0.0);
+  EXPECT_DOUBLE_EQ(raised_cosine(1.0).fraction, 1.0);
+  EXPECT_NEAR(raised_cosine(0.5).fraction, 0.5, 1e-15);
+  EXPECT_NEAR(raised_cosine(0.0).d_fraction_du, 0.0, 1e-15);
+  EXPECT_NEAR(raised_cosine(1.0).d_fraction_du, 0.0, 1e-15);
+  // Peak rate for 180 deg in 8 s is 2 * 180 / 8 = 45 deg/s at mid-step.
+  const Sequencer seq(RotaryScheme::paper16());
+  EXPECT_NEAR(seq.at(4.0).outer_z_rate_rad_s * kRadToDeg, 45.0, 1e-9);
+}
+
+TEST(Sequencer, RatesMatchNumericalDifferentiation) {
+  const Sequencer seq(RotaryScheme::paper16());
+  const double h = 1e-5;
+  for (double t = 0.37; t < 300.0; t += 3.1) {
+    const GimbalState a = seq.at(t - h), b = seq.at(t + h), g = seq.at(t);
+    EXPECT_NEAR(g.outer_z_rate_rad_s, (b.angles.outer_z_rad - a.angles.outer_z_rad) / (2 * h), 1e-7) << t;
+    EXPECT_NEAR(g.inner_y_rate_rad_s, (b.angles.inner_y_rad - a.angles.inner_y_rad) / (2 * h), 1e-7) << t;
+  }
+  // Periodic.
+  const GimbalState g1 = seq.at(17.3), g2 = seq.at(17.3 + 3 * 128.0);
+  EXPECT_NEAR(g1.angles.outer_z_rad, g2.angles.outer_z_rad, 1e-12);
+  EXPECT_EQ(g2.cycle, 3u);
+}
+
+TEST(Kinematics, BodyRateMatchesNumericalDifferentiation) {
+  // w_db_b = vee(C_b_d^T dC_b_d/dt), C_b_d = C_r_d C_b_r.
+  const Sequencer seq(RotaryScheme::paper16());
+  const Mat3 C_b_r = Rx(0.01) * Ry(-0.015) * Rz(0.02);
+  const double h = 1e-5;
+  for (double t = 0.5; t < 128.0; t += 1.7) {
+    const Mat3 Ca = C_r_d(seq.at(t - h).angles) * C_b_r, Cb = C_r_d(seq.at(t + h).angles) * C_b_r;
+    const Mat3 C = C_r_d(seq.at(t).angles) * C_b_r;
+    const Mat3 W = C.transpose() * (Cb - Ca) / (2 * h);
+    const Vec3 numeric(W(2, 1), W(0, 2), W(1, 0));
+    EXPECT_LT((table_body_rate_rad_s(seq.at(t), C_b_r) - numeric).norm(), 1e-7) << t;
+  }
+}
+
+TEST(SchemeAnalysis, CycleIntegralVanishesAndErrorTermsCancel) {
+  const SchemeAnalysis a = analyse_scheme(RotaryScheme::paper16());
+  EXPECT_LT(a.integral_C_r_d_s.cwiseAbs().maxCoeff(), 1e-9);
+  for (const auto& r : a.bias) EXPECT_LT(r.end_of_cycle.cwiseAbs().maxCoeff(), 1e-9) << r.source;
+  for (const auto& r : a.dK) EXPECT_LT(r.end_of_cycle.cwiseAbs().maxCoeff(), 1e-9) << r.source;
+  // Closed form for a scale-factor error on the gimbal axis: the first z
+  // step (180 deg) tilts nothing but turns heading by dK * pi, so dK[z][z]
+  // = 1e-3 peaks at 1e-3 * 180 deg in U.
+  EXPECT_NEAR(a.dK[8].peak_abs.z(), 0.18, 1e-9);
+}
+
+TEST(SchemeAnalysis, AOneWaySchemeDoesNotCancel) {
+  // z+ z- only: the integral of C_r_d over the cycle does not vanish, so a
+  // bias is not cancelled; the analysis must show it.
+  RotaryScheme s = RotaryScheme::parse({"z+", "z-"}, 180.0, 8.0, 0.0);
+  const SchemeAnalysis a = analyse_scheme(s);
+  EXPECT_GT(a.integral_C_r_d_s.cwiseAbs().maxCoeff(), 1.0);
+  EXPECT_GT(a.bias[2].end_of_cycle.cwiseAbs().maxCoeff(), 1e-3);  // z bias stays
+}
+
+TEST(Scheme, RejectsBadDefinitions) {
+  EXPECT_THROW(RotaryScheme::parse({"z+", "x-"}, 180, 8, 0), std::invalid_argument);
+  EXPECT_THROW(RotaryScheme::parse({"z"}, 180, 8, 0), std::invalid_argument);
+  EXPECT_NE(RotaryScheme::parse({"z+", "y+"}, 180, 8, 0).validate().find("does not return"), std::string::npos);
+  EXPECT_NE(RotaryScheme{}.validate().find("no steps"), std::string::npos);
+  EXPECT_NE(RotaryScheme::parse({"z+", "z-"}, 180, 0, 0).validate().find("duration_s"), std::string::npos);
+  EXPECT_THROW(Sequencer(RotaryScheme{}), std::invalid_argument);
+}

@@ -1,0 +1,1 @@
+rotahrs_test(test_sim SOURCES test_scenario.cpp test_paper_studies.cpp LIBS rotahrs_sim LABELS study)

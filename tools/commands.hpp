@@ -1,0 +1,20 @@
+#pragma once
+// Subcommands of the rotahrs tool: each file adds one (or a few) to the app
+// and returns what runs it, so main() stays a plain dispatcher.
+#include <CLI/CLI.hpp>
+#include <functional>
+
+namespace rotahrs::tools {
+
+inline constexpr int kExitBadInput = 2;  // bad command line, scenario or file
+
+struct Command {
+  CLI::App* sub = nullptr;
+  std::function<int()> run;
+};
+
+Command add_sim_command(CLI::App& app);
+Command add_scenarios_command(CLI::App& app);
+Command add_scheme_check_command(CLI::App& app);
+
+}  // namespace rotahrs::tools
