@@ -2,5 +2,6 @@
 add_library(rotahrs_estimator
   frames.cpp
   strapdown.cpp
-  ahrs.cpp)
+  ahrs.cpp
+  alignment.cpp)
 target_link_libraries(rotahrs_estimator PUBLIC rotahrs_flags Eigen3::Eigen)

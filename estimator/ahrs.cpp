@@ -1,5 +1,7 @@
 #include "estimator/ahrs.hpp"
 
+#include "estimator/alignment.hpp"
+
 #include <cmath>
 
 namespace rotahrs {
@@ -24,13 +26,9 @@ void Ahrs::set_vehicle_attitude(const Mat3& C_d_n, const TableAngles& table) {
 }
 
 void Ahrs::align(const Vec3& mean_accel_b, double vehicle_heading_deg, const TableAngles& table) {
-  const Mat3 C_b_n_levelled = dcm_from_euler(level_from_accel(mean_accel_b));
-  const Mat3 C_d_n_levelled = C_b_n_levelled * settings_.C_b_r.transpose() * rotahrs::C_r_d(table).transpose();
-  // A turn about n-up changes yaw and nothing else in the 3-1-2 sequence, so
-  // one left-multiplication puts the vehicle on the commanded heading.
-  const double yaw_now = euler_from_dcm(C_d_n_levelled).yaw_rad;
-  const Mat3 C_d_n = Rz(yaw_rad_from_heading(vehicle_heading_deg) - yaw_now) * C_d_n_levelled;
-  set_vehicle_attitude(C_d_n, table);
+  // Gravity seen in the vehicle frame gives the vehicle's tilt directly.
+  const Vec3 f_d = rotahrs::C_r_d(table) * settings_.C_b_r * mean_accel_b;
+  set_vehicle_attitude(C_d_n_from_level(level_vehicle(f_d), vehicle_heading_deg), table);
 }
 
 Mat3 Ahrs::C_d_n(const TableAngles& table) const {

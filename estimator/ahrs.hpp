@@ -28,9 +28,10 @@ class Ahrs {
   // Starts from a known vehicle attitude at the given table angles.
   void set_vehicle_attitude(const Mat3& C_d_n, const TableAngles& table);
 
-  // Levelling: IMU pitch/roll from the mean specific force, then the yaw set
-  // so that the *vehicle* has the given heading. The table angles must be the
-  // ones the IMU had while the specific force was averaged.
+  // Levelling at one table position: vehicle pitch/roll from the mean
+  // specific force, heading as given. The table angles must be the ones the
+  // IMU had while the specific force was averaged. (Averaging over a
+  // rotation cycle, which cancels accelerometer bias: see Leveller.)
   void align(const Vec3& mean_accel_b, double vehicle_heading_deg, const TableAngles& table);
 
   // One gyro sample (mean rate over dt_s).

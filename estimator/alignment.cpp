@@ -1,0 +1,46 @@
+#include "estimator/alignment.hpp"
+
+#include <cmath>
+
+#include "estimator/ahrs.hpp"
+
+namespace rotahrs {
+
+void Leveller::reset() {
+  sum_f_d_dt_.setZero();
+  averaged_s_ = 0.0;
+}
+
+void Leveller::add(const Vec3& accel_m_s2, const TableAngles& table, double dt_s) {
+  sum_f_d_dt_.noalias() += (C_r_d(table) * C_b_r_) * accel_m_s2 * dt_s;
+  averaged_s_ += dt_s;
+}
+
+LevelEstimate Leveller::estimate() const {
+  LevelEstimate e = level_vehicle(averaged_s_ > 0.0 ? Vec3(sum_f_d_dt_ / averaged_s_) : Vec3(0, 0, 1));
+  e.averaged_s = averaged_s_;
+  return e;
+}
+
+LevelEstimate level_vehicle(const Vec3& mean_f_d) {
+  const Euler lv = level_from_accel(mean_f_d);
+  LevelEstimate e;
+  e.pitch_rad = lv.pitch_rad;
+  e.roll_rad = lv.roll_rad;
+  e.mean_f_d_m_s2 = mean_f_d;
+  return e;
+}
+
+Mat3 C_d_n_from_level(const LevelEstimate& level, double heading_deg) {
+  return dcm_from_euler({level.pitch_rad, level.roll_rad, yaw_rad_from_heading(heading_deg)});
+}
+
+LevelAccuracy expected_level_accuracy(double noise, double bias, double averaged_s, bool whole_cycles, double g) {
+  LevelAccuracy a;
+  a.noise_deg = averaged_s > 0.0 ? noise / (g * std::sqrt(averaged_s)) * kRadToDeg : 0.0;
+  a.bias_deg = whole_cycles ? 0.0 : std::atan2(bias, g) * kRadToDeg;
+  a.total_deg = std::hypot(a.noise_deg, a.bias_deg);
+  return a;
+}
+
+}  // namespace rotahrs
