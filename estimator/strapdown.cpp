@@ -17,10 +17,17 @@ void Strapdown::update(const Vec3& gyro_rad_s, double dt_s) {
   prev_dtheta_rad_ = dtheta;
 
   // The n frame turns with the Earth (transport rate neglected, brief sec. 2).
-  const Quat q_n_turn = quat_from_rotation_vector(-w_in_n_rad_s_ * dt_s);
-  q_b_n_ = q_n_turn * q_b_n_ * quat_from_rotation_vector(phi);
-  // Renormalising every step keeps rounding from accumulating as a norm drift.
-  q_b_n_.normalize();
+  // Sample periods repeat, so the turn is cached per period.
+  if (dt_s != q_n_turn_dt_s_) {
+    q_n_turn_ = quat_from_rotation_vector(-w_in_n_rad_s_ * dt_s);
+    q_n_turn_dt_s_ = dt_s;
+  }
+  q_b_n_ = q_n_turn_ * q_b_n_ * quat_from_rotation_vector(phi);
+  // Renormalise every step so rounding cannot accumulate as a norm drift.
+  // The norm is 1 to ~1e-16, so one Newton step for 1/sqrt(n2),
+  // (3 - n2) / 2, is exact to double precision and needs no sqrt or divide.
+  const double n2 = q_b_n_.squaredNorm();
+  q_b_n_.coeffs() *= 0.5 * (3.0 - n2);
 }
 
 }  // namespace rotahrs

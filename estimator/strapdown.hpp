@@ -33,6 +33,8 @@ class Strapdown {
   Vec3 w_in_n_rad_s_;
   Quat q_b_n_ = Quat::Identity();
   Vec3 prev_dtheta_rad_ = Vec3::Zero();
+  Quat q_n_turn_ = Quat::Identity();  // Earth turn over one period of q_n_turn_dt_s_
+  double q_n_turn_dt_s_ = 0.0;
 };
 
 }  // namespace rotahrs
