@@ -3,5 +3,7 @@ add_library(rotahrs_estimator
   frames.cpp
   strapdown.cpp
   ahrs.cpp
-  alignment.cpp)
+  alignment.cpp
+  calibration.cpp
+  navigator.cpp)
 target_link_libraries(rotahrs_estimator PUBLIC rotahrs_flags Eigen3::Eigen)

@@ -1,0 +1,269 @@
+#include "estimator/navigator.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace rotahrs {
+namespace {
+
+constexpr double kNsToS = 1e-9;
+
+double wrap_rad_pi(double a) { return std::remainder(a, 2.0 * kPi); }
+
+bool finite(const Vec3& v) { return std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z()); }
+
+}  // namespace
+
+const char* to_string(NavState s) {
+  switch (s) {
+    case NavState::kWaiting: return "waiting";
+    case NavState::kAligning: return "aligning";
+    case NavState::kNavigating: return "navigating";
+  }
+  return "?";
+}
+
+SampleFault check_imu_sample(const ImuSample& s, const NavigatorSettings& cfg) {
+  if (!finite(s.gyro_rad_s) || !finite(s.accel_m_s2)) return SampleFault::kNonFinite;
+  const double gyro_abs = s.gyro_rad_s.cwiseAbs().maxCoeff();
+  const double accel_abs = s.accel_m_s2.cwiseAbs().maxCoeff();
+  const bool out_of_range = gyro_abs > cfg.gyro_range_rad_s || accel_abs > cfg.accel_range_m_s2;
+  if (out_of_range) return SampleFault::kOutOfRange;
+  const bool saturated = gyro_abs >= cfg.saturation_fraction * cfg.gyro_range_rad_s ||
+                         accel_abs >= cfg.saturation_fraction * cfg.accel_range_m_s2;
+  if (saturated) return SampleFault::kSaturated;
+  return SampleFault::kNone;
+}
+
+Navigator::Navigator(const NavigatorSettings& settings)
+    : s_(settings),
+      ahrs_(settings.ahrs),
+      leveller_(settings.ahrs.C_b_r),
+      w_ie_n_rad_s_(earth_rate_n_rad_s(settings.ahrs.strapdown.latitude_deg * kDegToRad)),
+      nominal_dt_ns_(std::llround(1e9 / settings.imu_rate_hz)) {}
+
+void Navigator::restart_alignment() {
+  leveller_.reset();
+  state_ = have_imu_ ? NavState::kAligning : NavState::kWaiting;
+  flags_.aligned = false;
+}
+
+void Navigator::set_rotation_active(bool active) {
+  if (active == flags_.rotation_active) return;
+  flags_.rotation_active = active;
+  rotation_stopped_t_ns_ = active ? -1 : last_imu_t_ns_;
+}
+
+const EncoderSample& Navigator::encoder(std::size_t age) const {
+  return enc_[(enc_head_ + kEncoderHistory - 1 - age) % kEncoderHistory];
+}
+
+void Navigator::add_encoder(const EncoderSample& s) {
+  const bool is_finite = std::isfinite(s.angles.outer_z_rad) && std::isfinite(s.angles.inner_y_rad);
+  const bool monotonic = enc_count_ == 0 || s.t_ns > encoder(0).t_ns;
+  if (!is_finite || !monotonic) {
+    ++counters_.encoder_rejected;
+    return;
+  }
+  enc_[enc_head_] = s;
+  enc_head_ = (enc_head_ + 1) % kEncoderHistory;
+  enc_count_ = std::min(enc_count_ + 1, kEncoderHistory);
+}
+
+bool Navigator::add_imu(const ImuSample& in) {
+  flags_.sample_rejected = true;
+  switch (check_imu_sample(in, s_)) {
+    case SampleFault::kNonFinite: ++counters_.rejected_nonfinite; return false;
+    case SampleFault::kOutOfRange: ++counters_.rejected_out_of_range; return false;
+    case SampleFault::kSaturated: ++counters_.rejected_saturated; return false;
+    case SampleFault::kNonMonotonic:
+    case SampleFault::kNone: break;
+  }
+
+  Pending p{in, false, false};
+  p.sample.t_ns = in.t_ns - imu_clock_offset_ns_;
+  if (have_imu_) {
+    const std::int64_t dt_ns = p.sample.t_ns - newest_imu_t_ns_;
+    const bool long_step = static_cast<double>(dt_ns) > s_.gap_factor * static_cast<double>(nominal_dt_ns_);
+    if (dt_ns <= 0 || long_step) {
+      // Lost samples or a jumping clock? The encoder clock decides: after a
+      // real gap the IMU time still matches the encoders' (to within the
+      // delay and the transport lag).
+      const bool encoder_known = enc_count_ > 0;
+      const double disagreement_s =
+          encoder_known ? std::abs(static_cast<double>(p.sample.t_ns + std::llround(s_.encoder_delay_s * 1e9) - encoder(0).t_ns)) * kNsToS : 0.0;
+      const bool jumped = encoder_known && disagreement_s > s_.clock_jump_tolerance_s;
+      if (jumped) {
+        const std::int64_t corrected = newest_imu_t_ns_ + nominal_dt_ns_;
+        imu_clock_offset_ns_ += p.sample.t_ns - corrected;
+        p.sample.t_ns = corrected;
+        p.after_jump = true;
+        ++counters_.clock_jumps;
+      } else if (dt_ns <= 0) {
+        ++counters_.rejected_non_monotonic;
+        return false;
+      } else {
+        p.after_gap = true;
+        ++counters_.gaps;
+      }
+    }
+  }
+  flags_.sample_rejected = false;
+
+  if (pending_count_ == kPending) {
+    // Never lose a sample: process the oldest now, with what is known.
+    NavOutput dropped;
+    ++counters_.pending_overflow;
+    process(pending_[pending_head_], dropped);
+    pending_head_ = (pending_head_ + 1) % kPending;
+    --pending_count_;
+  }
+  pending_[(pending_head_ + pending_count_) % kPending] = p;
+  ++pending_count_;
+  newest_imu_t_ns_ = p.sample.t_ns;
+  if (!have_imu_) {
+    have_imu_ = true;
+    if (state_ == NavState::kWaiting) state_ = NavState::kAligning;
+  }
+  return true;
+}
+
+bool Navigator::next(NavOutput& out) {
+  if (pending_count_ == 0) return false;
+  const Pending& p = pending_[pending_head_];
+  const std::int64_t t_query_ns = p.sample.t_ns + std::llround(s_.encoder_delay_s * 1e9);
+  const bool bracketed = enc_count_ > 0 && encoder(0).t_ns >= t_query_ns;
+  const bool waited_enough = static_cast<double>(newest_imu_t_ns_ - p.sample.t_ns) * kNsToS > s_.max_encoder_wait_s;
+  if (!bracketed && !waited_enough) return false;
+  process(p, out);
+  pending_head_ = (pending_head_ + 1) % kPending;
+  --pending_count_;
+  return true;
+}
+
+Navigator::Lookup Navigator::table_at(std::int64_t t_imu_ns) const {
+  Lookup r;
+  if (enc_count_ == 0) {
+    r.extrapolated = true;
+    return r;
+  }
+  const std::int64_t t_ns = t_imu_ns + std::llround(s_.encoder_delay_s * 1e9);
+  // Newest pair (a older, b newer) around t_ns, or the end pair to extrapolate from.
+  std::size_t age = 0;
+  while (age + 1 < enc_count_ && encoder(age + 1).t_ns >= t_ns) ++age;
+  if (enc_count_ == 1) {
+    r.angles = encoder(0).angles;
+    r.extrapolated = encoder(0).t_ns != t_ns;
+    return r;
+  }
+  const EncoderSample& b = encoder(age == enc_count_ - 1 ? age - 1 : age);
+  const EncoderSample& a = encoder(age == enc_count_ - 1 ? age : age + 1);
+  r.extrapolated = t_ns > b.t_ns || t_ns < a.t_ns;
+  const double span_s = static_cast<double>(b.t_ns - a.t_ns) * kNsToS;
+  const double u_s = static_cast<double>(t_ns - a.t_ns) * kNsToS;
+  const double dz = wrap_rad_pi(b.angles.outer_z_rad - a.angles.outer_z_rad);
+  const double dy = wrap_rad_pi(b.angles.inner_y_rad - a.angles.inner_y_rad);
+  r.rates_rad_s = Vec3(dz / span_s, dy / span_s, 0.0);
+  r.angles.outer_z_rad = a.angles.outer_z_rad + r.rates_rad_s.x() * u_s;
+  r.angles.inner_y_rad = a.angles.inner_y_rad + r.rates_rad_s.y() * u_s;
+  return r;
+}
+
+void Navigator::process(const Pending& p, NavOutput& out) {
+  const ImuSample& s = p.sample;
+  const double nominal_dt_s = static_cast<double>(nominal_dt_ns_) * kNsToS;
+  const Lookup table = table_at(s.t_ns);
+  if (table.extrapolated) ++counters_.encoder_extrapolated;
+  flags_.encoder_extrapolated = table.extrapolated;
+  flags_.imu_gap = p.after_gap;
+  flags_.clock_jump = p.after_jump;
+  ++counters_.imu_accepted;
+
+  if (state_ == NavState::kAligning) {
+    // The vehicle is at rest while it levels: the table moves, the vehicle does not.
+    leveller_.add(s.accel_m_s2, table.angles, nominal_dt_s);
+    if (leveller_.averaged_s() >= s_.level_window_s - 0.5 * nominal_dt_s) {
+      const LevelEstimate level = leveller_.estimate();
+      ahrs_.set_vehicle_attitude(C_d_n_from_level(level, s_.heading_deg), table.angles);
+      const LevelAccuracy acc = expected_level_accuracy(s_.accel_noise_m_s2_rthz, s_.accel_bias_m_s2,
+                                                        level.averaged_s, s_.level_whole_cycles);
+      level_sigma_deg_ = acc.total_deg;
+      aligned_t_ns_ = s.t_ns;
+      state_ = NavState::kNavigating;
+      flags_.aligned = true;
+    }
+  } else if (state_ == NavState::kNavigating) {
+    if (p.after_gap) {
+      // The gyro missed the interval; the encoders did not. A slow vehicle
+      // hardly turns in a gap, so carry its attitude across and let the
+      // table angles give the IMU attitude at the start of this sample.
+      const Mat3 C_d_n_before = ahrs_.C_d_n(last_table_);
+      ahrs_.set_vehicle_attitude(C_d_n_before, table_at(s.t_ns - nominal_dt_ns_).angles);
+    }
+    const double dt_s = p.after_gap ? nominal_dt_s : static_cast<double>(s.t_ns - last_imu_t_ns_) * kNsToS;
+    ahrs_.update(s.gyro_rad_s, std::clamp(dt_s, 0.5 * nominal_dt_s, s_.gap_factor * nominal_dt_s));
+  }
+  // The gyro gives the mean rate over the interval: take the table's the same way.
+  Lookup over_interval = table;
+  const TableAngles before = p.after_gap || counters_.imu_accepted == 1 ? table_at(s.t_ns - nominal_dt_ns_).angles : last_table_;
+  const double interval_s = p.after_gap || counters_.imu_accepted == 1 ? nominal_dt_s : static_cast<double>(s.t_ns - last_imu_t_ns_) * kNsToS;
+  over_interval.rates_rad_s = Vec3(wrap_rad_pi(table.angles.outer_z_rad - before.outer_z_rad) / interval_s,
+                                   wrap_rad_pi(table.angles.inner_y_rad - before.inner_y_rad) / interval_s, 0.0);
+  over_interval.angles.inner_y_rad = before.inner_y_rad + 0.5 * wrap_rad_pi(table.angles.inner_y_rad - before.inner_y_rad);
+  last_imu_t_ns_ = s.t_ns;
+  last_table_ = table.angles;
+  fill_output(s, table, over_interval, out);
+}
+
+void Navigator::fill_output(const ImuSample& s, const Lookup& table, const Lookup& mean_table, NavOutput& out) const {
+  out.t_ns = s.t_ns;
+  out.state = state_;
+  out.flags = flags_;
+  out.counters = counters_;
+  out.table = table.angles;
+
+  const Mat3 C_b_d = C_r_d(table.angles) * s_.ahrs.C_b_r;
+  Mat3 C_d_n;
+  if (state_ == NavState::kNavigating) {
+    C_d_n = ahrs_.C_d_n(table.angles);
+  } else {
+    C_d_n = C_d_n_from_level(leveller_.estimate(), s_.heading_deg);  // provisional while levelling
+  }
+  const Quat q(C_d_n);
+  out.q_d_n = {q.w(), q.x(), q.y(), q.z()};
+  const Attitude att = attitude_from_dcm(C_d_n);
+  out.pitch_deg = att.pitch_deg;
+  out.roll_deg = att.roll_deg;
+  out.heading_deg = att.heading_deg;
+
+  // Vehicle rate: gyro minus the table's own rate, in d, minus Earth rate.
+  const Vec3 w_dr_r = Ry(mean_table.angles.inner_y_rad).transpose() * Vec3(0.0, 0.0, mean_table.rates_rad_s.x()) +
+                      Vec3(0.0, mean_table.rates_rad_s.y(), 0.0);
+  const Vec3 w_id_d = C_b_d * s.gyro_rad_s - C_r_d(table.angles) * w_dr_r;
+  const Vec3 w_nd_d = w_id_d - C_d_n.transpose() * w_ie_n_rad_s_;
+  const Vec3 f_d = C_b_d * s.accel_m_s2;
+  for (int i = 0; i < 3; ++i) {
+    out.w_nd_d_rad_s[static_cast<std::size_t>(i)] = w_nd_d[i];
+    out.f_d_m_s2[static_cast<std::size_t>(i)] = f_d[i];
+  }
+  out.sigma_deg = sigma_deg(static_cast<double>(s.t_ns - aligned_t_ns_) * kNsToS);
+}
+
+std::array<double, 3> Navigator::sigma_deg(double since_align_s) const {
+  constexpr double kUnknown = 180.0;  // before levelling nothing is known
+  if (state_ != NavState::kNavigating) return {kUnknown, kUnknown, kUnknown};
+  const double arw_deg = s_.gyro_noise_rad_s_rthz * std::sqrt(std::max(0.0, since_align_s)) * kRadToDeg;
+  // With rotation the bias is modulated away and the scale-factor and
+  // misalignment terms stay bounded; without it the bias integrates.
+  double systematic_deg = s_.rotation_residual_deg;
+  if (rotation_stopped_t_ns_ >= 0) {
+    const double stopped_s = static_cast<double>(last_imu_t_ns_ - rotation_stopped_t_ns_) * kNsToS;
+    systematic_deg += s_.gyro_bias_rad_s * std::max(0.0, stopped_s) * kRadToDeg;
+  }
+  const double tilt = std::sqrt(level_sigma_deg_ * level_sigma_deg_ + arw_deg * arw_deg + systematic_deg * systematic_deg);
+  const double heading = std::sqrt(s_.heading_sigma_deg * s_.heading_sigma_deg + arw_deg * arw_deg +
+                                   systematic_deg * systematic_deg);
+  return {tilt, tilt, heading};
+}
+
+}  // namespace rotahrs

@@ -1,0 +1,202 @@
+// The navigator against the simulator's truth: an ideal IMU and exact
+// encoders on a rotating table give the vehicle attitude to encoder-timing
+// accuracy; bad samples, gaps and clock jumps are counted and survived.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+#include <limits>
+
+#include "estimator/navigator.hpp"
+#include "sensors/sim_rig.hpp"
+
+using namespace rotahrs;
+
+namespace {
+
+constexpr double kImuRateHz = 200.0;
+constexpr double kEncoderRateHz = 500.0;
+constexpr std::int64_t kT0Ns = 1'000'000'000;  // monotonic clocks do not start at zero
+
+const Attitude kTruth{2.0, -1.0, 30.0};
+
+struct Feed {
+  motor::Sequencer seq{motor::RotaryScheme::paper16(1.0)};  // 16 s cycle keeps the test short
+  sensors::SimRig rig;
+  double encoder_late_s = 0.0;  // encoder stamps are this late
+  // Return false to drop the sample; may modify it.
+  std::function<bool(ImuSample&)> imu_hook = [](ImuSample&) { return true; };
+  Feed()
+      : rig(sensors::RigSettings{}, sensors::VehicleMotion([] {
+              sensors::VehicleMotionSettings m;
+              m.initial = kTruth;
+              return m;
+            }()),
+            sensors::table_following(seq)) {}
+
+  static std::int64_t ns(double t_s) { return kT0Ns + std::llround(t_s * 1e9); }
+
+  // Runs [0, duration_s] through nav in time order; returns the worst
+  // attitude error (deg) over records after check_from_s.
+  double run(Navigator& nav, double duration_s, double check_from_s, NavOutput& last) {
+    const double dt = 1.0 / kImuRateHz, de = 1.0 / kEncoderRateHz;
+    double worst = 0.0;
+    long k = 1, e = 0;
+    while (static_cast<double>(k) * dt <= duration_s) {
+      const double t_imu = static_cast<double>(k) * dt, t_enc = static_cast<double>(e) * de;
+      if (t_enc <= t_imu) {
+        nav.add_encoder({ns(t_enc + encoder_late_s), rig.at(t_enc).table.angles});
+        ++e;
+      } else {
+        const sensors::IdealImu ideal = rig.ideal_imu(t_imu - dt, t_imu);
+        ImuSample s{ns(t_imu), ideal.gyro_rad_s, ideal.accel_m_s2};
+        if (imu_hook(s)) nav.add_imu(s);
+        ++k;
+      }
+      for (NavOutput out; nav.next(out);) {
+        last = out;
+        const double t_s = static_cast<double>(out.t_ns - kT0Ns) * 1e-9;
+        if (t_s < check_from_s || out.state != NavState::kNavigating) continue;
+        const Attitude truth = attitude_from_dcm(rig.at(t_s).C_d_n);
+        worst = std::max({worst, std::abs(out.pitch_deg - truth.pitch_deg), std::abs(out.roll_deg - truth.roll_deg),
+                          std::abs(wrap_deg_180(out.heading_deg - truth.heading_deg))});
+      }
+    }
+    return worst;
+  }
+};
+
+NavigatorSettings settings_for(const Feed& f) {
+  NavigatorSettings s;
+  s.imu_rate_hz = kImuRateHz;
+  s.level_window_s = f.seq.cycle_s();
+  s.heading_deg = kTruth.heading_deg;  // the heading source
+  return s;
+}
+
+}  // namespace
+
+TEST(Navigator, ErrorFreeRotatingRigMatchesTruth) {
+  Feed f;
+  Navigator nav(settings_for(f));
+  NavOutput last;
+  const double worst = f.run(nav, 3 * f.seq.cycle_s(), 0.0, last);
+  EXPECT_EQ(last.state, NavState::kNavigating);
+  EXPECT_TRUE(last.flags.aligned);
+  EXPECT_LT(worst, 0.01);
+  EXPECT_EQ(last.counters.rejected(), 0u);
+  EXPECT_EQ(last.counters.gaps, 0u);
+  // The vehicle is static: its rate (Earth rate removed) is zero, its specific force gravity.
+  EXPECT_LT(std::abs(last.w_nd_d_rad_s[2]), 1e-4);
+  EXPECT_NEAR(std::hypot(last.f_d_m_s2[0], last.f_d_m_s2[1], last.f_d_m_s2[2]), f.rig.gravity_m_s2(), 1e-9);
+}
+
+TEST(Navigator, LevellingOverACycleGivesPitchAndRollFromGravity) {
+  Feed f;
+  Navigator nav(settings_for(f));
+  NavOutput last;
+  f.run(nav, f.seq.cycle_s() + 0.1, 0.0, last);
+  ASSERT_EQ(last.state, NavState::kNavigating);
+  EXPECT_NEAR(last.pitch_deg, kTruth.pitch_deg, 1e-3);
+  EXPECT_NEAR(last.roll_deg, kTruth.roll_deg, 1e-3);
+}
+
+TEST(Navigator, EncoderDelayIsCompensated) {
+  Feed compensated, ignored;
+  compensated.encoder_late_s = ignored.encoder_late_s = 0.05;
+  NavigatorSettings s = settings_for(compensated);
+  s.max_encoder_wait_s = 0.1;
+  s.encoder_delay_s = 0.05;
+  Navigator nav_c(s);
+  s.encoder_delay_s = 0.0;
+  Navigator nav_i(s);
+  NavOutput last;
+  const double err_c = compensated.run(nav_c, 3 * compensated.seq.cycle_s(), 0.0, last);
+  const double err_i = ignored.run(nav_i, 3 * ignored.seq.cycle_s(), 0.0, last);
+  EXPECT_LT(err_c, 0.01);
+  // 50 ms at up to 180 deg/s peak table rate: degrees of error when ignored.
+  EXPECT_GT(err_i, 10 * err_c);
+}
+
+TEST(Navigator, BadSamplesAreRejectedAndCounted) {
+  Feed f;
+  NavigatorSettings s = settings_for(f);
+  int n = 0;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  f.imu_hook = [&](ImuSample& x) {
+    ++n;
+    if (n % 500 == 1) x.gyro_rad_s.x() = nan;
+    if (n % 500 == 2) x.accel_m_s2.z() = 2 * s.accel_range_m_s2;  // out of range
+    if (n % 500 == 3) x.gyro_rad_s.y() = s.gyro_range_rad_s;      // saturated
+    return true;
+  };
+  Navigator nav(s);
+  NavOutput last;
+  const double worst = f.run(nav, 2 * f.seq.cycle_s(), 0.0, last);
+  const auto expected_each = static_cast<std::uint64_t>((n + 499) / 500);
+  EXPECT_EQ(nav.counters().rejected_nonfinite, expected_each);
+  EXPECT_EQ(nav.counters().rejected_out_of_range, expected_each);
+  EXPECT_EQ(nav.counters().rejected_saturated, expected_each);
+  EXPECT_EQ(nav.counters().imu_accepted, static_cast<std::uint64_t>(n) - 3 * expected_each);
+  // A rejected sample is a tiny gap: the encoders bridge it.
+  EXPECT_LT(worst, 0.05);
+}
+
+TEST(Navigator, GapIsBridgedWithTheEncoders) {
+  Feed f;
+  const double gap_from_s = f.seq.cycle_s() + 3.3, gap_to_s = gap_from_s + 0.4;  // mid-step, table turning
+  f.imu_hook = [&](ImuSample& x) {
+    const double t = static_cast<double>(x.t_ns - kT0Ns) * 1e-9;
+    return t < gap_from_s || t > gap_to_s;
+  };
+  Navigator nav(settings_for(f));
+  NavOutput last;
+  const double worst = f.run(nav, 2 * f.seq.cycle_s(), 0.0, last);
+  EXPECT_EQ(nav.counters().gaps, 1u);
+  EXPECT_LT(worst, 0.02);
+}
+
+TEST(Navigator, ClockJumpIsDetectedAndAbsorbed) {
+  Feed f;
+  const double jump_at_s = f.seq.cycle_s() + 5.0;
+  f.imu_hook = [&](ImuSample& x) {
+    if (static_cast<double>(x.t_ns - kT0Ns) * 1e-9 > jump_at_s) x.t_ns += 7'000'000'000;  // +7 s on the IMU clock only
+    return true;
+  };
+  Navigator nav(settings_for(f));
+  NavOutput last;
+  const double worst = f.run(nav, 2 * f.seq.cycle_s(), 0.0, last);
+  EXPECT_EQ(nav.counters().clock_jumps, 1u);
+  EXPECT_EQ(nav.counters().gaps, 0u);
+  EXPECT_LT(worst, 0.01);
+  EXPECT_NEAR(static_cast<double>(last.t_ns - kT0Ns) * 1e-9, 2 * f.seq.cycle_s(), 0.01);
+}
+
+TEST(Navigator, DuplicateTimestampIsRejected) {
+  Feed f;
+  Navigator nav(settings_for(f));
+  nav.add_encoder({Feed::ns(0.0), {}});
+  const ImuSample s{Feed::ns(0.005), Vec3::Zero(), Vec3(0, 0, 9.8)};
+  EXPECT_TRUE(nav.add_imu(s));
+  EXPECT_FALSE(nav.add_imu(s));
+  EXPECT_EQ(nav.counters().rejected_non_monotonic, 1u);
+}
+
+TEST(Navigator, SigmaGrowsWhenRotationStops) {
+  Feed rotating, stopped;
+  Navigator nav_r(settings_for(rotating)), nav_s(settings_for(stopped));
+  const double stop_at_s = stopped.seq.cycle_s() + 1.0;
+  stopped.imu_hook = [&](ImuSample& x) {
+    if (static_cast<double>(x.t_ns - kT0Ns) * 1e-9 > stop_at_s) nav_s.set_rotation_active(false);
+    return true;
+  };
+  NavOutput last_r, last_s;
+  rotating.run(nav_r, stop_at_s + 60.0, 0.0, last_r);
+  const double worst = stopped.run(nav_s, stop_at_s + 60.0, 0.0, last_s);
+  EXPECT_FALSE(last_s.flags.rotation_active);
+  EXPECT_TRUE(last_r.flags.rotation_active);
+  // 60 s of unmodulated 15 deg/h bias: 0.25 deg more.
+  EXPECT_NEAR(last_s.sigma_deg[0] - last_r.sigma_deg[0], 0.25, 0.01);
+  EXPECT_GT(last_s.sigma_deg[2], last_r.sigma_deg[2]);
+  EXPECT_LT(worst, 0.05);  // the ideal IMU has no bias: the attitude itself stays right
+}
