@@ -1,0 +1,41 @@
+#pragma once
+// Command validation, kept pure (no DDS, no clocks) so that every rule is
+// unit-tested: the daemon takes a command off DDS, asks validate_command,
+// acts only on kAccept and answers with the verdict either way.
+#include <cstdint>
+#include <string>
+
+#include "ipc/rotahrs_snapshot.h"
+
+namespace rotahrs::ipc {
+
+// Values as rotahrs::dds::CommandKind in idl/rotahrs.idl. A fixed underlying
+// type lets a malformed value off the wire be represented and rejected.
+enum class CommandKind : std::uint32_t { kSetHeading = 0, kStartCalibration = 1, kPark = 2, kResume = 3 };
+
+struct Command {
+  std::string client_id;         // who asked; echoed in the reply
+  std::uint64_t request_id = 0;  // != 0, fresh per request
+  CommandKind kind = CommandKind::kPark;
+  double heading_deg = 0.0;      // kSetHeading only
+};
+
+// The part of the daemon's state a command's preconditions depend on.
+struct DaemonStateView {
+  rotahrs_state state = ROTAHRS_STATE_STARTING;
+  rotahrs_mode mode = ROTAHRS_MODE_ROTATING;
+};
+
+struct CommandVerdict {
+  bool accepted = false;
+  std::string reason;  // empty when accepted; otherwise says what and why
+};
+
+inline constexpr std::size_t kMaxClientIdLength = 64;  // string<64> in the IDL
+
+CommandVerdict validate_command(const Command& command, const DaemonStateView& daemon);
+
+const char* to_string(CommandKind kind);    // "set-heading", ...; "unknown" if malformed
+const char* state_name(std::uint64_t state);  // "running", ...; "unknown" if out of range
+
+}  // namespace rotahrs::ipc

@@ -1,0 +1,149 @@
+/* rotahrs shared-memory snapshot: binary layout and C reader API.
+ *
+ * This header is the normative definition of the layout; docs/snapshot-layout.md
+ * explains it for readers written in other languages. Plain C (C99 plus
+ * _Static_assert) so that any language with a C FFI can use the reader.
+ *
+ * The segment is a POSIX shared-memory object (shm_open name "/<name>",
+ * default "rotahrs"), little-endian, every field 8 bytes and 8-byte aligned so
+ * that each can be read with one atomic 64-bit load. Layout changes bump
+ * ROTAHRS_SHM_LAYOUT_VERSION; readers refuse any other version.
+ */
+#ifndef ROTAHRS_IPC_ROTAHRS_SNAPSHOT_H
+#define ROTAHRS_IPC_ROTAHRS_SNAPSHOT_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#define ROTAHRS_STATIC_ASSERT(cond, msg) static_assert(cond, msg)
+#else
+#define ROTAHRS_STATIC_ASSERT(cond, msg) _Static_assert(cond, msg)
+#endif
+
+/* ---- segment header: byte offsets from the start of the mapping ---- */
+#define ROTAHRS_SHM_MAGIC 0x3153524841544F52ull /* bytes "ROTAHRS1" */
+#define ROTAHRS_SHM_LAYOUT_VERSION 1u
+#define ROTAHRS_SHM_DEFAULT_NAME "rotahrs"
+
+enum {
+  ROTAHRS_SHM_OFF_MAGIC = 0,           /* u64, written last by the writer (release) */
+  ROTAHRS_SHM_OFF_LAYOUT_VERSION = 8,  /* u64 */
+  ROTAHRS_SHM_OFF_SEGMENT_SIZE = 16,   /* u64, bytes of the whole segment */
+  ROTAHRS_SHM_OFF_SNAPSHOT_SIZE = 24,  /* u64, bytes of the snapshot block */
+  ROTAHRS_SHM_OFF_WRITER_PID = 32,     /* u64 */
+  ROTAHRS_SHM_OFF_WRITER_START = 40,   /* i64, CLOCK_REALTIME ns at writer start */
+  ROTAHRS_SHM_OFF_GENERATION = 48,     /* u64, previous segment's + 1, first is 1 */
+  ROTAHRS_SHM_OFF_HEARTBEAT = 56,      /* i64, CLOCK_MONOTONIC ns, updated while alive */
+  ROTAHRS_SHM_OFF_SEQ = 64,            /* u64 seqlock counter: odd = write in progress */
+  ROTAHRS_SHM_OFF_SNAPSHOT = 128       /* rotahrs_snapshot, see below */
+};
+
+/* ---- enumerations carried in the snapshot (as u64) ---- */
+enum rotahrs_state { /* same values as rotahrs::dds::SystemState (idl/rotahrs.idl) */
+  ROTAHRS_STATE_STARTING = 0,
+  ROTAHRS_STATE_ALIGNING = 1,
+  ROTAHRS_STATE_RUNNING = 2,
+  ROTAHRS_STATE_CALIBRATING = 3,
+  ROTAHRS_STATE_PARKED = 4,
+  ROTAHRS_STATE_FAULT = 5
+};
+enum rotahrs_mode { /* table operation (the paper's AHWR / AHNR) */
+  ROTAHRS_MODE_ROTATING = 0,
+  ROTAHRS_MODE_FIXED = 1
+};
+enum rotahrs_calibration_state { /* same values as rotahrs::dds::CalibrationState */
+  ROTAHRS_CAL_NONE = 0,
+  ROTAHRS_CAL_RUNNING = 1,
+  ROTAHRS_CAL_DONE = 2,
+  ROTAHRS_CAL_FAILED = 3
+};
+/* status_flags bits; unassigned bits are zero and reserved */
+#define ROTAHRS_FLAG_ALIGNED (1ull << 0)          /* attitude initialised */
+#define ROTAHRS_FLAG_HEADING_SET (1ull << 1)      /* heading from an external reference */
+#define ROTAHRS_FLAG_IMU_TIMEOUT (1ull << 2)      /* no IMU sample within its period */
+#define ROTAHRS_FLAG_ENCODER_TIMEOUT (1ull << 3)  /* no table encoder reading */
+#define ROTAHRS_FLAG_TABLE_FAULT (1ull << 4)      /* commanded and measured angles disagree */
+#define ROTAHRS_FLAG_SENSOR_SATURATED (1ull << 5) /* a gyro or accelerometer at full scale */
+
+/* ---- the snapshot: one estimator output; offsets from ROTAHRS_SHM_OFF_SNAPSHOT ----
+ * Frames as in DESIGN-BRIEF.md sec. 2: n = ENU, d = vehicle (x right, y
+ * forward, z up). The estimator thread fills this and calls publish. */
+typedef struct rotahrs_snapshot {
+  int64_t t_ns;               /*   0 IMU sample time, CLOCK_MONOTONIC ns */
+  uint64_t output_count;      /*   8 estimator outputs since writer start */
+  double q_d_n[4];            /*  16 vehicle attitude quaternion d -> n, w x y z */
+  double pitch_rad;           /*  48 3-1-2 Euler angles of C_d_n */
+  double roll_rad;            /*  56 */
+  double heading_rad;         /*  64 compass heading, clockwise from north, [0, 2 pi) */
+  double gyro_d_rad_s[3];     /*  72 vehicle angular rate w_id_d */
+  double accel_d_m_s2[3];     /*  96 specific force f_d */
+  double sigma_pitch_rad;     /* 120 1-sigma uncertainty */
+  double sigma_roll_rad;      /* 128 */
+  double sigma_heading_rad;   /* 136 */
+  double table_az_rad;        /* 144 outer gimbal (z) encoder angle */
+  double table_ay_rad;        /* 152 inner gimbal (y) encoder angle */
+  uint64_t state;             /* 160 enum rotahrs_state */
+  uint64_t mode;              /* 168 enum rotahrs_mode */
+  uint64_t calibration_state; /* 176 enum rotahrs_calibration_state */
+  uint64_t status_flags;      /* 184 ROTAHRS_FLAG_* */
+  uint64_t imu_samples;       /* 192 counters since writer start */
+  uint64_t imu_dropped;       /* 200 */
+  uint64_t encoder_samples;   /* 208 */
+  uint64_t commands_accepted; /* 216 */
+  uint64_t commands_rejected; /* 224 */
+} rotahrs_snapshot;           /* 232 bytes = 29 words */
+
+#define ROTAHRS_SNAPSHOT_WORDS 29u
+#define ROTAHRS_SHM_SEGMENT_SIZE (ROTAHRS_SHM_OFF_SNAPSHOT + 8u * ROTAHRS_SNAPSHOT_WORDS)
+
+/* The layout is a contract: any change must fail to compile here first. */
+ROTAHRS_STATIC_ASSERT(sizeof(double) == 8 && sizeof(rotahrs_snapshot) == 8 * ROTAHRS_SNAPSHOT_WORDS,
+                      "rotahrs_snapshot must be 29 packed 8-byte words");
+ROTAHRS_STATIC_ASSERT(offsetof(rotahrs_snapshot, q_d_n) == 16, "layout");
+ROTAHRS_STATIC_ASSERT(offsetof(rotahrs_snapshot, gyro_d_rad_s) == 72, "layout");
+ROTAHRS_STATIC_ASSERT(offsetof(rotahrs_snapshot, accel_d_m_s2) == 96, "layout");
+ROTAHRS_STATIC_ASSERT(offsetof(rotahrs_snapshot, table_ay_rad) == 152, "layout");
+ROTAHRS_STATIC_ASSERT(offsetof(rotahrs_snapshot, state) == 160, "layout");
+ROTAHRS_STATIC_ASSERT(offsetof(rotahrs_snapshot, commands_rejected) == 224, "layout");
+
+/* ---- reader API ---- */
+typedef enum rotahrs_read_result {
+  ROTAHRS_READ_OK = 0,               /* fresh, consistent copy */
+  ROTAHRS_READ_STALE = 1,            /* writer alive but heartbeat old or nothing published yet;
+                                        the copy (if any) is consistent but old */
+  ROTAHRS_READ_NO_WRITER = 2,        /* no segment, or its writer is gone */
+  ROTAHRS_READ_VERSION_MISMATCH = 3, /* a segment of another layout version or not ours */
+  ROTAHRS_READ_BUSY = 4              /* writer alive, retries exhausted; try again */
+} rotahrs_read_result;
+
+typedef struct rotahrs_writer_info {
+  uint64_t generation;
+  uint64_t writer_pid;
+  int64_t writer_start_realtime_ns;
+  int64_t heartbeat_age_ns; /* now - heartbeat, CLOCK_MONOTONIC */
+} rotahrs_writer_info;
+
+typedef struct rotahrs_reader rotahrs_reader;
+
+/* name: segment name without '/', NULL for ROTAHRS_SHM_DEFAULT_NAME.
+ * stale_after_ns <= 0 and max_retries == 0 select the defaults (500 ms, 1000).
+ * Returns NULL if the name is invalid or memory is short. Never blocks. */
+rotahrs_reader* rotahrs_reader_create(const char* name, int64_t stale_after_ns, uint32_t max_retries);
+void rotahrs_reader_destroy(rotahrs_reader* reader);
+
+/* Copies the latest snapshot into *out when the result is OK or STALE (with
+ * data); fills *info (may be NULL) whenever a segment is attached.
+ * Re-attaches by itself after a writer restart. Not thread-safe per reader:
+ * use one reader per thread. */
+rotahrs_read_result rotahrs_reader_read(rotahrs_reader* reader, rotahrs_snapshot* out,
+                                        rotahrs_writer_info* info);
+
+/* "ok", "stale", "no writer", "version mismatch", "busy". */
+const char* rotahrs_read_result_name(rotahrs_read_result result);
+
+#ifdef __cplusplus
+}
+#endif
+#endif /* ROTAHRS_IPC_ROTAHRS_SNAPSHOT_H */

@@ -1,0 +1,105 @@
+#pragma once
+// Shared-memory snapshot of the latest estimator output: one writer (the
+// daemon's estimator thread), any number of readers in other processes.
+// Layout: ipc/rotahrs_snapshot.h and docs/snapshot-layout.md.
+//
+// Consistency is a seqlock over 8-byte atomic words (DESIGN-BRIEF.md sec. 9):
+// the writer never waits for readers, readers retry a bounded number of times.
+// Liveness: the writer holds an exclusive flock on the segment for its whole
+// life and refreshes a CLOCK_MONOTONIC heartbeat; readers probe both.
+#include <sys/types.h>
+
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "ipc/rotahrs_snapshot.h"
+
+namespace rotahrs::ipc {
+
+using Snapshot = ::rotahrs_snapshot;
+using WriterInfo = ::rotahrs_writer_info;
+
+enum class ReadResult {
+  kOk = ROTAHRS_READ_OK,
+  kStale = ROTAHRS_READ_STALE,
+  kNoWriter = ROTAHRS_READ_NO_WRITER,
+  kVersionMismatch = ROTAHRS_READ_VERSION_MISMATCH,
+  kBusy = ROTAHRS_READ_BUSY,
+};
+const char* to_string(ReadResult result);
+
+struct WriterOptions {
+  std::string name = ROTAHRS_SHM_DEFAULT_NAME;  // shm_open name without '/'
+  mode_t mode = 0640;                           // exactly this, whatever the umask
+  std::string group;                            // group owner by name; empty keeps the process's
+};
+
+class SnapshotWriter {
+ public:
+  // Refuses (std::runtime_error naming the segment) if another live writer
+  // holds the name; otherwise removes any old segment and creates a fresh one
+  // with generation = old generation + 1. Allocates; call before real time.
+  explicit SnapshotWriter(const WriterOptions& options);
+  ~SnapshotWriter();  // removes the segment: readers see "no writer" at once
+  SnapshotWriter(const SnapshotWriter&) = delete;
+  SnapshotWriter& operator=(const SnapshotWriter&) = delete;
+
+  // Real-time safe: no allocation, no lock, no system call but the vDSO clock.
+  // Also refreshes the heartbeat.
+  void publish(const Snapshot& snapshot) noexcept;
+  // Call at >= 10 Hz when nothing is published (e.g. while starting or parked)
+  // so readers do not report "stale".
+  void heartbeat() noexcept;
+
+  std::uint64_t generation() const noexcept { return generation_; }
+  const std::string& name() const noexcept { return name_; }
+
+ private:
+  struct Segment;
+  std::string name_;
+  std::uint64_t generation_ = 0;
+  std::uint64_t seq_ = 0;  // the writer's own copy: it is the only one changing seq
+  std::unique_ptr<Segment> segment_;
+  std::uint64_t* words_ = nullptr;  // the mapping, as 8-byte words
+};
+
+struct ReaderOptions {
+  std::string name = ROTAHRS_SHM_DEFAULT_NAME;
+  std::int64_t stale_after_ns = 500'000'000;     // heartbeat older than this: stale or dead
+  unsigned max_retries = 1000;                   // seqlock attempts per read
+  std::int64_t identity_check_ns = 100'000'000;  // how often to look for a replaced segment
+};
+
+class SnapshotReader {
+ public:
+  // Never fails on a missing writer (read() reports it); throws
+  // std::invalid_argument for an unusable name.
+  explicit SnapshotReader(ReaderOptions options);
+  ~SnapshotReader();
+  SnapshotReader(const SnapshotReader&) = delete;
+  SnapshotReader& operator=(const SnapshotReader&) = delete;
+
+  // Copies the latest snapshot into `out` for kOk and kStale; fills `info`
+  // whenever a segment is attached. Re-attaches after a writer restart.
+  // Not thread-safe: one reader per thread. Never blocks.
+  ReadResult read(Snapshot& out, WriterInfo* info = nullptr);
+
+ private:
+  struct Mapping;
+  ReadResult attach();
+  bool writer_alive() const;
+  bool name_still_ours() const;
+  ReadResult copy(Snapshot& out) const;
+
+  ReaderOptions options_;
+  std::string shm_path_;  // "/<name>" for shm_open
+  std::unique_ptr<Mapping> mapping_;
+  std::int64_t last_identity_check_ns_ = 0;
+};
+
+// Throws std::invalid_argument unless `name` is a usable segment name
+// (1..200 characters, no '/').
+void check_segment_name(const std::string& name);
+
+}  // namespace rotahrs::ipc
