@@ -3,5 +3,6 @@
 add_library(rotahrs_motor
   scheme.cpp
   kinematics.cpp
-  scheme_analysis.cpp)
+  scheme_analysis.cpp
+  moves.cpp)
 target_link_libraries(rotahrs_motor PUBLIC rotahrs_estimator)

@@ -30,7 +30,7 @@ void print_table(std::ostream& out, const StudyResult& r) {
      << ", latitude " << sc.rig.latitude_deg << " deg, cycle " << sc.scheme.cycle_s() << " s\n";
   os << (sc.runs > 1 ? "  errors in deg; statistics over time of the mean of all runs; sigma = 1-sigma envelope across runs\n"
                      : "  errors in deg; statistics over time\n");
-  os << "  " << std::left << std::setw(9) << "angle" << std::setw(10) << "mode" << std::right << std::setw(9) << "mean"
+  os << "  " << std::left << std::setw(9) << "angle" << std::setw(14) << "case" << std::right << std::setw(9) << "mean"
      << std::setw(9) << "STD" << std::setw(9) << "max" << std::setw(9) << "min" << std::setw(9) << "final"
      << std::setw(10) << "cyc1 pk" << std::setw(10) << "last pk";
   if (sc.runs > 1) os << std::setw(10) << "sig end" << std::setw(10) << "sig max";
@@ -38,17 +38,17 @@ void print_table(std::ostream& out, const StudyResult& r) {
   for (int a = 0; a < 3; ++a) {
     for (const ModeResult& m : r.modes) {
       const AngleSummary& s = m.summary[a];
-      os << "  " << std::left << std::setw(9) << kAngleNames[a] << std::setw(10) << to_string(m.mode) << std::right
+      os << "  " << std::left << std::setw(9) << kAngleNames[a] << std::setw(14) << m.label << std::right
          << std::setw(9) << f3(s.mean) << std::setw(9) << f3(s.std) << std::setw(9) << f3(s.max) << std::setw(9)
          << f3(s.min) << std::setw(9) << f3(s.final_error) << std::setw(10) << f3(s.first_cycle_peak) << std::setw(10)
          << f3(s.last_cycle_peak);
       if (sc.runs > 1) os << std::setw(10) << f3(s.sigma_final) << std::setw(10) << f3(s.sigma_max);
       os << "\n";
       const auto ref = sc.reference.find(m.mode);
-      if (ref != sc.reference.end()) {
+      if (ref != sc.reference.end() && m.compensation == Compensation::kAssumed) {
         const auto it = ref->second.by_angle.find(kAngleNames[a]);
         if (it != ref->second.by_angle.end()) {
-          os << "  " << std::left << std::setw(9) << "" << std::setw(10) << "  (paper)" << std::right;
+          os << "  " << std::left << std::setw(9) << "" << std::setw(14) << "  (paper)" << std::right;
           for (double v : it->second) os << std::setw(9) << f3(v);
           os << "\n";
         }
@@ -58,13 +58,29 @@ void print_table(std::ostream& out, const StudyResult& r) {
   // The paper's headline: rotation makes the error at least 5 times smaller.
   const ModeResult* rot = nullptr;
   const ModeResult* fix = nullptr;
-  for (const auto& m : r.modes) (m.mode == TableMode::kRotating ? rot : fix) = &m;
+  for (const auto& m : r.modes)
+    if (m.compensation == Compensation::kAssumed) (m.mode == TableMode::kRotating ? rot : fix) = &m;
   if (rot && fix) {
     os << "  peak |error| fixed / rotating:";
     for (int a = 0; a < 3; ++a) {
       const double pr = std::max(std::abs(rot->summary[a].max), std::abs(rot->summary[a].min));
       const double pf = std::max(std::abs(fix->summary[a].max), std::abs(fix->summary[a].min));
       os << " " << kAngleNames[a] << " " << std::setprecision(3) << (pr > 0 ? pf / pr : 0.0);
+    }
+    os << "\n";
+  }
+  if (r.calibration) {
+    const InstallCalibrationResult& c = *r.calibration;
+    os << "  installation calibration (simulated procedure): C_b_r angles " << std::setprecision(4)
+       << c.euler.pitch_rad * kRadToDeg << ", " << c.euler.roll_rad * kRadToDeg << ", " << c.euler.yaw_rad * kRadToDeg
+       << " deg; " << c.verdict << "\n";
+  }
+  // Oscillation range (max - min) per case, the figure the paper's Figs. 10/11 compare.
+  if (sc.compensations.size() > 1) {
+    os << "  oscillation range (max - min), deg:";
+    for (const auto& m : r.modes) {
+      os << "  " << m.label;
+      for (int a = 0; a < 3; ++a) os << " " << f3(m.summary[a].max - m.summary[a].min);
     }
     os << "\n";
   }
@@ -85,6 +101,12 @@ nlohmann::json to_json(const StudyResult& r) {
   j["cycle_s"] = sc.scheme.cycle_s();
   j["wall_truth_s"] = r.truth_s;
   j["wall_runs_s"] = r.runs_s;
+  if (r.calibration) {
+    const InstallCalibrationResult& c = *r.calibration;
+    j["calibration"] = {{"euler_deg", {c.euler.pitch_rad * kRadToDeg, c.euler.roll_rad * kRadToDeg, c.euler.yaw_rad * kRadToDeg}},
+                        {"residual_deg", c.residual_deg},
+                        {"verdict", c.verdict}};
+  }
   auto num = [](double v) { return std::isnan(v) ? nlohmann::json(nullptr) : nlohmann::json(v); };
   for (const ModeResult& m : r.modes) {
     nlohmann::json jm;
@@ -101,7 +123,7 @@ nlohmann::json to_json(const StudyResult& r) {
                             {"first_cycle_peak_deg", num(s.first_cycle_peak)},
                             {"last_cycle_peak_deg", num(s.last_cycle_peak)}};
     }
-    j["modes"][to_string(m.mode)] = jm;
+    j["modes"][m.label] = jm;
   }
   return j;
 }
@@ -111,7 +133,7 @@ void write_csv(const fs::path& file, const StudyResult& r) {
   if (!out) throw std::runtime_error("cannot write " + file.string());
   out << "t_s";
   for (const auto& m : r.modes)
-    for (const char* a : kAngleNames) out << "," << to_string(m.mode) << "_" << a << "_mean_deg," << to_string(m.mode) << "_" << a << "_sigma_deg";
+    for (const char* a : kAngleNames) out << "," << m.label << "_" << a << "_mean_deg," << m.label << "_" << a << "_sigma_deg";
   out << "\n" << std::setprecision(9);
   const std::size_t n = r.modes.empty() ? 0 : r.modes.front().t_s.size();
   for (std::size_t i = 0; i < n; ++i) {
@@ -144,7 +166,7 @@ std::string write_plot(const fs::path& dir, const StudyResult& r, const fs::path
       bool first = true;
       for (const auto& m : r.modes) {
         const int c = col + 2 * a;
-        const std::string mode = to_string(m.mode);
+        const std::string& mode = m.label;
         g << (first ? "" : ", ") << "'" << csv.string() << "' every ::1 using 1:" << c << " with lines lw 1.5 title '" << mode << "'";
         if (r.scenario.runs > 1) {
           g << ", '' every ::1 using 1:($" << c << "+$" << c + 1 << ") with lines dt 2 lc rgb 'gray40' title '" << mode << " +1 sigma'"

@@ -27,7 +27,8 @@ const std::map<std::string, std::set<std::string>>& schema() {
         "noise_deg_s_rthz", "scale_factor_noise_ppm"}},
       {"accel", {"bias_mg", "scale_factor_ppm", "misalignment_deg", "noise_ug_rthz"}},
       {"encoder", {"resolution_deg", "delay_s"}},
-      {"install", {"true_euler_deg", "assumed_euler_deg"}},
+      {"install", {"true_euler_deg", "assumed_euler_deg", "compensation"}},
+      {"calibration", {"settle_s", "dwell_s", "peak_rate_deg_s", "max_magnitude_spread", "good_residual_deg"}},
       {"motion",
        {"kind", "pitch_deg", "roll_deg", "heading_deg", "swing_amplitude_deg", "swing_frequency_hz", "waypoints"}},
       {"reference", {"rotating", "fixed"}},
@@ -279,6 +280,24 @@ Scenario build(toml::table& root, const std::string& source, const std::vector<s
 
   s.rig.C_b_r = dcm_from_euler_key(r, "install.true_euler_deg");
   s.C_b_r_assumed = dcm_from_euler_key(r, "install.assumed_euler_deg");
+  s.compensations.clear();
+  // A single word or a list: every compensation listed is run side by side.
+  const toml::node* comp = r.find("install.compensation");
+  const std::vector<std::string> comps =
+      comp && comp->is_string() ? std::vector<std::string>{r.string("install.compensation", "")}
+                                : r.strings("install.compensation", {"assumed"});
+  if (comps.empty()) r.fail("install.compensation", "name at least one of \"assumed\", \"calibrated\"");
+  for (const auto& c : comps) {
+    if (c == "assumed") s.compensations.push_back(Compensation::kAssumed);
+    else if (c == "calibrated") s.compensations.push_back(Compensation::kCalibrated);
+    else r.fail("install.compensation", "unknown compensation '" + c + "' (\"assumed\" or \"calibrated\")");
+  }
+  s.calibration.settle_s = r.non_negative("calibration.settle_s", s.calibration.settle_s);
+  s.calibration.dwell_s = r.positive("calibration.dwell_s", s.calibration.dwell_s);
+  s.calibration.peak_rate_deg_s = r.positive("calibration.peak_rate_deg_s", s.calibration.peak_rate_deg_s);
+  s.calibration.settings.max_magnitude_spread =
+      r.positive("calibration.max_magnitude_spread", s.calibration.settings.max_magnitude_spread);
+  s.calibration.settings.good_residual_deg = r.positive("calibration.good_residual_deg", s.calibration.settings.good_residual_deg);
 
   const std::string kind = r.string("motion.kind", "static");
   using K = sensors::VehicleMotionSettings::Kind;

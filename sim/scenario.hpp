@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "estimator/calibration.hpp"
 #include "estimator/frames.hpp"
 #include "motor/scheme.hpp"
 #include "sensors/error_model.hpp"
@@ -26,6 +27,20 @@ class ScenarioError : public std::runtime_error {
 
 enum class TableMode { kRotating, kFixed };  // AHWR, AHNR
 const char* to_string(TableMode m);
+
+// Which installation DCM the estimator uses.
+enum class Compensation {
+  kAssumed,     // install.assumed_euler_deg (identity unless given)
+  kCalibrated,  // the result of the simulated calibration procedure
+};
+
+// The simulated installation calibration procedure (sim/calibration_run.hpp).
+struct CalibrationProcedure {
+  double settle_s = 2.0;          // s, wait after each move
+  double dwell_s = 10.0;          // s, averaging per direction
+  double peak_rate_deg_s = 45.0;  // deg/s, table moves between directions
+  InstallCalibrationSettings settings;
+};
 
 // Paper statistics to print beside ours (mean, std, max, min per angle, deg).
 struct ReferenceStats {
@@ -51,6 +66,8 @@ struct Scenario {
   sensors::TriadErrorSettings accel;        // m/s^2
   sensors::EncoderSettings encoder;
   Mat3 C_b_r_assumed = Mat3::Identity();    // installation DCM the estimator uses
+  std::vector<Compensation> compensations{Compensation::kAssumed};
+  CalibrationProcedure calibration;
 
   std::map<TableMode, ReferenceStats> reference;
 

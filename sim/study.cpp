@@ -10,6 +10,7 @@
 
 #include "estimator/ahrs.hpp"
 #include "sensors/sim_rig.hpp"
+#include "sim/calibration_run.hpp"
 
 namespace rotahrs::sim {
 namespace {
@@ -19,9 +20,9 @@ using Clock = std::chrono::steady_clock;
 // What every run of one mode shares: the ideal IMU stream and the truth at the
 // output times. Computed once; the runs only add their own errors.
 struct Truth {
-  std::vector<Vec3> gyro_rad_s;           // sample k covers (t_{k}, t_{k+1}]
-  std::vector<Attitude> attitude;         // at output j
-  std::vector<TableAngles> encoder;       // measured (quantised, delayed) at output j
+  std::vector<Vec3> gyro_rad_s;      // sample k covers (t_{k}, t_{k+1}]
+  std::vector<Attitude> attitude;    // at output j
+  std::vector<TableAngles> encoder;  // measured (quantised, delayed) at output j
   TableAngles encoder_start;
   Mat3 C_d_n_start;
   long samples_per_output = 1;
@@ -29,14 +30,17 @@ struct Truth {
 
 Truth make_truth(const Scenario& sc, TableMode mode) {
   const motor::Sequencer seq(sc.scheme);
-  const sensors::SimRig rig(sc.rig, sensors::VehicleMotion(sc.motion),
-                            mode == TableMode::kRotating ? sensors::table_following(seq) : sensors::table_held_at_zero());
+  const sensors::SimRig rig(
+      sc.rig, sensors::VehicleMotion(sc.motion),
+      mode == TableMode::kRotating ? sensors::table_following(seq) : sensors::table_held_at_zero());
   const double dt = sc.dt_s();
   const long n = std::lround(sc.duration_s / dt);
   Truth tr;
   tr.samples_per_output = std::max(1L, std::lround(sc.output_interval_s / dt));
   tr.gyro_rad_s.resize(static_cast<std::size_t>(n));
-  for (long k = 0; k < n; ++k) tr.gyro_rad_s[static_cast<std::size_t>(k)] = rig.ideal_imu(static_cast<double>(k) * dt, static_cast<double>(k + 1) * dt).gyro_rad_s;
+  for (long k = 0; k < n; ++k)
+    tr.gyro_rad_s[static_cast<std::size_t>(k)] =
+        rig.ideal_imu(static_cast<double>(k) * dt, static_cast<double>(k + 1) * dt).gyro_rad_s;
 
   auto measured = [&](double t) {
     const TableAngles a = rig.at(t - sc.encoder.delay_s).table.angles;
@@ -54,11 +58,12 @@ Truth make_truth(const Scenario& sc, TableMode mode) {
 }
 
 // One run: errors (deg) at each output time, written to out[angle][j].
-void run_once(const Scenario& sc, const Truth& tr, std::uint64_t run_seed, std::array<double*, 3> out) {
+void run_once(const Scenario& sc, const Truth& tr, const Mat3& C_b_r_assumed, std::uint64_t run_seed,
+              std::array<double*, 3> out) {
   sensors::TriadErrorModel gyro(sc.gyro, sensors::derive_seed(run_seed, 1));
   AhrsSettings settings;
   settings.strapdown.latitude_deg = sc.rig.latitude_deg;
-  settings.C_b_r = sc.C_b_r_assumed;
+  settings.C_b_r = C_b_r_assumed;
   Ahrs ahrs(settings);
   // The paper starts from the turntable's attitude: initial error zero.
   ahrs.set_vehicle_attitude(tr.C_d_n_start, tr.encoder_start);
@@ -120,61 +125,73 @@ AngleSummary summarise(const std::vector<double>& t, const std::vector<double>& 
 StudyResult run_study(const Scenario& sc, const RunOptions& options) {
   StudyResult result;
   result.scenario = sc;
-  const int jobs = options.jobs > 0 ? options.jobs : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int jobs =
+      options.jobs > 0 ? options.jobs : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   std::mutex progress_mutex;
+
+  const bool needs_calibration =
+      std::find(sc.compensations.begin(), sc.compensations.end(), Compensation::kCalibrated) != sc.compensations.end();
+  if (needs_calibration) result.calibration = simulate_installation_calibration(sc, sc.seed).result;
 
   for (const TableMode mode : sc.modes) {
     auto t0 = Clock::now();
     const Truth tr = make_truth(sc, mode);
     auto t1 = Clock::now();
     result.truth_s += std::chrono::duration<double>(t1 - t0).count();
+    for (const Compensation comp : sc.compensations) {
+      const Mat3 C_b_r_assumed = comp == Compensation::kCalibrated ? result.calibration->C_b_r : sc.C_b_r_assumed;
+      const std::string label = std::string(to_string(mode)) + (comp == Compensation::kCalibrated ? "+cal" : "");
+      t1 = Clock::now();
 
-    const std::size_t m = tr.attitude.size();
-    const auto runs = static_cast<std::size_t>(sc.runs);
-    // errors[run][angle * m + j]: each run writes only its own row, so the
-    // aggregate does not depend on which thread ran what.
-    std::vector<std::vector<double>> errors(runs, std::vector<double>(3 * m));
-    std::atomic<std::size_t> next{0};
-    std::atomic<int> done{0};
-    auto worker = [&] {
-      for (std::size_t r; (r = next.fetch_add(1)) < runs;) {
-        double* row = errors[r].data();
-        run_once(sc, tr, sensors::derive_seed(sc.seed, r), {row, row + m, row + 2 * m});
-        const int d = ++done;
-        if (options.progress) {
-          const std::lock_guard<std::mutex> lock(progress_mutex);
-          options.progress(mode, d, sc.runs);
+      const std::size_t m = tr.attitude.size();
+      const auto runs = static_cast<std::size_t>(sc.runs);
+      // errors[run][angle * m + j]: each run writes only its own row, so the
+      // aggregate does not depend on which thread ran what.
+      std::vector<std::vector<double>> errors(runs, std::vector<double>(3 * m));
+      std::atomic<std::size_t> next{0};
+      std::atomic<int> done{0};
+      auto worker = [&] {
+        for (std::size_t r; (r = next.fetch_add(1)) < runs;) {
+          double* row = errors[r].data();
+          run_once(sc, tr, C_b_r_assumed, sensors::derive_seed(sc.seed, r), {row, row + m, row + 2 * m});
+          const int d = ++done;
+          if (options.progress) {
+            const std::lock_guard<std::mutex> lock(progress_mutex);
+            options.progress(label, d, sc.runs);
+          }
         }
-      }
-    };
-    std::vector<std::thread> pool;
-    const int n_threads = std::min<int>(jobs, sc.runs);
-    for (int i = 1; i < n_threads; ++i) pool.emplace_back(worker);
-    worker();
-    for (auto& th : pool) th.join();
-    result.runs_s += std::chrono::duration<double>(Clock::now() - t1).count();
+      };
+      std::vector<std::thread> pool;
+      const int n_threads = std::min<int>(jobs, sc.runs);
+      for (int i = 1; i < n_threads; ++i) pool.emplace_back(worker);
+      worker();
+      for (auto& th : pool) th.join();
+      result.runs_s += std::chrono::duration<double>(Clock::now() - t1).count();
 
-    ModeResult mr;
-    mr.mode = mode;
-    for (std::size_t j = 0; j < m; ++j)
-      mr.t_s.push_back(static_cast<double>((j + 1) * static_cast<std::size_t>(tr.samples_per_output)) * sc.dt_s());
-    for (int a = 0; a < 3; ++a) {
-      auto& mean = mr.mean_deg[a];
-      auto& sigma = mr.sigma_deg[a];
-      mean.assign(m, 0.0);
-      sigma.assign(m, 0.0);
-      for (std::size_t j = 0; j < m; ++j) {
-        double s = 0.0, s2 = 0.0;
-        for (std::size_t r = 0; r < runs; ++r) s += errors[r][a * m + j];
-        const double mu = s / static_cast<double>(runs);
-        for (std::size_t r = 0; r < runs; ++r) s2 += (errors[r][a * m + j] - mu) * (errors[r][a * m + j] - mu);
-        mean[j] = mu;
-        // Sample standard deviation across runs (n - 1).
-        sigma[j] = runs > 1 ? std::sqrt(s2 / static_cast<double>(runs - 1)) : 0.0;
+      ModeResult mr;
+      mr.mode = mode;
+      mr.compensation = comp;
+      mr.label = label;
+      for (std::size_t j = 0; j < m; ++j)
+        mr.t_s.push_back(static_cast<double>((j + 1) * static_cast<std::size_t>(tr.samples_per_output)) * sc.dt_s());
+      for (int a = 0; a < 3; ++a) {
+        auto& mean = mr.mean_deg[a];
+        auto& sigma = mr.sigma_deg[a];
+        mean.assign(m, 0.0);
+        sigma.assign(m, 0.0);
+        for (std::size_t j = 0; j < m; ++j) {
+          double s = 0.0, s2 = 0.0;
+          for (std::size_t r = 0; r < runs; ++r) s += errors[r][a * m + j];
+          const double mu = s / static_cast<double>(runs);
+          for (std::size_t r = 0; r < runs; ++r) s2 += (errors[r][a * m + j] - mu) * (errors[r][a * m + j] - mu);
+          mean[j] = mu;
+          // Sample standard deviation across runs (n - 1).
+          sigma[j] = runs > 1 ? std::sqrt(s2 / static_cast<double>(runs - 1)) : 0.0;
+        }
+        mr.summary[a] = summarise(mr.t_s, mean, sigma, sc.scheme.cycle_s());
       }
-      mr.summary[a] = summarise(mr.t_s, mean, sigma, sc.scheme.cycle_s());
+      result.modes.push_back(std::move(mr));
     }
-    result.modes.push_back(std::move(mr));
   }
   return result;
 }

@@ -5,6 +5,7 @@
 // runs go in parallel and are deterministic per seed whatever the job count.
 #include <array>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -27,6 +28,8 @@ struct AngleSummary {
 
 struct ModeResult {
   TableMode mode = TableMode::kRotating;
+  Compensation compensation = Compensation::kAssumed;
+  std::string label;  // "rotating", "fixed", "rotating+cal", ...
   std::vector<double> t_s;                     // output times
   std::array<std::vector<double>, 3> mean_deg;   // [angle][time], mean over runs
   std::array<std::vector<double>, 3> sigma_deg;  // [angle][time], 1-sigma over runs
@@ -36,6 +39,7 @@ struct ModeResult {
 struct StudyResult {
   Scenario scenario;
   std::vector<ModeResult> modes;
+  std::optional<InstallCalibrationResult> calibration;  // when a case used it
   double truth_s = 0.0;  // wall time spent generating truth
   double runs_s = 0.0;   // wall time of the runs
 };
@@ -43,7 +47,7 @@ struct StudyResult {
 struct RunOptions {
   int jobs = 0;  // worker threads; 0 = one per core
   // Called from worker threads as runs finish (serialised by the runner).
-  std::function<void(TableMode mode, int done, int total)> progress;
+  std::function<void(const std::string& label, int done, int total)> progress;
 };
 
 StudyResult run_study(const Scenario& scenario, const RunOptions& options = {});

@@ -50,8 +50,8 @@ int run_sim(const SimArgs& a) {
     sim::RunOptions opt;
     opt.jobs = a.jobs;
     if (tty) {
-      opt.progress = [&](sim::TableMode m, int done, int total) {
-        std::cerr << "\r  " << sc.name << " " << sim::to_string(m) << ": " << done << "/" << total << " runs" << std::flush;
+      opt.progress = [&](const std::string& label, int done, int total) {
+        std::cerr << "\r  " << sc.name << " " << label << ": " << done << "/" << total << " runs" << std::flush;
         if (done == total) std::cerr << "\r\033[K" << std::flush;
       };
     }

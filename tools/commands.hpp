@@ -16,5 +16,6 @@ struct Command {
 Command add_sim_command(CLI::App& app);
 Command add_scenarios_command(CLI::App& app);
 Command add_scheme_check_command(CLI::App& app);
+Command add_calibrate_command(CLI::App& app);
 
 }  // namespace rotahrs::tools

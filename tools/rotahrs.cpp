@@ -3,6 +3,7 @@
 #include <vector>
 
 #include "sim/scenario.hpp"
+#include "storage/calibration_file.hpp"
 #include "tools/commands.hpp"
 
 using namespace rotahrs::tools;
@@ -11,7 +12,7 @@ int main(int argc, char** argv) {
   CLI::App app{"rotahrs: dual-axis rotation MEMS AHRS tools"};
   app.require_subcommand(1);
   const std::vector<Command> commands = {add_sim_command(app), add_scenarios_command(app),
-                                         add_scheme_check_command(app)};
+                                         add_scheme_check_command(app), add_calibrate_command(app)};
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -23,6 +24,9 @@ int main(int argc, char** argv) {
   try {
     for (const auto& c : commands)
       if (c.sub->parsed()) return c.run();
+  } catch (const rotahrs::storage::CalibrationFileError& e) {
+    std::cerr << "rotahrs: " << e.what() << "\n";
+    return kExitBadInput;
   } catch (const rotahrs::sim::ScenarioError& e) {
     std::cerr << "rotahrs: " << e.what() << "\n";
     return kExitBadInput;

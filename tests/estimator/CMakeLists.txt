@@ -1,1 +1,1 @@
-rotahrs_test(test_estimator SOURCES test_frames.cpp test_strapdown.cpp LIBS rotahrs_estimator LABELS unit)
+rotahrs_test(test_estimator SOURCES test_frames.cpp test_strapdown.cpp test_calibration.cpp LIBS rotahrs_estimator LABELS unit)

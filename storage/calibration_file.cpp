@@ -1,0 +1,157 @@
+#include "storage/calibration_file.hpp"
+
+#include <cmath>
+#include <ctime>
+#include <iomanip>
+#include <sstream>
+
+#include <toml++/toml.h>
+
+#include "storage/atomic_file.hpp"
+
+namespace rotahrs::storage {
+namespace {
+
+using Kind = CalibrationFileError::Kind;
+
+void put_vec(std::ostream& o, const char* key, const Vec3& v) {
+  o << key << " = [" << v.x() << ", " << v.y() << ", " << v.z() << "]\n";
+}
+
+// Reads one required number; the error names the key.
+double need_number(const toml::table& t, const std::string& key, const std::string& source) {
+  const toml::node* n = t.at_path(key).node();
+  if (!n) throw CalibrationFileError(Kind::kCorrupt, source + ": missing key '" + key + "' (truncated file?)");
+  const std::optional<double> v = n->value<double>();
+  if (!v || n->is_boolean()) throw CalibrationFileError(Kind::kCorrupt, source + ": key '" + key + "' is not a number");
+  if (!std::isfinite(*v)) throw CalibrationFileError(Kind::kInvalid, source + ": key '" + key + "' is not finite");
+  return *v;
+}
+
+std::string need_string(const toml::table& t, const std::string& key, const std::string& source) {
+  const toml::node* n = t.at_path(key).node();
+  if (!n) throw CalibrationFileError(Kind::kCorrupt, source + ": missing key '" + key + "' (truncated file?)");
+  if (!n->is_string()) throw CalibrationFileError(Kind::kCorrupt, source + ": key '" + key + "' is not a string");
+  return **n->as_string();
+}
+
+template <int N>
+Eigen::Matrix<double, N, 1> need_vector(const toml::table& t, const std::string& key, const std::string& source) {
+  const toml::node* n = t.at_path(key).node();
+  const toml::array* a = n ? n->as_array() : nullptr;
+  if (!a) throw CalibrationFileError(Kind::kCorrupt, source + ": missing array '" + key + "' (truncated file?)");
+  if (static_cast<int>(a->size()) != N)
+    throw CalibrationFileError(Kind::kCorrupt, source + ": '" + key + "' needs " + std::to_string(N) + " numbers, has " + std::to_string(a->size()));
+  Eigen::Matrix<double, N, 1> v;
+  for (int i = 0; i < N; ++i) {
+    const std::optional<double> x = a->get(static_cast<std::size_t>(i))->value<double>();
+    if (!x) throw CalibrationFileError(Kind::kCorrupt, source + ": '" + key + "' element " + std::to_string(i) + " is not a number");
+    if (!std::isfinite(*x)) throw CalibrationFileError(Kind::kInvalid, source + ": '" + key + "' element " + std::to_string(i) + " is not finite");
+    v[i] = *x;
+  }
+  return v;
+}
+
+}  // namespace
+
+std::string utc_now_iso8601() {
+  const std::time_t now = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&now, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buf;
+}
+
+std::string format_calibration(const CalibrationRecord& rec) {
+  const InstallCalibrationResult& r = rec.result;
+  std::ostringstream o;
+  o << std::setprecision(17);
+  o << "# rotahrs installation calibration: C_b_r maps IMU body axes to the table platform.\n"
+    << "# Written by 'rotahrs calibrate'; loaded by rotahrsd at start-up. Do not edit by hand.\n"
+    << "format = \"" << kCalibrationFormat << "\"\n"
+    << "version = " << kCalibrationVersion << "\n"
+    << "created_utc = \"" << rec.created_utc << "\"\n"
+    << "imu_id = \"" << rec.imu_id << "\"\n"
+    << "table_id = \"" << rec.table_id << "\"\n\n"
+    << "[installation]\n"
+    << "# rows of C_b_r\n";
+  for (int i = 0; i < 3; ++i) put_vec(o, ("C_b_r_row" + std::to_string(i)).c_str(), r.C_b_r.row(i).transpose());
+  o << "# the same as 3-1-2 angles (pitch, roll, yaw), deg\n";
+  put_vec(o, "euler_deg", Vec3(r.euler.pitch_rad, r.euler.roll_rad, r.euler.yaw_rad) * kRadToDeg);
+  o << "\n[accel]\n";
+  put_vec(o, "bias_m_s2", r.accel_bias_m_s2);
+  o << "\n[quality]\n"
+    << "residual_deg = [" << r.residual_deg[0] << ", " << r.residual_deg[1] << ", " << r.residual_deg[2] << ", "
+    << r.residual_deg[3] << "]\n"
+    << "magnitude_spread = " << r.magnitude_spread << "\n"
+    << "bias_disagreement_m_s2 = " << r.bias_disagreement_m_s2 << "\n"
+    << "singular_ratio = " << r.singular_ratio << "\n"
+    << "good = " << (r.good ? "true" : "false") << "\n"
+    << "verdict = \"" << r.verdict << "\"\n";
+  return o.str();
+}
+
+CalibrationRecord parse_calibration(const std::string& text, const std::string& source) {
+  toml::table t;
+  try {
+    t = toml::parse(text, source);
+  } catch (const toml::parse_error& e) {
+    throw CalibrationFileError(Kind::kCorrupt, source + " (line " + std::to_string(e.source().begin.line) +
+                                                   "): corrupt calibration file: " + std::string(e.description()));
+  }
+  const std::string format = need_string(t, "format", source);
+  if (format != kCalibrationFormat)
+    throw CalibrationFileError(Kind::kWrongFormat, source + ": not a calibration file (format '" + format + "')");
+  const double version = need_number(t, "version", source);
+  if (version != kCalibrationVersion)
+    throw CalibrationFileError(Kind::kWrongVersion, source + ": calibration file version " + std::to_string(static_cast<long>(version)) +
+                                                        ", this rotahrs reads version " + std::to_string(kCalibrationVersion) +
+                                                        " (calibrate again)");
+  CalibrationRecord rec;
+  rec.created_utc = need_string(t, "created_utc", source);
+  rec.imu_id = need_string(t, "imu_id", source);
+  rec.table_id = need_string(t, "table_id", source);
+  InstallCalibrationResult& r = rec.result;
+  for (int i = 0; i < 3; ++i) r.C_b_r.row(i) = need_vector<3>(t, "installation.C_b_r_row" + std::to_string(i), source).transpose();
+  const Vec3 e = need_vector<3>(t, "installation.euler_deg", source) * kDegToRad;
+  r.euler = {e.x(), e.y(), e.z()};
+  r.accel_bias_m_s2 = need_vector<3>(t, "accel.bias_m_s2", source);
+  const Eigen::Matrix<double, 4, 1> res = need_vector<4>(t, "quality.residual_deg", source);
+  for (int i = 0; i < 4; ++i) r.residual_deg[i] = res[i];
+  r.magnitude_spread = need_number(t, "quality.magnitude_spread", source);
+  r.bias_disagreement_m_s2 = need_number(t, "quality.bias_disagreement_m_s2", source);
+  r.singular_ratio = need_number(t, "quality.singular_ratio", source);
+  const toml::node* good = t.at_path("quality.good").node();
+  if (!good || !good->is_boolean()) throw CalibrationFileError(Kind::kCorrupt, source + ": missing boolean 'quality.good'");
+  r.good = **good->as_boolean();
+  r.verdict = need_string(t, "quality.verdict", source);
+
+  // A DCM that is not a rotation, or angles that disagree with it, mean the
+  // file was damaged or edited: refuse rather than output a skewed attitude.
+  const double ortho = (r.C_b_r * r.C_b_r.transpose() - Mat3::Identity()).cwiseAbs().maxCoeff();
+  if (ortho > 1e-9 || r.C_b_r.determinant() < 0.0)
+    throw CalibrationFileError(Kind::kInvalid, source + ": installation.C_b_r is not a rotation matrix (orthogonality error " + std::to_string(ortho) + ")");
+  if ((dcm_from_euler(r.euler) - r.C_b_r).cwiseAbs().maxCoeff() > 1e-9)
+    throw CalibrationFileError(Kind::kInvalid, source + ": installation.euler_deg disagrees with installation.C_b_r");
+  const double largest_deg = Vec3(r.euler.pitch_rad, r.euler.roll_rad, r.euler.yaw_rad).cwiseAbs().maxCoeff() * kRadToDeg;
+  if (largest_deg > 10.0)
+    throw CalibrationFileError(Kind::kInvalid, source + ": installation angles beyond 10 deg: the IMU is not mounted as the table expects");
+  return rec;
+}
+
+void save_calibration(const std::filesystem::path& path, const CalibrationRecord& rec) {
+  write_file_atomically(path, format_calibration(rec), 0644);
+}
+
+CalibrationRecord load_calibration(const std::filesystem::path& path) {
+  std::string text;
+  try {
+    text = read_file(path);
+  } catch (const FileError& e) {
+    throw CalibrationFileError(Kind::kUnreadable, e.what());
+  }
+  return parse_calibration(text, path.string());
+}
+
+}  // namespace rotahrs::storage

@@ -1,0 +1,104 @@
+// The calibration file: round trip and each kind of bad file.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "storage/atomic_file.hpp"
+#include "storage/calibration_file.hpp"
+
+using namespace rotahrs;
+using namespace rotahrs::storage;
+namespace fs = std::filesystem;
+
+namespace {
+
+class CalibrationFileTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("rotahrs-calfile-" + std::to_string(::getpid()) + "-" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  static CalibrationRecord sample() {
+    CalibrationRecord rec;
+    rec.result.euler = {1.0 * kDegToRad, -0.5 * kDegToRad, 0.25 * kDegToRad};
+    rec.result.C_b_r = dcm_from_euler(rec.result.euler);
+    rec.result.accel_bias_m_s2 = Vec3(0.04, -0.03, 0.01);
+    rec.result.residual_deg = {0.001, 0.002, 0.003, 0.004};
+    rec.result.magnitude_spread = 1e-4;
+    rec.result.good = true;
+    rec.result.verdict = "good";
+    rec.created_utc = "2026-12-14T09:00:00Z";
+    rec.imu_id = "sim-imu";
+    rec.table_id = "sim-table";
+    return rec;
+  }
+
+  CalibrationFileError::Kind kind_of(const std::string& text) {
+    const fs::path p = dir_ / "bad.toml";
+    std::ofstream(p) << text;
+    try {
+      load_calibration(p);
+    } catch (const CalibrationFileError& e) {
+      last_message_ = e.what();
+      return e.kind();
+    }
+    ADD_FAILURE() << "accepted: " << text;
+    return CalibrationFileError::Kind::kUnreadable;
+  }
+
+  fs::path dir_;
+  std::string last_message_;
+};
+
+}  // namespace
+
+TEST_F(CalibrationFileTest, RoundTripIsExact) {
+  const fs::path p = dir_ / "cal.toml";
+  save_calibration(p, sample());
+  const CalibrationRecord back = load_calibration(p);
+  EXPECT_EQ(back.result.C_b_r, sample().result.C_b_r);
+  EXPECT_EQ(back.result.accel_bias_m_s2, sample().result.accel_bias_m_s2);
+  EXPECT_EQ(back.imu_id, "sim-imu");
+  EXPECT_TRUE(back.result.good);
+  // No temporary file left beside it.
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir_), fs::directory_iterator{}), 1);
+}
+
+TEST_F(CalibrationFileTest, EachBadFileHasItsOwnError) {
+  using K = CalibrationFileError::Kind;
+  const std::string good = format_calibration(sample());
+  EXPECT_EQ(kind_of("\x01\x02 not toml [[["), K::kCorrupt);
+  EXPECT_NE(last_message_.find("line"), std::string::npos);
+  EXPECT_EQ(kind_of(good.substr(0, good.size() / 2)), K::kCorrupt);  // truncated
+  EXPECT_EQ(kind_of(""), K::kCorrupt);
+  std::string v2 = good;
+  v2.replace(v2.find("version = 1"), 11, "version = 2");
+  EXPECT_EQ(kind_of(v2), K::kWrongVersion);
+  EXPECT_NE(last_message_.find("version 2"), std::string::npos);
+  std::string other = good;
+  other.replace(other.find("rotahrs-installation-calibration"), 32, "something-else-entirely-here-xx");
+  EXPECT_EQ(kind_of(other), K::kWrongFormat);
+  std::string skew = good;
+  skew.replace(skew.find("C_b_r_row0 = ["), 14, "C_b_r_row0 = [2, 0, 0] #");
+  EXPECT_EQ(kind_of(skew), K::kInvalid);
+  EXPECT_NE(last_message_.find("not a rotation"), std::string::npos);
+  EXPECT_THROW(load_calibration(dir_ / "missing.toml"), CalibrationFileError);
+  try {
+    load_calibration(dir_ / "missing.toml");
+  } catch (const CalibrationFileError& e) {
+    EXPECT_EQ(e.kind(), K::kUnreadable);
+  }
+}
+
+TEST_F(CalibrationFileTest, AtomicWriteReplacesWholeFile) {
+  const fs::path p = dir_ / "f.txt";
+  write_file_atomically(p, "first version, long text\n");
+  write_file_atomically(p, "second\n");
+  EXPECT_EQ(read_file(p), "second\n");
+  EXPECT_THROW(write_file_atomically(dir_ / "no-such-dir" / "x", "y"), FileError);
+}
