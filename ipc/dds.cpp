@@ -338,6 +338,9 @@ DdsCommandClient::DdsCommandClient(DdsNode& node, std::string client_id)
 }
 
 std::uint64_t DdsCommandClient::send(CommandKind kind, double heading_deg, dds_duration_t match_timeout) {
+  if (std::string_view(to_string(kind)) == "unknown") {
+    throw std::invalid_argument("command kind " + std::to_string(static_cast<std::uint32_t>(kind)) + " does not exist");
+  }
   if (!wait_for_readers(writer_, 1, match_timeout)) {
     throw DdsError("DDS: no rotahrs daemon is reading commands (is rotahrsd running?)");
   }

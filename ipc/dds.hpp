@@ -156,7 +156,8 @@ class DdsCommandClient {
  public:
   DdsCommandClient(DdsNode& node, std::string client_id);
   // Waits up to `match_timeout` for the daemon's command reader, then sends;
-  // returns the request id (fresh, non-zero). Throws DdsError if no daemon.
+  // returns the request id (fresh, non-zero). Throws DdsError if no daemon,
+  // std::invalid_argument for a kind that does not exist.
   std::uint64_t send(CommandKind kind, double heading_deg, dds_duration_t match_timeout);
   // The reply to `request_id`, or nullopt after the timeout.
   std::optional<CommandReply> wait_reply(std::uint64_t request_id, dds_duration_t timeout);

@@ -161,9 +161,16 @@ SnapshotWriter::SnapshotWriter(const WriterOptions& options) : name_(options.nam
   at(words_, word(ROTAHRS_SHM_OFF_MAGIC)).store(ROTAHRS_SHM_MAGIC, std::memory_order_release);
 }
 
+// The segment stays behind, unlocked, so the next writer continues its
+// generation count. A zero heartbeat makes readers probe the lock at once.
 SnapshotWriter::~SnapshotWriter() {
-  // The name goes first: a reader that then sees the lock freed finds nothing to re-attach to.
-  bip::shared_memory_object::remove(name_.c_str());
+  at(words_, word(ROTAHRS_SHM_OFF_HEARTBEAT)).store(0, std::memory_order_release);
+}
+
+bool SnapshotWriter::remove(const std::string& name) {
+  check_segment_name(name);
+  previous_generation(name);  // throws if a live writer holds it
+  return bip::shared_memory_object::remove(name.c_str());
 }
 
 void SnapshotWriter::heartbeat() noexcept {
@@ -256,7 +263,7 @@ bool SnapshotReader::name_still_ours() const {
   return same;
 }
 
-ReadResult SnapshotReader::copy(Snapshot& out) const {
+ReadResult SnapshotReader::copy(Snapshot& out) {
   const std::uint64_t* payload = mapping_->words + word(ROTAHRS_SHM_OFF_SNAPSHOT);
   const auto seq = at(mapping_->words, word(ROTAHRS_SHM_OFF_SEQ));
   Words words{};
@@ -264,6 +271,7 @@ ReadResult SnapshotReader::copy(Snapshot& out) const {
     // Seqlock read (Boehm 2012): seq (acquire), relaxed loads, acquire fence, seq again.
     const std::uint64_t before = seq.load(std::memory_order_acquire);
     if (before & 1U) {
+      ++retries_;
       cpu_relax();
       continue;
     }
@@ -273,6 +281,7 @@ ReadResult SnapshotReader::copy(Snapshot& out) const {
       out = std::bit_cast<Snapshot>(words);
       return before == 0 ? ReadResult::kStale : ReadResult::kOk;  // 0: nothing published yet
     }
+    ++retries_;
     cpu_relax();
   }
   return ReadResult::kBusy;

@@ -41,7 +41,11 @@ class SnapshotWriter {
   // holds the name; otherwise removes any old segment and creates a fresh one
   // with generation = old generation + 1. Allocates; call before real time.
   explicit SnapshotWriter(const WriterOptions& options);
-  ~SnapshotWriter();  // removes the segment: readers see "no writer" at once
+  ~SnapshotWriter();  // releases the lock: readers see "no writer" at once
+
+  // Removes a segment left by a writer that has exited (tests, uninstall);
+  // throws if a live writer holds it. False if there was none.
+  static bool remove(const std::string& name);
   SnapshotWriter(const SnapshotWriter&) = delete;
   SnapshotWriter& operator=(const SnapshotWriter&) = delete;
 
@@ -85,17 +89,21 @@ class SnapshotReader {
   // Not thread-safe: one reader per thread. Never blocks.
   ReadResult read(Snapshot& out, WriterInfo* info = nullptr);
 
+  // Seqlock retries so far (a write overlapped a copy): contention, for tools and tests.
+  std::uint64_t retries() const noexcept { return retries_; }
+
  private:
   struct Mapping;
   ReadResult attach();
   bool writer_alive() const;
   bool name_still_ours() const;
-  ReadResult copy(Snapshot& out) const;
+  ReadResult copy(Snapshot& out);
 
   ReaderOptions options_;
   std::string shm_path_;  // "/<name>" for shm_open
   std::unique_ptr<Mapping> mapping_;
   std::int64_t last_identity_check_ns_ = 0;
+  std::uint64_t retries_ = 0;
 };
 
 // Throws std::invalid_argument unless `name` is a usable segment name

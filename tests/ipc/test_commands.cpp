@@ -1,0 +1,65 @@
+// validate_command: every rule, with the reason checked to name the problem.
+#include <cmath>
+#include <gtest/gtest.h>
+#include <limits>
+
+#include "ipc/commands.hpp"
+
+namespace rotahrs::ipc {
+namespace {
+
+Command cmd(CommandKind kind, double heading_deg = 0.0) { return {"client", 1, kind, heading_deg}; }
+DaemonStateView in(rotahrs_state state, rotahrs_mode mode = ROTAHRS_MODE_ROTATING) { return {state, mode}; }
+
+void expect_rejected(const CommandVerdict& v, const std::string& mentions) {
+  EXPECT_FALSE(v.accepted);
+  EXPECT_NE(v.reason.find(mentions), std::string::npos) << "reason: " << v.reason;
+}
+
+TEST(ValidateCommand, AcceptsTheNormalCases) {
+  for (const double h : {0.0, 90.0, 359.999}) {
+    EXPECT_TRUE(validate_command(cmd(CommandKind::kSetHeading, h), in(ROTAHRS_STATE_RUNNING)).accepted) << h;
+  }
+  EXPECT_TRUE(validate_command(cmd(CommandKind::kSetHeading, 10), in(ROTAHRS_STATE_ALIGNING)).accepted);
+  EXPECT_TRUE(validate_command(cmd(CommandKind::kStartCalibration), in(ROTAHRS_STATE_PARKED)).accepted);
+  EXPECT_TRUE(validate_command(cmd(CommandKind::kPark), in(ROTAHRS_STATE_RUNNING)).accepted);
+  EXPECT_TRUE(validate_command(cmd(CommandKind::kPark), in(ROTAHRS_STATE_FAULT)).accepted) << "parking is the safe action";
+  EXPECT_TRUE(validate_command(cmd(CommandKind::kResume), in(ROTAHRS_STATE_PARKED)).accepted);
+  EXPECT_TRUE(validate_command(cmd(CommandKind::kResume), in(ROTAHRS_STATE_PARKED)).reason.empty());
+}
+
+TEST(ValidateCommand, RejectsOutOfRangeHeadings) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double inf = std::numeric_limits<double>::infinity();
+  for (const double h : {-0.001, 360.0, 400.0, nan, inf, -inf}) {
+    expect_rejected(validate_command(cmd(CommandKind::kSetHeading, h), in(ROTAHRS_STATE_RUNNING)), "heading_deg");
+  }
+}
+
+TEST(ValidateCommand, RejectsCommandsInTheWrongState) {
+  expect_rejected(validate_command(cmd(CommandKind::kResume), in(ROTAHRS_STATE_RUNNING)), "daemon is running");
+  expect_rejected(validate_command(cmd(CommandKind::kPark), in(ROTAHRS_STATE_PARKED)), "already parked");
+  expect_rejected(validate_command(cmd(CommandKind::kPark), in(ROTAHRS_STATE_STARTING)), "starting");
+  expect_rejected(validate_command(cmd(CommandKind::kSetHeading, 5), in(ROTAHRS_STATE_CALIBRATING)), "calibrating");
+  expect_rejected(validate_command(cmd(CommandKind::kSetHeading, 5), in(ROTAHRS_STATE_FAULT)), "fault");
+  expect_rejected(validate_command(cmd(CommandKind::kStartCalibration), in(ROTAHRS_STATE_CALIBRATING)), "calibrating");
+  expect_rejected(validate_command(cmd(CommandKind::kStartCalibration), in(ROTAHRS_STATE_RUNNING, ROTAHRS_MODE_FIXED)),
+                  "rotating");
+  expect_rejected(validate_command(cmd(CommandKind::kResume), in(static_cast<rotahrs_state>(7))), "unknown");
+}
+
+TEST(ValidateCommand, RejectsMalformedRequestsBeforeAnythingElse) {
+  Command c = cmd(CommandKind::kSetHeading, 999);  // also out of range: malformed wins
+  c.request_id = 0;
+  expect_rejected(validate_command(c, in(ROTAHRS_STATE_RUNNING)), "malformed: request_id");
+  c = cmd(CommandKind::kPark);
+  c.client_id.clear();
+  expect_rejected(validate_command(c, in(ROTAHRS_STATE_RUNNING)), "malformed: client_id");
+  c.client_id = std::string(kMaxClientIdLength + 1, 'x');
+  expect_rejected(validate_command(c, in(ROTAHRS_STATE_RUNNING)), "malformed: client_id");
+  expect_rejected(validate_command(cmd(static_cast<CommandKind>(4)), in(ROTAHRS_STATE_RUNNING)),
+                  "malformed: unknown command kind 4");
+}
+
+}  // namespace
+}  // namespace rotahrs::ipc

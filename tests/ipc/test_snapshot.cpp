@@ -1,0 +1,377 @@
+// Shared-memory snapshot: consistency under a flat-out writer, liveness after
+// SIGKILL, re-attachment, permissions, version checks. Every test uses its
+// own segment name (PID + test name) and removes it.
+#include <fcntl.h>
+#include <grp.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <boost/interprocess/mapped_region.hpp>
+#include <boost/interprocess/shared_memory_object.hpp>
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <gtest/gtest.h>
+#include <thread>
+#include <vector>
+
+#include "ipc/snapshot.hpp"
+#include "tests/ipc/child_process.hpp"
+#include "tests/ipc/pattern.hpp"
+
+namespace rotahrs::ipc {
+namespace {
+
+using namespace std::chrono_literals;
+using test::ChildProcess;
+using test::check_pattern;
+using test::make_pattern;
+using Clock = std::chrono::steady_clock;
+
+// Unique per process and test; removed on scope exit whatever happens.
+class SegmentName {
+ public:
+  SegmentName() {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    name_ = "rotahrs_test_" + std::to_string(getpid()) + "_" + info->name();
+  }
+  ~SegmentName() { boost::interprocess::shared_memory_object::remove(name_.c_str()); }
+  const std::string& str() const { return name_; }
+  operator const std::string&() const { return name_; }
+
+ private:
+  std::string name_;
+};
+
+struct stat stat_segment(const std::string& name) {
+  struct stat st{};
+  const std::string path = "/dev/shm/" + name;  // where glibc's shm_open keeps names
+  EXPECT_EQ(stat(path.c_str(), &st), 0) << path;
+  return st;
+}
+
+// Reads until `want` or until the deadline; returns the last result.
+ReadResult read_until(SnapshotReader& reader, ReadResult want, std::chrono::seconds cap, Snapshot& s,
+                      WriterInfo* info = nullptr) {
+  const auto end = Clock::now() + cap;
+  ReadResult r = reader.read(s, info);
+  while (r != want && Clock::now() < end) {
+    std::this_thread::sleep_for(1ms);
+    r = reader.read(s, info);
+  }
+  return r;
+}
+
+TEST(Snapshot, ReaderGetsExactlyWhatWasPublished) {
+  SegmentName name;
+  SnapshotWriter writer({.name = name, .mode = 0600, .group = {}});
+  SnapshotReader reader({.name = name});
+  Snapshot s{};
+  EXPECT_EQ(reader.read(s), ReadResult::kStale) << "nothing published yet";
+
+  const Snapshot sent = make_pattern(42);
+  writer.publish(sent);
+  WriterInfo info{};
+  ASSERT_EQ(reader.read(s, &info), ReadResult::kOk);
+  EXPECT_EQ(std::bit_cast<test::Words>(s), std::bit_cast<test::Words>(sent));
+  EXPECT_EQ(info.writer_pid, static_cast<std::uint64_t>(getpid()));
+  EXPECT_EQ(info.generation, 1U);
+  EXPECT_GE(info.heartbeat_age_ns, 0);
+}
+
+TEST(Snapshot, LayoutOnDiskMatchesTheDocumentedOffsets) {
+  // An independent reader: raw bytes at the documented offsets, no library code.
+  SegmentName name;
+  SnapshotWriter writer({.name = name, .mode = 0600, .group = {}});
+  Snapshot sent{};
+  sent.t_ns = 123456789;
+  sent.q_d_n[0] = 1.0;
+  sent.heading_rad = 2.5;
+  sent.state = ROTAHRS_STATE_PARKED;
+  sent.commands_rejected = 7;
+  writer.publish(sent);
+
+  const int fd = shm_open(("/" + name.str()).c_str(), O_RDONLY, 0);
+  ASSERT_GE(fd, 0);
+  unsigned char bytes[ROTAHRS_SHM_SEGMENT_SIZE];
+  ASSERT_EQ(pread(fd, bytes, sizeof bytes, 0), static_cast<ssize_t>(sizeof bytes));
+  close(fd);
+  const auto u64 = [&](std::size_t off) {
+    std::uint64_t v = 0;
+    for (int b = 7; b >= 0; --b) v = (v << 8) | bytes[off + static_cast<std::size_t>(b)];  // little-endian
+    return v;
+  };
+  EXPECT_EQ(std::string(reinterpret_cast<const char*>(bytes), 8), "ROTAHRS1");
+  EXPECT_EQ(u64(8), 1U);
+  EXPECT_EQ(u64(16), 360U);
+  EXPECT_EQ(u64(24), 232U);
+  EXPECT_EQ(u64(64), 2U) << "one publish: seq 0 -> 1 -> 2";
+  EXPECT_EQ(u64(128 + 0), 123456789U);
+  EXPECT_EQ(u64(128 + 16), std::bit_cast<std::uint64_t>(1.0));
+  EXPECT_EQ(u64(128 + 64), std::bit_cast<std::uint64_t>(2.5));
+  EXPECT_EQ(u64(128 + 160), std::uint64_t{ROTAHRS_STATE_PARKED});
+  EXPECT_EQ(u64(128 + 224), 7U);
+}
+
+TEST(Snapshot, PermissionsAreExactlyWhatWasAskedWhateverTheUmask) {
+  SegmentName name;
+  const mode_t old_umask = umask(0077);  // would strip the group bit from a plain shm_open
+  errno = 0;
+  const group* g = getgrgid(getegid());
+  ASSERT_NE(g, nullptr);
+  {
+    SnapshotWriter writer({.name = name, .mode = 0640, .group = g->gr_name});
+    const struct stat st = stat_segment(name);
+    EXPECT_EQ(st.st_mode & 07777, 0640U);
+    EXPECT_EQ(st.st_gid, getegid());
+    EXPECT_EQ(st.st_uid, geteuid());
+  }
+  {
+    SnapshotWriter writer({.name = name, .mode = 0600, .group = {}});
+    EXPECT_EQ(stat_segment(name).st_mode & 07777, 0600U) << "a fresh segment, not the old one's mode";
+  }
+  umask(old_umask);
+  EXPECT_THROW(SnapshotWriter({.name = name, .mode = 0640, .group = "no-such-group-rotahrs"}), std::invalid_argument);
+}
+
+TEST(Snapshot, ReadersMapTheSegmentReadOnly) {
+  SegmentName name;
+  SnapshotWriter writer({.name = name, .mode = 0600, .group = {}});
+  writer.publish(make_pattern(1));
+  SnapshotReader reader({.name = name});
+  Snapshot s{};
+  ASSERT_EQ(reader.read(s), ReadResult::kOk);
+  // The kernel's view of our mappings: the writer's is rw, the reader's r-.
+  std::ifstream maps("/proc/self/maps");
+  int read_only = 0, read_write = 0;
+  for (std::string line; std::getline(maps, line);) {
+    if (line.find("/dev/shm/" + name.str()) == std::string::npos) continue;
+    const std::string perms = line.substr(line.find(' ') + 1, 4);
+    if (perms == "r--s") ++read_only;
+    if (perms == "rw-s") ++read_write;
+  }
+  EXPECT_EQ(read_only, 1);
+  EXPECT_EQ(read_write, 1);
+}
+
+TEST(Snapshot, InvalidNamesAreRejectedWithTheName) {
+  try {
+    SnapshotReader reader({.name = "a/b"});
+    FAIL() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("'a/b'"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(SnapshotWriter({.name = "", .mode = 0600, .group = {}}), std::invalid_argument);
+}
+
+TEST(Snapshot, NoSegmentMeansNoWriter) {
+  SegmentName name;
+  SnapshotReader reader({.name = name});
+  Snapshot s{};
+  EXPECT_EQ(reader.read(s), ReadResult::kNoWriter);
+}
+
+TEST(Snapshot, AnotherLayoutVersionIsReportedAsSuch) {
+  namespace bip = boost::interprocess;
+  SegmentName name;
+  using Pair = std::pair<std::uint64_t, std::uint64_t>;
+  for (const auto& [magic, version] : {Pair{ROTAHRS_SHM_MAGIC, 99}, Pair{0x1234, ROTAHRS_SHM_LAYOUT_VERSION}}) {
+    bip::shared_memory_object::remove(name.str().c_str());
+    bip::shared_memory_object shm(bip::create_only, name.str().c_str(), bip::read_write, bip::permissions(0600));
+    shm.truncate(ROTAHRS_SHM_SEGMENT_SIZE);
+    bip::mapped_region region(shm, bip::read_write);
+    auto* w = static_cast<std::uint64_t*>(region.get_address());
+    w[0] = magic;
+    w[1] = version;
+    w[2] = ROTAHRS_SHM_SEGMENT_SIZE;
+    w[3] = sizeof(Snapshot);
+    SnapshotReader reader({.name = name});
+    Snapshot s{};
+    EXPECT_EQ(reader.read(s), ReadResult::kVersionMismatch) << "magic " << magic << " version " << version;
+  }
+}
+
+TEST(Snapshot, ASecondWriterIsRefusedWhileTheFirstLives) {
+  SegmentName name;
+  SnapshotWriter first({.name = name, .mode = 0600, .group = {}});
+  first.publish(make_pattern(5));
+  EXPECT_THROW(SnapshotWriter({.name = name, .mode = 0600, .group = {}}), std::runtime_error);
+  EXPECT_THROW(SnapshotWriter::remove(name), std::runtime_error);
+  SnapshotReader reader({.name = name});
+  Snapshot s{};
+  ASSERT_EQ(reader.read(s), ReadResult::kOk) << "the first writer's segment is untouched";
+  EXPECT_EQ(s.t_ns, 5);
+}
+
+TEST(Snapshot, OldHeartbeatIsStaleWhileTheWriterLives) {
+  SegmentName name;
+  SnapshotWriter writer({.name = name, .mode = 0600, .group = {}});
+  writer.publish(make_pattern(3));
+  SnapshotReader reader({.name = name, .stale_after_ns = 20'000'000});
+  Snapshot s{};
+  std::this_thread::sleep_for(60ms);  // three times the stale limit
+  EXPECT_EQ(reader.read(s), ReadResult::kStale);
+  EXPECT_TRUE(check_pattern(s)) << "stale data is still a consistent copy";
+  writer.heartbeat();
+  EXPECT_EQ(reader.read(s), ReadResult::kOk);
+}
+
+TEST(Snapshot, ReaderReattachesAfterAnInProcessWriterRestart) {
+  SegmentName name;
+  SnapshotReader reader({.name = name, .identity_check_ns = 1});
+  Snapshot s{};
+  WriterInfo info{};
+  {
+    SnapshotWriter writer({.name = name, .mode = 0600, .group = {}});
+    writer.publish(make_pattern(10));
+    ASSERT_EQ(reader.read(s, &info), ReadResult::kOk);
+    EXPECT_EQ(info.generation, 1U);
+  }
+  EXPECT_EQ(reader.read(s), ReadResult::kNoWriter) << "writer gone: its lock is free";
+  SnapshotWriter restarted({.name = name, .mode = 0600, .group = {}});
+  restarted.publish(make_pattern(11));
+  ASSERT_EQ(reader.read(s, &info), ReadResult::kOk);
+  EXPECT_EQ(s.t_ns, 11);
+  EXPECT_EQ(info.generation, 2U);
+}
+
+// Writer killed with SIGKILL while publishing flat out; then restarted.
+TEST(Snapshot, SigkilledWriterIsDetectedAndARestartIsPickedUp) {
+  SegmentName name;
+  SnapshotReader reader({.name = name, .stale_after_ns = 200'000'000});
+  Snapshot s{};
+  WriterInfo info{};
+  std::uint64_t first_generation = 0;
+  {
+    ChildProcess writer({ROTAHRS_SNAPSHOT_PEER, "write", name, "30"});
+    ASSERT_EQ(writer.read_line(10s), "ready");
+    ASSERT_EQ(read_until(reader, ReadResult::kOk, 10s, s, &info), ReadResult::kOk);
+    EXPECT_TRUE(check_pattern(s));
+    EXPECT_EQ(info.writer_pid, static_cast<std::uint64_t>(writer.pid()));
+    first_generation = info.generation;
+    writer.kill_hard();
+    const int status = writer.wait_exit();
+    ASSERT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL);
+  }
+  // Bounded: seq odd -> retries run out -> lock probe; seq even -> heartbeat ages past 200 ms.
+  EXPECT_EQ(read_until(reader, ReadResult::kNoWriter, 5s, s), ReadResult::kNoWriter);
+
+  ChildProcess restarted({ROTAHRS_SNAPSHOT_PEER, "write", name, "30"});
+  ASSERT_EQ(restarted.read_line(10s), "ready");
+  ASSERT_EQ(read_until(reader, ReadResult::kOk, 10s, s, &info), ReadResult::kOk) << "re-attached by itself";
+  EXPECT_TRUE(check_pattern(s));
+  EXPECT_EQ(info.writer_pid, static_cast<std::uint64_t>(restarted.pid()));
+  EXPECT_EQ(info.generation, first_generation + 1);
+}
+
+// Deterministic "mid-write": the peer leaves seq odd and keeps its heartbeat.
+TEST(Snapshot, WriterDeadMidWriteIsNoWriterNotAHang) {
+  SegmentName name;
+  SnapshotReader reader({.name = name, .max_retries = 200});
+  Snapshot s{};
+  ChildProcess writer({ROTAHRS_SNAPSHOT_PEER, "stuck", name, "30"});
+  ASSERT_EQ(writer.read_line(10s), "ready");
+  EXPECT_EQ(reader.read(s), ReadResult::kBusy) << "alive writer, write never finishes";
+  writer.kill_hard();
+  writer.wait_exit();
+  EXPECT_EQ(reader.read(s), ReadResult::kNoWriter) << "retries bounded, then the lock probe";
+}
+
+// The real check of the seqlock (ThreadSanitizer cannot see fences): >= 1e7
+// verified copies across threads and another process, zero torn.
+TEST(Snapshot, NoTornReadsUnderAFlatOutWriter) {
+  constexpr std::uint64_t kThreadReads = 3'500'000;  // per in-process reader
+  constexpr std::uint64_t kPeerReads = 3'500'000;
+  constexpr int kThreads = 2;
+  constexpr auto kCap = 120s;  // bounds the test even on a loaded machine
+  SegmentName name;
+
+  std::atomic<bool> stop{false};
+  std::atomic<std::uint64_t> published{0};
+  SnapshotWriter writer({.name = name, .mode = 0600, .group = {}});
+  writer.publish(make_pattern(1));
+  std::thread writer_thread([&] {
+    std::uint64_t i = 2;
+    const auto end = Clock::now() + kCap;
+    while (!stop.load(std::memory_order_relaxed) && Clock::now() < end) {
+      for (int k = 0; k < 1024; ++k) writer.publish(make_pattern(i++));
+    }
+    published = i;
+  });
+
+  ChildProcess peer({ROTAHRS_SNAPSHOT_PEER, "read", name, std::to_string(kPeerReads),
+                     std::to_string(kCap.count())});
+  struct Tally {
+    std::uint64_t reads = 0, torn = 0, changes = 0, retries = 0;
+  };
+  std::vector<Tally> tallies(kThreads);
+  std::vector<std::thread> readers;
+  for (int t = 0; t < kThreads; ++t) {
+    readers.emplace_back([&, t] {
+      SnapshotReader reader({.name = name});
+      Snapshot s{};
+      std::int64_t last = -1;
+      const auto end = Clock::now() + kCap;
+      Tally& tally = tallies[static_cast<std::size_t>(t)];
+      while (tally.reads < kThreadReads && Clock::now() < end) {
+        for (int k = 0; k < 1024 && tally.reads < kThreadReads; ++k) {
+          if (reader.read(s) != ReadResult::kOk) continue;
+          ++tally.reads;
+          if (!check_pattern(s)) ++tally.torn;
+          if (s.t_ns != last) ++tally.changes;
+          last = s.t_ns;
+        }
+      }
+      tally.retries = reader.retries();
+    });
+  }
+  for (auto& r : readers) r.join();
+  ASSERT_EQ(peer.read_line(kCap + 10s).value_or(""), "ready");
+  const std::string summary = peer.read_line(kCap + 10s).value_or("");
+  EXPECT_EQ(peer.wait_exit(), 0);
+  stop = true;
+  writer_thread.join();
+
+  unsigned long long peer_reads = 0, peer_torn = 1, peer_busy = 0, peer_other = 0, peer_retries = 0;
+  ASSERT_EQ(std::sscanf(summary.c_str(), "reads=%llu torn=%llu busy=%llu other=%llu retries=%llu", &peer_reads,
+                        &peer_torn, &peer_busy, &peer_other, &peer_retries),
+            5)
+      << summary;
+  std::uint64_t total = peer_reads, torn = peer_torn, retries = peer_retries, changes = 0;
+  for (const auto& t : tallies) {
+    total += t.reads;
+    torn += t.torn;
+    retries += t.retries;
+    changes += t.changes;
+  }
+  std::printf("[ stress ] %llu verified reads (peer %llu), %llu torn, %llu seqlock retries, "
+              "%llu snapshots published, %llu seen changing in-process\n",
+              static_cast<unsigned long long>(total), peer_reads, static_cast<unsigned long long>(torn),
+              static_cast<unsigned long long>(retries), static_cast<unsigned long long>(published.load()),
+              static_cast<unsigned long long>(changes));
+  // Evidence that writes really overlapped copies; otherwise the test proves nothing.
+  EXPECT_GT(retries, 0U);
+  EXPECT_GT(changes, 2U * kThreads);
+  EXPECT_EQ(torn, 0U);
+  EXPECT_GE(total, 10'000'000U);
+}
+
+extern "C" int rotahrs_c_reader_check(const char* name, char* error, unsigned long error_size);
+
+TEST(SnapshotCApi, PlainCReaderSeesWhatWasPublished) {
+  SegmentName name;
+  SnapshotWriter writer({.name = name, .mode = 0600, .group = {}});
+  Snapshot sent{};
+  sent.t_ns = 1000;
+  sent.heading_rad = 1.25;
+  sent.state = ROTAHRS_STATE_RUNNING;
+  sent.imu_samples = 77;
+  writer.publish(sent);
+  char error[256] = {};
+  EXPECT_EQ(rotahrs_c_reader_check(name.str().c_str(), error, sizeof error), 0) << error;
+}
+
+}  // namespace
+}  // namespace rotahrs::ipc
