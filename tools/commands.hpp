@@ -17,5 +17,7 @@ Command add_sim_command(CLI::App& app);
 Command add_scenarios_command(CLI::App& app);
 Command add_scheme_check_command(CLI::App& app);
 Command add_calibrate_command(CLI::App& app);
+Command add_get_command(CLI::App& app);
+Command add_watch_command(CLI::App& app);
 
 }  // namespace rotahrs::tools
