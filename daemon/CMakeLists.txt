@@ -1,1 +1,25 @@
-# daemon/ (added with its issue)
+# rotahrsd: the real-time daemon (threads, rings, lifecycle, config, systemd).
+pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
+find_package(spdlog REQUIRED)
+
+add_library(rotahrs_daemon
+  config.cpp
+  rt.cpp
+  table_plan.cpp
+  sim_backends.cpp
+  motor_control.cpp
+  logging.cpp
+  log_sink.cpp
+  state_file.cpp
+  daemon.cpp)
+target_link_libraries(rotahrs_daemon PUBLIC rotahrs_flags rotahrs_estimator rotahrs_sensors rotahrs_motor
+  PkgConfig::TOMLPP PkgConfig::SYSTEMD spdlog::spdlog nlohmann_json::nlohmann_json Threads::Threads Boost::boost)
+
+add_executable(rotahrsd main.cpp)
+target_link_libraries(rotahrsd PRIVATE rotahrs_daemon CLI11::CLI11)
+
+install(TARGETS rotahrsd RUNTIME DESTINATION ${CMAKE_INSTALL_SBINDIR})
+install(FILES ${PROJECT_SOURCE_DIR}/systemd/rotahrsd.service DESTINATION lib/systemd/system)
+install(FILES ${PROJECT_SOURCE_DIR}/config/sim.toml DESTINATION ${CMAKE_INSTALL_DATADIR}/rotahrs/examples)
+install(FILES ${PROJECT_SOURCE_DIR}/config/hardware.toml.template DESTINATION ${CMAKE_INSTALL_DATADIR}/rotahrs/examples)
+install(FILES ${PROJECT_SOURCE_DIR}/config/sim.toml DESTINATION ${CMAKE_INSTALL_SYSCONFDIR}/rotahrs RENAME rotahrsd.toml)

@@ -1,0 +1,102 @@
+#pragma once
+// The daemon's seams. Sensor and table backends behind small interfaces,
+// chosen in the config: the simulated rig now, IIO / stepper / encoder
+// hardware later (issue 6). Output sinks behind one interface: the log line
+// now, the shared-memory snapshot and DDS later (issue 5).
+#include <cstdint>
+#include <optional>
+
+#include "estimator/navigator.hpp"
+#include "motor/scheme.hpp"
+#include "sensors/samples.hpp"
+
+namespace rotahrs::daemon {
+
+struct PlanPair;
+struct LoopStats;
+
+// Runs on the IMU thread. wait_sample() blocks until the next sample (a
+// data-ready interrupt, an IIO buffer read, or the simulator's period) and
+// stamps it at the source, CLOCK_MONOTONIC ns. No allocation, no logging.
+class ImuSource {
+ public:
+  virtual ~ImuSource() = default;
+  enum class Result { kSample, kNone, kStop };  // kNone: woke without a sample (timeout, dropped)
+  virtual Result wait_sample(ImuSample& out) = 0;
+  virtual LoopStats& loop_stats() = 0;  // deadline misses of the source's own timing
+};
+
+// Runs on the motor thread, once per motor period: the commanded gimbal state
+// for this tick, then the encoder angles latched now.
+class TableDriver {
+ public:
+  virtual ~TableDriver() = default;
+  virtual void command(const motor::GimbalState& cmd, std::int64_t t_ns) = 0;
+  virtual bool read_encoders(EncoderSample& out) = 0;
+  // The whole trajectory, whenever it changes: a simulator makes it its
+  // truth; a stepper driver, which follows command(), may ignore it.
+  virtual void plan_changed(const PlanPair& plan) { (void)plan; }
+};
+
+// What the daemon is doing, for the outputs (issue 5) and the status line.
+enum class DaemonState : std::uint8_t {
+  kStarting,
+  kAligning,
+  kNavigating,
+  kDegradedRotationStopped,
+  kDegradedImuStale,
+  kParking,
+  kStopped
+};
+const char* to_string(DaemonState s);
+
+struct DaemonFlags {
+  bool imu_stale = false;         // no IMU sample within imu.stale_timeout_s
+  bool rotation_stopped = false;  // the table does not run the scheme (stall, recovery)
+  bool stall = false;             // the encoders did not follow the command
+  bool parked = false;            // the table is at home and holds
+  bool realtime = true;           // every requested real-time privilege took effect
+  bool memory_locked = true;
+};
+
+struct DaemonCounters {
+  std::uint64_t imu_ring_overflows = 0, encoder_ring_overflows = 0, output_ring_overflows = 0, event_ring_overflows = 0;
+  std::uint64_t imu_deadline_misses = 0, motor_deadline_misses = 0, estimator_deadline_misses = 0;
+  std::uint64_t stalls = 0, imu_stale_episodes = 0;
+  std::uint64_t imu_samples = 0, outputs = 0;
+};
+
+struct DaemonStatus {
+  DaemonState state = DaemonState::kStarting;
+  DaemonFlags flags;
+  DaemonCounters counters;
+  NavOutput last;        // latest navigator record
+  double uptime_s = 0.0;
+};
+
+// Called on the (non-real-time) publisher thread for every record and on
+// every state change; may block briefly, allocate or do I/O (DDS writes).
+class OutputSink {
+ public:
+  virtual ~OutputSink() = default;
+  virtual void on_output(const NavOutput& out, const DaemonStatus& status) = 0;
+  virtual void on_state(const DaemonStatus& status) { (void)status; }
+};
+
+// Sinks that are real-time safe (no allocation, no blocking: a seqlocked
+// shared-memory snapshot) may instead run on the estimator thread, for the
+// lowest latency.
+class RealtimeSink {
+ public:
+  virtual ~RealtimeSink() = default;
+  virtual void on_output(const NavOutput& out) = 0;
+};
+
+// The simulator's truth, where there is one: lets the daemon report its error.
+class TruthSource {
+ public:
+  virtual ~TruthSource() = default;
+  virtual Attitude vehicle_attitude(std::int64_t t_ns) const = 0;
+};
+
+}  // namespace rotahrs::daemon

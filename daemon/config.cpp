@@ -1,0 +1,255 @@
+#include "daemon/config.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <map>
+#include <sstream>
+
+#include <toml++/toml.h>
+
+namespace rotahrs::daemon {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// One key: where it lives in DaemonConfig, its unit, range and meaning.
+// Reading, range checks, defaults and documentation all come from here.
+struct Key {
+  KeyDoc doc;
+  std::function<void(DaemonConfig&, const toml::node&, const std::string& where)> read;
+};
+
+std::string where_of(const std::string& source, const toml::node& n) {
+  return source + ":" + std::to_string(n.source().begin.line);
+}
+
+[[noreturn]] void fail(const std::string& where, const std::string& key, const std::string& what) {
+  throw ConfigError(where + ": key '" + key + "': " + what);
+}
+
+std::string number_text(double v) {
+  std::ostringstream o;
+  o << v;
+  return o.str();
+}
+
+// Streams rather than operator+ chains: GCC 12 warns falsely (-Wrestrict) on those.
+template <typename T>
+std::string range_text(T lo, T hi) {
+  std::ostringstream o;
+  o << '[' << lo << ", " << hi << ']';
+  return o.str();
+}
+
+class KeyTable {
+ public:
+  using Cfg = DaemonConfig;
+
+  void number(const char* key, const char* unit, double lo, double hi, const char* help, double& (*field)(Cfg&)) {
+    Cfg defaults;
+    add(key, "number", unit, number_text(field(defaults)), range_text(lo, hi), help,
+        [=](Cfg& c, const toml::node& n, const std::string& w) {
+          const std::optional<double> v = n.value<double>();
+          if (!v || n.is_boolean()) fail(w, key, "expected a number");
+          if (!std::isfinite(*v) || *v < lo || *v > hi)
+            fail(w, key, "must be in " + range_text(lo, hi) + " " + unit + ", got " + number_text(*v));
+          field(c) = *v;
+        });
+  }
+
+  template <typename Int>
+  void integer(const char* key, const char* unit, std::int64_t lo, std::int64_t hi, const char* help, Int& (*field)(Cfg&)) {
+    Cfg defaults;
+    add(key, "integer", unit, std::to_string(field(defaults)), range_text(lo, hi),
+        help, [=](Cfg& c, const toml::node& n, const std::string& w) {
+          if (!n.is_integer()) fail(w, key, "expected an integer");
+          const std::int64_t v = **n.as_integer();
+          if (v < lo || v > hi)
+            fail(w, key, "must be in " + range_text(lo, hi) + ", got " + std::to_string(v));
+          field(c) = static_cast<Int>(v);
+        });
+  }
+
+  void boolean(const char* key, const char* help, bool& (*field)(Cfg&)) {
+    Cfg defaults;
+    add(key, "bool", "-", field(defaults) ? "true" : "false", "true, false", help,
+        [=](Cfg& c, const toml::node& n, const std::string& w) {
+          if (!n.is_boolean()) fail(w, key, "expected true or false");
+          field(c) = **n.as_boolean();
+        });
+  }
+
+  // choices empty: any string.
+  void string(const char* key, std::vector<std::string> choices, const char* help, std::string& (*field)(Cfg&)) {
+    Cfg defaults;
+    std::string range;
+    for (const auto& ch : choices) range += (range.empty() ? "" : ", ") + ch;
+    add(key, "string", "-", "\"" + field(defaults) + "\"", range.empty() ? "any" : range, help,
+        [=](Cfg& c, const toml::node& n, const std::string& w) {
+          if (!n.is_string()) fail(w, key, "expected a string");
+          const std::string v = **n.as_string();
+          bool ok = choices.empty();
+          for (const auto& ch : choices) ok = ok || ch == v;
+          if (!ok) fail(w, key, "must be one of " + range + ", got \"" + v + "\"");
+          field(c) = v;
+        });
+  }
+
+  const std::map<std::string, Key>& keys() const { return keys_; }
+  const std::vector<std::string>& order() const { return order_; }
+
+ private:
+  void add(const char* key, const char* type, const char* unit, std::string def, std::string range, const char* help,
+           std::function<void(Cfg&, const toml::node&, const std::string&)> read) {
+    keys_[key] = Key{{key, type, unit, std::move(def), std::move(range), help}, std::move(read)};
+    order_.push_back(key);
+  }
+  std::map<std::string, Key> keys_;
+  std::vector<std::string> order_;
+};
+
+// Field accessors as captureless lambdas (convertible to function pointers).
+#define FIELD(expr) +[](DaemonConfig& c) -> auto& { return c.expr; }
+
+const KeyTable& table() {
+  static const KeyTable t = [] {
+    KeyTable k;
+    // [daemon]
+    k.string("daemon.state_dir", {}, "state file directory; \"\" = $STATE_DIRECTORY, else /var/lib/rotahrsd", FIELD(daemon.state_dir));
+    k.string("daemon.log_file", {}, "log file besides stderr; \"\" = stderr only (the journal)", FIELD(daemon.log_file));
+    k.string("daemon.log_level", {"trace", "debug", "info", "warn", "error"}, "log level", FIELD(daemon.log_level));
+    k.number("daemon.shutdown_bound_s", "s", 2.0, 600.0, "SIGTERM to exit at most; parking gets this minus 1 s", FIELD(daemon.shutdown_bound_s));
+    k.number("daemon.status_interval_s", "s", 0.1, 3600.0, "period of the attitude log line", FIELD(daemon.status_interval_s));
+    k.number("daemon.run_for_s", "s", 0.0, 1e9, "stop by itself (as on SIGTERM) after this; 0 = never", FIELD(daemon.run_for_s));
+    k.boolean("daemon.lock_memory", "mlockall(MCL_CURRENT|MCL_FUTURE) at start", FIELD(daemon.lock_memory));
+    k.integer("daemon.prefault_stack_kib", "KiB", 16, 65536, "stack prefaulted by each real-time thread", FIELD(daemon.prefault_stack_kib));
+    // [rings]
+    k.integer("rings.imu_capacity", "samples", 8, 1 << 20, "IMU -> estimator ring", FIELD(rings.imu_capacity));
+    k.integer("rings.encoder_capacity", "samples", 8, 1 << 20, "motor -> estimator ring", FIELD(rings.encoder_capacity));
+    k.integer("rings.output_capacity", "records", 8, 1 << 20, "estimator -> publisher ring", FIELD(rings.output_capacity));
+    k.integer("rings.event_capacity", "events", 8, 1 << 20, "each real-time thread -> housekeeping events", FIELD(rings.event_capacity));
+    // [imu]
+    k.string("imu.backend", {"sim"}, "IMU source (hardware backends join later)", FIELD(imu.backend));
+    k.number("imu.rate_hz", "Hz", 10.0, 4000.0, "IMU sample rate", FIELD(imu.rate_hz));
+    k.number("imu.gyro_range_deg_s", "deg/s", 1.0, 1e5, "gyro full scale", FIELD(imu.gyro_range_deg_s));
+    k.number("imu.accel_range_g", "g", 1.0, 1000.0, "accelerometer full scale", FIELD(imu.accel_range_g));
+    k.number("imu.stale_timeout_s", "s", 0.005, 60.0, "no sample for this long: IMU stale", FIELD(imu.stale_timeout_s));
+    k.integer("imu.priority", "-", 0, 99, "SCHED_FIFO priority of the IMU thread; 0 = ordinary", FIELD(imu.thread.priority));
+    k.integer("imu.cpu", "-", -1, 1023, "CPU the IMU thread is pinned to; -1 = any", FIELD(imu.thread.cpu));
+    // [motor]
+    k.string("motor.backend", {"sim"}, "table driver and encoders (hardware backends join later)", FIELD(motor.backend));
+    k.number("motor.rate_hz", "Hz", 10.0, 20000.0, "motor/encoder loop rate", FIELD(motor.rate_hz));
+    k.number("motor.step_duration_s", "s", 0.5, 600.0, "duration of one 180 deg scheme step", FIELD(motor.step_duration_s));
+    k.number("motor.stall_threshold_deg", "deg", 0.01, 90.0, "encoder off the command by more than this ...", FIELD(motor.stall_threshold_deg));
+    k.number("motor.stall_time_s", "s", 0.0, 60.0, "... for this long is a stall", FIELD(motor.stall_time_s));
+    k.number("motor.stall_retry_s", "s", 0.1, 3600.0, "after a stall, try homing again after this", FIELD(motor.stall_retry_s));
+    k.number("motor.home_rate_deg_s", "deg/s", 1.0, 720.0, "peak rate when homing and parking", FIELD(motor.home_rate_deg_s));
+    k.number("motor.home_tolerance_deg", "deg", 0.001, 10.0, "parked when both encoders are this close to zero", FIELD(motor.home_tolerance_deg));
+    k.number("motor.encoder_resolution_deg", "deg", 0.0, 1.0, "encoder quantisation (simulated encoders)", FIELD(motor.encoder_resolution_deg));
+    k.integer("motor.priority", "-", 0, 99, "SCHED_FIFO priority of the motor thread; 0 = ordinary", FIELD(motor.thread.priority));
+    k.integer("motor.cpu", "-", -1, 1023, "CPU the motor thread is pinned to; -1 = any", FIELD(motor.thread.cpu));
+    // [estimator]
+    k.number("estimator.poll_rate_hz", "Hz", 10.0, 20000.0, "estimator loop rate (drains the rings)", FIELD(estimator.poll_rate_hz));
+    k.string("estimator.level_mode", {"cycle", "static"}, "levelling over one rotation cycle (bias cancels) or with the table held", FIELD(estimator.level_mode));
+    k.number("estimator.static_level_s", "s", 0.1, 3600.0, "levelling window in static mode", FIELD(estimator.static_level_s));
+    k.string("estimator.heading_source", {"config", "sim"}, "initial heading: heading_deg, or the simulator's truth", FIELD(estimator.heading_source));
+    k.number("estimator.heading_deg", "deg", 0.0, 360.0, "initial heading, compass (heading_source = config)", FIELD(estimator.heading_deg));
+    k.number("estimator.latitude_deg", "deg", -90.0, 90.0, "latitude (Earth rate)", FIELD(estimator.nav.ahrs.strapdown.latitude_deg));
+    k.number("estimator.encoder_delay_s", "s", -1.0, 1.0, "encoder stamps late by this relative to the IMU's", FIELD(estimator.nav.encoder_delay_s));
+    k.number("estimator.max_encoder_wait_s", "s", 0.0, 1.0, "hold an IMU sample at most this long for its encoder angles", FIELD(estimator.nav.max_encoder_wait_s));
+    k.number("estimator.gap_factor", "-", 1.1, 1000.0, "an IMU interval above this many periods is a gap", FIELD(estimator.nav.gap_factor));
+    k.number("estimator.clock_jump_tolerance_s", "s", 0.001, 60.0, "IMU vs encoder clock disagreement that is a clock jump", FIELD(estimator.nav.clock_jump_tolerance_s));
+    k.number("estimator.heading_sigma_deg", "deg", 0.0, 180.0, "1-sigma of the heading source", FIELD(estimator.nav.heading_sigma_deg));
+    k.number("estimator.gyro_noise_rad_s_rthz", "rad/s/sqrt(Hz)", 0.0, 1.0, "angle random walk for the 1-sigma model", FIELD(estimator.nav.gyro_noise_rad_s_rthz));
+    k.number("estimator.accel_noise_m_s2_rthz", "m/s^2/sqrt(Hz)", 0.0, 10.0, "accelerometer noise for the levelling sigma", FIELD(estimator.nav.accel_noise_m_s2_rthz));
+    k.number("estimator.accel_bias_m_s2", "m/s^2", 0.0, 10.0, "accelerometer bias for the static levelling sigma", FIELD(estimator.nav.accel_bias_m_s2));
+    k.number("estimator.gyro_bias_rad_s", "rad/s", 0.0, 1.0, "gyro bias: sigma growth without rotation", FIELD(estimator.nav.gyro_bias_rad_s));
+    k.number("estimator.rotation_residual_deg", "deg", 0.0, 180.0, "bounded error with rotation (scale factor, misalignment)", FIELD(estimator.nav.rotation_residual_deg));
+    k.integer("estimator.priority", "-", 0, 99, "SCHED_FIFO priority of the estimator thread; 0 = ordinary", FIELD(estimator.thread.priority));
+    k.integer("estimator.cpu", "-", -1, 1023, "CPU the estimator thread is pinned to; -1 = any", FIELD(estimator.thread.cpu));
+    // [sim]
+    k.number("sim.latitude_deg", "deg", -90.0, 90.0, "true latitude of the simulated rig", FIELD(sim.latitude_deg));
+    k.number("sim.pitch_deg", "deg", -90.0, 90.0, "true vehicle pitch (static)", FIELD(sim.pitch_deg));
+    k.number("sim.roll_deg", "deg", -180.0, 180.0, "true vehicle roll (static)", FIELD(sim.roll_deg));
+    k.number("sim.heading_deg", "deg", 0.0, 360.0, "true vehicle heading, compass (static)", FIELD(sim.heading_deg));
+    k.number("sim.gyro_bias_deg_h", "deg/h", 0.0, 3600.0, "constant gyro bias, all axes", FIELD(sim.gyro_bias_deg_h));
+    k.number("sim.gyro_scale_factor_ppm", "ppm", 0.0, 1e5, "gyro scale-factor error, all axes", FIELD(sim.gyro_scale_factor_ppm));
+    k.number("sim.gyro_misalignment_deg", "deg", 0.0, 10.0, "gyro misalignment, the brief's sign pattern", FIELD(sim.gyro_misalignment_deg));
+    k.number("sim.gyro_noise_deg_s_rthz", "deg/s/sqrt(Hz)", 0.0, 10.0, "gyro white noise", FIELD(sim.gyro_noise_deg_s_rthz));
+    k.number("sim.accel_bias_mg", "mg", 0.0, 1000.0, "constant accelerometer bias, all axes", FIELD(sim.accel_bias_mg));
+    k.number("sim.accel_noise_ug_rthz", "ug/sqrt(Hz)", 0.0, 1e5, "accelerometer white noise", FIELD(sim.accel_noise_ug_rthz));
+    k.number("sim.encoder_delay_s", "s", 0.0, 1.0, "simulated encoders report the angle this much late", FIELD(sim.encoder_delay_s));
+    k.integer("sim.seed", "-", 0, std::numeric_limits<std::int64_t>::max(), "random seed of the error models", FIELD(sim.seed));
+    // [fault]
+    k.number("fault.stall_at_s", "s", -1.0, 1e9, "inject a table stall at this time from start; -1 = off", FIELD(fault.stall_at_s));
+    k.number("fault.stall_for_s", "s", 0.0, 1e9, "stall duration", FIELD(fault.stall_for_s));
+    k.number("fault.imu_gap_at_s", "s", -1.0, 1e9, "inject an IMU gap at this time; -1 = off", FIELD(fault.imu_gap_at_s));
+    k.number("fault.imu_gap_for_s", "s", 0.0, 1e9, "gap duration", FIELD(fault.imu_gap_for_s));
+    k.number("fault.bad_samples_at_s", "s", -1.0, 1e9, "inject bad IMU samples from this time; -1 = off", FIELD(fault.bad_samples_at_s));
+    k.integer("fault.bad_samples_count", "samples", 0, 1 << 30, "how many (NaN, out of range, saturated in turn)", FIELD(fault.bad_samples_count));
+    k.number("fault.clock_jump_at_s", "s", -1.0, 1e9, "IMU timestamps jump at this time; -1 = off", FIELD(fault.clock_jump_at_s));
+    k.number("fault.clock_jump_s", "s", -1e6, 1e6, "size of the jump", FIELD(fault.clock_jump_s));
+    return k;
+  }();
+  return t;
+}
+#undef FIELD
+
+// Every leaf must be a known key; every table a known section.
+void read_tree(const toml::table& t, const std::string& prefix, const std::string& source, DaemonConfig& cfg) {
+  for (const auto& [k, node] : t) {
+    const std::string key = prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
+    if (const toml::table* sub = node.as_table()) {
+      read_tree(*sub, key, source, cfg);
+      continue;
+    }
+    const auto it = table().keys().find(key);
+    if (it == table().keys().end()) fail(where_of(source, node), key, "unknown key (see rotahrsd --list-keys)");
+    it->second.read(cfg, node, where_of(source, node));
+  }
+}
+
+// Relations between keys that single ranges cannot say.
+void check_relations(const DaemonConfig& c) {
+  auto bad = [&](const std::string& key, const std::string& what) { throw ConfigError(c.source + ": key '" + key + "': " + what); };
+  if (c.motor.rate_hz < c.imu.rate_hz) bad("motor.rate_hz", "must be >= imu.rate_hz (encoder angles bracket every IMU sample)");
+  if (c.estimator.poll_rate_hz < c.imu.rate_hz) bad("estimator.poll_rate_hz", "must be >= imu.rate_hz");
+  if (c.imu.stale_timeout_s <= 2.0 / c.imu.rate_hz) bad("imu.stale_timeout_s", "must exceed two IMU periods");
+  const double park_s = 2.0 * kPi / (c.motor.home_rate_deg_s * kDegToRad);  // 180 deg at the homing rate
+  if (park_s > c.daemon.shutdown_bound_s - 1.0)
+    bad("daemon.shutdown_bound_s", "too short to park from 180 deg at motor.home_rate_deg_s (needs > " + number_text(park_s + 1.0) + " s)");
+}
+
+}  // namespace
+
+DaemonConfig parse_config(const std::string& text, const std::string& source) {
+  DaemonConfig cfg;
+  cfg.source = source;
+  toml::table root;
+  try {
+    root = toml::parse(text, source);
+  } catch (const toml::parse_error& e) {
+    throw ConfigError(source + ":" + std::to_string(e.source().begin.line) + ": " + std::string(e.description()));
+  }
+  read_tree(root, "", source, cfg);
+  check_relations(cfg);
+  return cfg;
+}
+
+DaemonConfig load_config(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw ConfigError(path + ": cannot read the file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parse_config(text.str(), path);
+}
+
+std::vector<KeyDoc> config_keys() {
+  std::vector<KeyDoc> out;
+  for (const auto& k : table().order()) out.push_back(table().keys().at(k).doc);
+  return out;
+}
+
+}  // namespace rotahrs::daemon

@@ -1,0 +1,115 @@
+#pragma once
+// The daemon's configuration: one TOML file. Every key, its unit, default and
+// range is declared once in config.cpp (the key table); `rotahrsd --list-keys`
+// prints that table and docs/daemon.md reproduces it. The defaults are the
+// simulated rig, so the daemon runs anywhere without a file.
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "daemon/rt.hpp"
+#include "estimator/navigator.hpp"
+
+namespace rotahrs::daemon {
+
+// A bad file, key or value; the message names the file, key and line.
+class ConfigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct DaemonSettings {
+  std::string state_dir;           // "" = $STATE_DIRECTORY (systemd), else /var/lib/rotahrsd
+  std::string log_file;            // "" = stderr only (the journal under systemd)
+  std::string log_level = "info";  // trace, debug, info, warn, error
+  double shutdown_bound_s = 20.0;  // SIGTERM to exit, s; parking gets this minus 1 s
+  double status_interval_s = 1.0;  // attitude log line period, s
+  double run_for_s = 0.0;          // stop by itself after this, s; 0 = run until signalled
+  bool lock_memory = true;         // mlockall at start
+  int prefault_stack_kib = 256;    // stack prefaulted per real-time thread, KiB
+};
+
+struct RingSettings {
+  int imu_capacity = 256;       // IMU -> estimator samples
+  int encoder_capacity = 1024;  // motor -> estimator samples
+  int output_capacity = 1024;   // estimator -> publisher records
+  int event_capacity = 256;     // each real-time thread -> housekeeping events
+};
+
+struct ImuSettings {
+  std::string backend = "sim";
+  double rate_hz = 200.0;            // Hz
+  double gyro_range_deg_s = 2000.0;  // full scale, deg/s
+  double accel_range_g = 16.0;       // full scale, g
+  double stale_timeout_s = 0.1;      // no sample for this long: IMU stale, s
+  ThreadRtSettings thread{80, -1};
+};
+
+struct MotorSettings {
+  std::string backend = "sim";
+  double rate_hz = 500.0;              // step/encoder loop rate, Hz
+  double step_duration_s = 8.0;        // one 180 deg scheme step, s
+  double stall_threshold_deg = 2.0;    // encoder vs command beyond this ...
+  double stall_time_s = 0.2;           // ... for this long is a stall, s
+  double stall_retry_s = 5.0;          // after a stall, try homing again after this, s
+  double home_rate_deg_s = 45.0;       // peak rate when homing and parking, deg/s
+  double home_tolerance_deg = 0.2;     // parked when both encoders are this close to zero, deg
+  double encoder_resolution_deg = 0.03;  // simulated encoder quantisation, deg
+  ThreadRtSettings thread{70, -1};
+};
+
+struct EstimatorSettings {
+  double poll_rate_hz = 1000.0;       // estimator loop rate, Hz
+  std::string level_mode = "cycle";   // "cycle": one rotation cycle, rotating; "static": table held
+  double static_level_s = 10.0;       // levelling window in static mode, s
+  std::string heading_source = "sim";     // "config": heading_deg; "sim": the simulator's truth
+  double heading_deg = 0.0;           // deg compass, for heading_source = "config"
+  NavigatorSettings nav;              // delay, wait, gap, sigma model, latitude
+  ThreadRtSettings thread{60, -1};
+};
+
+struct SimSettings {
+  double latitude_deg = 30.0;        // deg
+  double pitch_deg = 2.0, roll_deg = -1.0, heading_deg = 30.0;  // static vehicle attitude, deg
+  double gyro_bias_deg_h = 15.0;     // constant gyro bias, deg/h (all axes)
+  double gyro_scale_factor_ppm = 2000.0;  // ppm (all axes)
+  double gyro_misalignment_deg = 0.6;     // deg, the brief's sign pattern
+  double gyro_noise_deg_s_rthz = 0.0;     // white noise, deg/s/sqrt(Hz)
+  double accel_bias_mg = 5.0;        // constant accelerometer bias, mg (all axes)
+  double accel_noise_ug_rthz = 0.0;  // white noise, ug/sqrt(Hz)
+  double encoder_delay_s = 0.0;      // the encoder reports the angle this much earlier, s
+  std::uint64_t seed = 1;
+};
+
+// Fault injection for tests and demos (daemon time from start, s; < 0 = off).
+struct FaultSettings {
+  double stall_at_s = -1.0, stall_for_s = 0.0;      // the table stops following
+  double imu_gap_at_s = -1.0, imu_gap_for_s = 0.0;  // no IMU samples
+  double bad_samples_at_s = -1.0;                   // NaN, out-of-range, saturated in turn
+  int bad_samples_count = 0;
+  double clock_jump_at_s = -1.0, clock_jump_s = 0.0;  // IMU stamps jump by this, s
+};
+
+struct DaemonConfig {
+  std::string source = "<built-in sim defaults>";
+  DaemonSettings daemon;
+  RingSettings rings;
+  ImuSettings imu;
+  MotorSettings motor;
+  EstimatorSettings estimator;
+  SimSettings sim;
+  FaultSettings fault;
+};
+
+// Parses and checks a file / text. Throws ConfigError naming key and line.
+DaemonConfig load_config(const std::string& path);
+DaemonConfig parse_config(const std::string& toml_text, const std::string& source);
+
+struct KeyDoc {
+  std::string key, type, unit, default_value, range, help;
+};
+// Every key, for --list-keys and the documentation.
+std::vector<KeyDoc> config_keys();
+
+}  // namespace rotahrs::daemon

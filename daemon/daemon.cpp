@@ -1,0 +1,393 @@
+#include "daemon/daemon.hpp"
+
+#include <sys/resource.h>
+#include <systemd/sd-daemon.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+
+#include <spdlog/spdlog.h>
+
+#include "daemon/log_sink.hpp"
+#include "daemon/logging.hpp"
+#include "daemon/motor_control.hpp"
+#include "daemon/sim_backends.hpp"
+#include "daemon/state_file.hpp"
+
+namespace rotahrs::daemon {
+namespace {
+
+constexpr std::int64_t kStartLeadNs = 20'000'000;  // loops start this far after construction
+constexpr auto kHousekeepingPeriod = std::chrono::milliseconds(50);
+
+double cpu_seconds() {
+  rusage ru{};
+  getrusage(RUSAGE_SELF, &ru);
+  return static_cast<double>(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) +
+         static_cast<double>(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec) * 1e-6;
+}
+
+std::string resolve_state_dir(const DaemonSettings& s) {
+  if (!s.state_dir.empty()) return s.state_dir;
+  if (const char* d = std::getenv("STATE_DIRECTORY"); d != nullptr && *d != '\0') return d;
+  return "/var/lib/rotahrsd";
+}
+
+void log_event(const Event& e, std::int64_t t0_ns) {
+  const double t = static_cast<double>(e.t_ns - t0_ns) * 1e-9;
+  const auto level = e.level == Event::Level::kError  ? spdlog::level::err
+                     : e.level == Event::Level::kWarn ? spdlog::level::warn
+                                                      : spdlog::level::info;
+  spdlog::log(level, "[t={:.3f} s] {} ({:.3f}, {:.3f})", t, e.what, e.a, e.b);
+}
+
+}  // namespace
+
+const char* to_string(DaemonState s) {
+  switch (s) {
+    case DaemonState::kStarting: return "starting";
+    case DaemonState::kAligning: return "aligning";
+    case DaemonState::kNavigating: return "navigating";
+    case DaemonState::kDegradedRotationStopped: return "degraded-rotation-stopped";
+    case DaemonState::kDegradedImuStale: return "degraded-imu-stale";
+    case DaemonState::kParking: return "parking";
+    case DaemonState::kStopped: return "stopped";
+  }
+  return "?";
+}
+
+DaemonState next_state(DaemonState current, const LifecycleInputs& in) {
+  if (current == DaemonState::kStopped) return current;
+  const bool stopping = in.stop_requested || current == DaemonState::kParking;
+  if (stopping) return in.parked || in.park_timed_out ? DaemonState::kStopped : DaemonState::kParking;
+  const bool had_imu = current != DaemonState::kStarting;
+  if (in.imu_stale && had_imu) return DaemonState::kDegradedImuStale;
+  if (in.nav == NavState::kWaiting) return DaemonState::kStarting;
+  if (in.nav == NavState::kAligning) return DaemonState::kAligning;
+  if (in.rotation_stopped) return DaemonState::kDegradedRotationStopped;
+  return DaemonState::kNavigating;
+}
+
+NavigatorSettings navigator_settings(const DaemonConfig& c) {
+  NavigatorSettings n = c.estimator.nav;
+  n.imu_rate_hz = c.imu.rate_hz;
+  n.gyro_range_rad_s = c.imu.gyro_range_deg_s * kDegToRad;
+  n.accel_range_m_s2 = c.imu.accel_range_g * 9.80665;
+  const bool cycle = c.estimator.level_mode == "cycle";
+  n.level_window_s = cycle ? motor::RotaryScheme::paper16(c.motor.step_duration_s).cycle_s() : c.estimator.static_level_s;
+  n.level_whole_cycles = cycle;
+  n.heading_deg = c.estimator.heading_source == "sim" ? c.sim.heading_deg : c.estimator.heading_deg;
+  return n;
+}
+
+struct Daemon::Impl {
+  explicit Impl(const DaemonConfig& c)
+      : t0_ns(monotonic_ns() + kStartLeadNs),
+        seq(motor::RotaryScheme::paper16(c.motor.step_duration_s)),
+        world(c, seq, t0_ns),
+        imu(c, world),
+        table(c, world),
+        imu_ring(static_cast<std::size_t>(c.rings.imu_capacity)),
+        encoder_ring(static_cast<std::size_t>(c.rings.encoder_capacity)),
+        output_ring(static_cast<std::size_t>(c.rings.output_capacity)),
+        imu_events(static_cast<std::size_t>(c.rings.event_capacity)),
+        motor_events(static_cast<std::size_t>(c.rings.event_capacity)),
+        estimator_events(static_cast<std::size_t>(c.rings.event_capacity)),
+        motor(c.motor, c.estimator.nav.encoder_delay_s, seq, table, encoder_ring, motor_events, t0_ns),
+        cpu_start_s(cpu_seconds()) {}
+
+  std::int64_t t0_ns;
+  motor::Sequencer seq;
+  // Backends. The hardware ones (issue 6) take the place of these two.
+  SimWorld world;
+  SimImu imu;
+  SimTable table;
+  ImuSource& imu_source() { return imu; }
+  TableDriver& table_driver() { return table; }
+  const TruthSource* truth() const { return &world; }
+
+  Ring<ImuSample> imu_ring;
+  Ring<EncoderSample> encoder_ring;
+  Ring<NavOutput> output_ring;
+  Ring<Event> imu_events, motor_events, estimator_events;
+  MotorController motor;
+
+  LoopStats motor_loop, estimator_loop;
+  LatencyHistogram latency;
+  // Estimator -> housekeeping.
+  std::atomic<NavState> nav_state{NavState::kWaiting};
+  std::atomic<bool> imu_stale{false};
+  std::atomic<std::uint64_t> imu_samples{0}, outputs{0}, stale_episodes{0};
+  std::atomic<bool> realtime_ok{true}, memory_locked{true};
+
+  double cpu_start_s;
+  double max_error_deg[3] = {0, 0, 0}, final_error_deg[3] = {0, 0, 0};
+};
+
+Daemon::Daemon(DaemonConfig cfg) : cfg_(std::move(cfg)), state_dir_(resolve_state_dir(cfg_.daemon)) {}
+
+Daemon::~Daemon() {
+  if (!threads_.empty()) {
+    request_stop("destructor");
+    join();
+  }
+}
+
+void Daemon::add_sink(std::unique_ptr<OutputSink> sink) { sinks_.push_back(std::move(sink)); }
+void Daemon::add_realtime_sink(std::unique_ptr<RealtimeSink> sink) { rt_sinks_.push_back(std::move(sink)); }
+
+std::string Daemon::start() {
+  // Backends and rings are allocated here, before any loop runs.
+  impl_ = std::make_unique<Impl>(cfg_);
+  sinks_.push_back(std::make_unique<LogLineSink>(cfg_.daemon.status_interval_s, impl_->truth()));
+  if (cfg_.daemon.lock_memory) {
+    if (const std::string w = lock_memory(); !w.empty()) {
+      spdlog::warn("{}", w);
+      impl_->memory_locked = false;
+    }
+  }
+  if (const auto prev = read_state_file(state_dir_))
+    spdlog::info("previous run: {} ({}), parked {}, table {:.1f} {:.1f} deg, uptime {:.0f} s", prev->state,
+                 prev->reason, prev->parked, prev->outer_z_deg, prev->inner_y_deg, prev->uptime_s);
+  if (cfg_.estimator.level_mode == "cycle") impl_->motor.request_run();  // level while rotating
+  threads_.emplace_back(&Daemon::housekeeping_thread, this);
+  threads_.emplace_back(&Daemon::estimator_thread, this);
+  threads_.emplace_back(&Daemon::motor_thread, this);
+  threads_.emplace_back(&Daemon::imu_thread, this);
+  return {};
+}
+
+void Daemon::request_stop(const char* reason) {
+  bool expected = false;
+  if (stop_requested_.compare_exchange_strong(expected, true)) stop_reason_.store(reason);
+}
+
+int Daemon::join() {
+  for (auto& t : threads_) t.join();
+  threads_.clear();
+  return exit_code_;
+}
+
+namespace {
+void report_setup(const char* name, const std::string& warnings, std::atomic<bool>& ok) {
+  if (warnings.empty()) return;
+  ok.store(false);
+  spdlog::warn("{} thread: {}", name, warnings);  // before its loop: allowed to log
+}
+}  // namespace
+
+void Daemon::imu_thread() {
+  Impl& m = *impl_;
+  report_setup("imu", setup_thread("rotahrs-imu", cfg_.imu.thread, static_cast<std::size_t>(cfg_.daemon.prefault_stack_kib) * 1024), m.realtime_ok);
+  ImuSample s;
+  while (!stop_threads_.load(std::memory_order_relaxed)) {
+    const ImuSource::Result r = m.imu_source().wait_sample(s);
+    if (r == ImuSource::Result::kStop) break;
+    if (r == ImuSource::Result::kSample) m.imu_ring.push(s);
+  }
+}
+
+void Daemon::motor_thread() {
+  Impl& m = *impl_;
+  report_setup("motor", setup_thread("rotahrs-motor", cfg_.motor.thread, static_cast<std::size_t>(cfg_.daemon.prefault_stack_kib) * 1024), m.realtime_ok);
+  PeriodicLoop loop(m.t0_ns, std::llround(1e9 / cfg_.motor.rate_hz), m.motor_loop);
+  while (!stop_threads_.load(std::memory_order_relaxed)) m.motor.tick(loop.wait());
+}
+
+void Daemon::estimator_thread() {
+  Impl& m = *impl_;
+  report_setup("estimator", setup_thread("rotahrs-est", cfg_.estimator.thread, static_cast<std::size_t>(cfg_.daemon.prefault_stack_kib) * 1024), m.realtime_ok);
+  Navigator nav(navigator_settings(cfg_));
+  PeriodicLoop loop(m.t0_ns, std::llround(1e9 / cfg_.estimator.poll_rate_hz), m.estimator_loop);
+  const auto stale_ns = static_cast<std::int64_t>(cfg_.imu.stale_timeout_s * 1e9);
+  std::int64_t last_arrival_ns = m.t0_ns;
+  bool stale = false;
+  while (!stop_threads_.load(std::memory_order_relaxed)) {
+    const std::int64_t now_ns = loop.wait();
+    nav.set_rotation_active(!m.motor.rotation_stopped());
+    for (EncoderSample e; m.encoder_ring.pop(e);) nav.add_encoder(e);
+    for (ImuSample s; m.imu_ring.pop(s);) {
+      nav.add_imu(s);
+      last_arrival_ns = now_ns;
+      m.imu_samples.fetch_add(1, std::memory_order_relaxed);
+    }
+    for (NavOutput out; nav.next(out);) {
+      m.latency.add(monotonic_ns() - out.t_ns);
+      for (auto& sink : rt_sinks_) sink->on_output(out);
+      m.output_ring.push(out);
+      m.outputs.fetch_add(1, std::memory_order_relaxed);
+    }
+    const bool stale_now = now_ns - last_arrival_ns > stale_ns;
+    if (stale_now != stale) {
+      stale = stale_now;
+      if (stale) m.stale_episodes.fetch_add(1, std::memory_order_relaxed);
+      m.estimator_events.push(Event{now_ns, stale ? Event::Level::kWarn : Event::Level::kInfo,
+                                    stale ? "IMU stale: no sample within the timeout (s)" : "IMU samples again (s)",
+                                    cfg_.imu.stale_timeout_s, static_cast<double>(now_ns - last_arrival_ns) * 1e-9});
+    }
+    m.imu_stale.store(stale, std::memory_order_relaxed);
+    m.nav_state.store(nav.state(), std::memory_order_relaxed);
+  }
+}
+
+void Daemon::housekeeping_thread() {
+  Impl& m = *impl_;
+  pthread_setname_np(pthread_self(), "rotahrs-hk");
+  DaemonState state = DaemonState::kStarting;
+  DaemonStatus st;
+  std::uint64_t watchdog_usec = 0;
+  const bool watchdog = sd_watchdog_enabled(0, &watchdog_usec) > 0;
+  auto last_ping = std::chrono::steady_clock::now();
+  std::uint64_t seen[3] = {0, 0, 0};
+  std::int64_t stop_at_ns = -1;
+  const auto park_bound_ns = static_cast<std::int64_t>((cfg_.daemon.shutdown_bound_s - 1.0) * 1e9);
+  sd_notifyf(0, "READY=1\nSTATUS=%s", to_string(state));
+  spdlog::info("state: {} (config {}, state dir {})", to_string(state), cfg_.source, state_dir_);
+
+  for (auto next = std::chrono::steady_clock::now();; next += kHousekeepingPeriod) {
+    std::this_thread::sleep_until(next);
+    const std::int64_t now_ns = monotonic_ns();
+    st.uptime_s = static_cast<double>(now_ns - m.t0_ns) * 1e-9;
+
+    // Logs: SIGHUP reopens them (logrotate moved the file).
+    if (reopen_logs_.exchange(false)) {
+      const std::string err = setup_logging(cfg_.daemon);
+      spdlog::info("logs reopened{}", err.empty() ? "" : ": " + err);
+    }
+    for (Ring<Event>* r : {&m.imu_events, &m.motor_events, &m.estimator_events})
+      for (Event e; r->pop(e);) log_event(e, m.t0_ns);
+
+    // Status from the real-time threads.
+    st.flags.imu_stale = m.imu_stale.load();
+    st.flags.rotation_stopped = m.motor.rotation_stopped();
+    st.flags.stall = m.motor.stalled();
+    st.flags.parked = m.motor.parked();
+    st.flags.realtime = m.realtime_ok.load();
+    st.flags.memory_locked = m.memory_locked.load();
+    DaemonCounters& c = st.counters;
+    c.imu_ring_overflows = m.imu_ring.overflows();
+    c.encoder_ring_overflows = m.encoder_ring.overflows();
+    c.output_ring_overflows = m.output_ring.overflows();
+    c.event_ring_overflows = m.imu_events.overflows() + m.motor_events.overflows() + m.estimator_events.overflows();
+    c.imu_deadline_misses = m.imu_source().loop_stats().deadline_misses.load();
+    c.motor_deadline_misses = m.motor_loop.deadline_misses.load();
+    c.estimator_deadline_misses = m.estimator_loop.deadline_misses.load();
+    c.stalls = m.motor.stalls();
+    c.imu_stale_episodes = m.stale_episodes.load();
+    c.imu_samples = m.imu_samples.load();
+    c.outputs = m.outputs.load();
+
+    // Records to the sinks; error against the simulator's truth.
+    for (NavOutput out; m.output_ring.pop(out);) {
+      st.last = out;
+      if (out.state == NavState::kNavigating && m.truth() != nullptr) {
+        const Attitude t = m.truth()->vehicle_attitude(out.t_ns);
+        const double e[3] = {out.pitch_deg - t.pitch_deg, out.roll_deg - t.roll_deg, wrap_deg_180(out.heading_deg - t.heading_deg)};
+        for (int i = 0; i < 3; ++i) {
+          m.final_error_deg[i] = e[i];
+          m.max_error_deg[i] = std::max(m.max_error_deg[i], std::abs(e[i]));
+        }
+      }
+      for (auto& sink : sinks_) sink->on_output(out, st);
+    }
+
+    // Lifecycle.
+    if (cfg_.daemon.run_for_s > 0.0 && st.uptime_s >= cfg_.daemon.run_for_s) request_stop("run_for_s elapsed");
+    if (stop_requested_.load() && stop_at_ns < 0) {
+      stop_at_ns = now_ns;
+      spdlog::info("stop requested ({}): stopping the scheme, parking the table", stop_reason_.load());
+      sd_notify(0, "STOPPING=1");
+      m.motor.request_park();
+    }
+    if (cfg_.estimator.level_mode == "static" && m.nav_state.load() == NavState::kNavigating) m.motor.request_run();
+    LifecycleInputs in;
+    in.nav = m.nav_state.load();
+    in.imu_stale = st.flags.imu_stale;
+    in.rotation_stopped = st.flags.rotation_stopped;
+    in.stop_requested = stop_at_ns >= 0;
+    in.parked = st.flags.parked;
+    in.park_timed_out = stop_at_ns >= 0 && now_ns - stop_at_ns > park_bound_ns;
+    const DaemonState next_st = next_state(state, in);
+    if (next_st != state) {
+      spdlog::info("state: {} -> {}", to_string(state), to_string(next_st));
+      {
+        const std::lock_guard<std::mutex> lock(status_mutex_);
+        transitions_.push_back({st.uptime_s, state, next_st});
+      }
+      state = next_st;
+      st.state = state;
+      sd_notifyf(0, "STATUS=%s", to_string(state));
+      for (auto& sink : sinks_) sink->on_state(st);
+    }
+    st.state = state;
+    {
+      const std::lock_guard<std::mutex> lock(status_mutex_);
+      status_ = st;
+    }
+
+    // Watchdog: only while every real-time loop makes progress.
+    const std::uint64_t now_seen[3] = {m.imu_source().loop_stats().iterations.load(), m.motor_loop.iterations.load(),
+                                       m.estimator_loop.iterations.load()};
+    const auto wall = std::chrono::steady_clock::now();
+    if (watchdog && wall - last_ping >= std::chrono::microseconds(watchdog_usec / 4)) {
+      const bool all_progress = now_seen[0] > seen[0] && now_seen[1] > seen[1] && now_seen[2] > seen[2];
+      if (all_progress) sd_notify(0, "WATCHDOG=1");
+      else spdlog::warn("watchdog withheld: a real-time loop made no progress");
+      for (int i = 0; i < 3; ++i) seen[i] = now_seen[i];
+      last_ping = wall;
+    }
+
+    if (state == DaemonState::kStopped) break;
+  }
+
+  // Teardown: persist, then let the real-time threads go.
+  exit_code_ = st.flags.parked ? 0 : 3;
+  if (!st.flags.parked) spdlog::error("table not parked within {:.1f} s", cfg_.daemon.shutdown_bound_s - 1.0);
+  if (const std::string err = write_state_file(state_dir_, persisted_from(st, stop_reason_.load())); !err.empty())
+    spdlog::error("state not persisted: {}", err);
+  stop_threads_.store(true);
+  const RunSummary sum = summary();
+  spdlog::info("exit: imu samples {}, records {}, rejected {}, gaps {}, clock jumps {}, stalls {}, ring overflows {}/{}/{}/{}",
+               st.counters.imu_samples, st.counters.outputs, st.last.counters.rejected(), st.last.counters.gaps,
+               st.last.counters.clock_jumps, st.counters.stalls, st.counters.imu_ring_overflows,
+               st.counters.encoder_ring_overflows, st.counters.output_ring_overflows, st.counters.event_ring_overflows);
+  spdlog::info("exit: latency IMU stamp -> record p50 {:.0f} us, p99 {:.0f} us, max {:.0f} us; deadline misses imu {} motor {} estimator {}; CPU {:.2f} % of one core",
+               sum.latency_p50_us, sum.latency_p99_us, sum.latency_max_us, st.counters.imu_deadline_misses,
+               st.counters.motor_deadline_misses, st.counters.estimator_deadline_misses, sum.cpu_percent);
+  spdlog::info("exit: max |error| vs sim truth while navigating: pitch {:.3f} roll {:.3f} heading {:.3f} deg; code {}",
+               sum.max_error_deg[0], sum.max_error_deg[1], sum.max_error_deg[2], exit_code_);
+  finished_.store(true);
+}
+
+DaemonStatus Daemon::status() const {
+  const std::lock_guard<std::mutex> lock(status_mutex_);
+  return status_;
+}
+
+std::vector<Transition> Daemon::transitions() const {
+  const std::lock_guard<std::mutex> lock(status_mutex_);
+  return transitions_;
+}
+
+RunSummary Daemon::summary() const {
+  RunSummary s;
+  if (!impl_) return s;
+  const Impl& m = *impl_;
+  s.latency_p50_us = m.latency.quantile_ns(0.5) * 1e-3;
+  s.latency_p99_us = m.latency.quantile_ns(0.99) * 1e-3;
+  s.latency_max_us = static_cast<double>(m.latency.max_ns()) * 1e-3;
+  s.latency_samples = m.latency.count();
+  s.max_late_us_imu = static_cast<double>(impl_->imu.loop_stats().max_late_ns.load()) * 1e-3;
+  s.max_late_us_motor = static_cast<double>(m.motor_loop.max_late_ns.load()) * 1e-3;
+  s.max_late_us_estimator = static_cast<double>(m.estimator_loop.max_late_ns.load()) * 1e-3;
+  const double wall_s = static_cast<double>(monotonic_ns() - m.t0_ns) * 1e-9;
+  s.cpu_percent = wall_s > 0.0 ? 100.0 * (cpu_seconds() - m.cpu_start_s) / wall_s : 0.0;
+  for (int i = 0; i < 3; ++i) {
+    s.max_error_deg[i] = m.max_error_deg[i];
+    s.final_error_deg[i] = m.final_error_deg[i];
+  }
+  return s;
+}
+
+}  // namespace rotahrs::daemon

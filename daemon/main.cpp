@@ -1,0 +1,120 @@
+// rotahrsd: the rotating-IMU AHRS daemon. Without --config it runs the
+// simulated rig with the built-in defaults, so it runs on any machine.
+#include <signal.h>
+
+#include <cstdio>
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+#include <spdlog/spdlog.h>
+
+#include "daemon/config.hpp"
+#include "daemon/daemon.hpp"
+#include "daemon/logging.hpp"
+
+using namespace rotahrs::daemon;
+
+namespace {
+
+constexpr int kExitConfig = 2;
+constexpr int kExitStart = 1;
+
+void print_keys() {
+  std::cout << "| key | type | unit | default | range | meaning |\n| --- | --- | --- | --- | --- | --- |\n";
+  for (const KeyDoc& k : config_keys())
+    std::cout << "| `" << k.key << "` | " << k.type << " | " << k.unit << " | " << k.default_value << " | " << k.range
+              << " | " << k.help << " |\n";
+}
+
+void print_bench(const RunSummary& s, const DaemonStatus& st) {
+  const DaemonCounters& c = st.counters;
+  std::printf("bench: run %.1f s, %llu IMU samples, %llu records\n", st.uptime_s,
+              static_cast<unsigned long long>(c.imu_samples), static_cast<unsigned long long>(c.outputs));
+  std::printf("bench: latency IMU stamp -> record ready: p50 %.1f us, p99 %.1f us, max %.1f us (%llu samples)\n",
+              s.latency_p50_us, s.latency_p99_us, s.latency_max_us, static_cast<unsigned long long>(s.latency_samples));
+  std::printf("bench: deadline misses: imu %llu, motor %llu, estimator %llu; worst wake-up lateness %.0f / %.0f / %.0f us\n",
+              static_cast<unsigned long long>(c.imu_deadline_misses), static_cast<unsigned long long>(c.motor_deadline_misses),
+              static_cast<unsigned long long>(c.estimator_deadline_misses), s.max_late_us_imu, s.max_late_us_motor,
+              s.max_late_us_estimator);
+  std::printf("bench: ring overflows: imu %llu, encoder %llu, output %llu, event %llu\n",
+              static_cast<unsigned long long>(c.imu_ring_overflows), static_cast<unsigned long long>(c.encoder_ring_overflows),
+              static_cast<unsigned long long>(c.output_ring_overflows), static_cast<unsigned long long>(c.event_ring_overflows));
+  std::printf("bench: CPU %.2f %% of one core\n", s.cpu_percent);
+  std::printf("bench: max |error| vs sim truth: pitch %.3f, roll %.3f, heading %.3f deg; final %+.3f %+.3f %+.3f deg\n",
+              s.max_error_deg[0], s.max_error_deg[1], s.max_error_deg[2], s.final_error_deg[0], s.final_error_deg[1],
+              s.final_error_deg[2]);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // Command line.
+  CLI::App app{"rotahrsd: attitude and heading reference with a rotating IMU"};
+  std::string config_path, check_path, state_dir;
+  double run_for_s = -1.0;
+  bool list_keys = false, bench = false;
+  app.add_option("-c,--config", config_path, "TOML configuration (default: the built-in simulated rig)");
+  app.add_option("--check-config", check_path, "check a configuration file and exit");
+  app.add_flag("--list-keys", list_keys, "print every configuration key (markdown table) and exit");
+  app.add_option("--state-dir", state_dir, "override daemon.state_dir");
+  app.add_option("--run-for", run_for_s, "override daemon.run_for_s (s)");
+  app.add_flag("--bench", bench, "print latency, deadline-miss, overflow, CPU and accuracy figures at exit");
+  CLI11_PARSE(app, argc, argv);
+
+  if (list_keys) {
+    print_keys();
+    return 0;
+  }
+  // Configuration: --check-config only parses and checks.
+  DaemonConfig cfg;
+  try {
+    if (!check_path.empty()) {
+      load_config(check_path);
+      std::cout << check_path << ": configuration OK\n";
+      return 0;
+    }
+    if (!config_path.empty()) cfg = load_config(config_path);
+  } catch (const ConfigError& e) {
+    std::cerr << "rotahrsd: " << e.what() << "\n";
+    return kExitConfig;
+  }
+  if (!state_dir.empty()) cfg.daemon.state_dir = state_dir;
+  if (run_for_s >= 0.0) cfg.daemon.run_for_s = run_for_s;
+
+  // Logging.
+  if (const std::string err = setup_logging(cfg.daemon); !err.empty()) {
+    std::cerr << "rotahrsd: " << err << "\n";
+    return kExitStart;
+  }
+
+  // Signals: blocked in every thread, taken synchronously here.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGTERM);
+  sigaddset(&signals, SIGINT);
+  sigaddset(&signals, SIGHUP);
+  if (pthread_sigmask(SIG_BLOCK, &signals, nullptr) != 0) {
+    spdlog::error("cannot block signals");
+    return kExitStart;
+  }
+
+  // Threads.
+  Daemon daemon(cfg);
+  if (const std::string err = daemon.start(); !err.empty()) {
+    spdlog::error("start failed: {}", err);
+    return kExitStart;
+  }
+
+  // Wait for a signal or the daemon's own stop.
+  const timespec poll{0, 100'000'000};
+  while (!daemon.finished()) {
+    const int sig = sigtimedwait(&signals, nullptr, &poll);
+    if (sig == SIGTERM || sig == SIGINT) daemon.request_stop(sig == SIGTERM ? "SIGTERM" : "SIGINT");
+    if (sig == SIGHUP) daemon.request_log_reopen();
+  }
+
+  // Teardown.
+  const int code = daemon.join();
+  if (bench) print_bench(daemon.summary(), daemon.status());
+  return code;
+}

@@ -1,0 +1,61 @@
+#pragma once
+// The motor thread's logic, one call per motor period: run the rotary scheme,
+// detect a stall (encoders not following the command), stop and recover
+// through home, park on request. Commands arrive and status leaves through
+// atomics; events through a ring. No allocation, no logging, no blocking.
+#include <atomic>
+#include <cstdint>
+
+#include "daemon/backends.hpp"
+#include "daemon/config.hpp"
+#include "daemon/rings.hpp"
+#include "daemon/table_plan.hpp"
+
+namespace rotahrs::daemon {
+
+class MotorController {
+ public:
+  enum class Mode : int { kHold, kScheme, kStalled, kRecovering, kParking, kParked };
+
+  MotorController(const MotorSettings& settings, double encoder_delay_s, const motor::Sequencer& seq,
+                  TableDriver& driver, Ring<EncoderSample>& encoders, Ring<Event>& events, std::int64_t t0_ns);
+
+  void tick(std::int64_t t_ns);
+
+  // From the housekeeping thread.
+  void request_run() { run_requested_.store(true, std::memory_order_relaxed); }
+  void request_park() { park_requested_.store(true, std::memory_order_relaxed); }
+
+  // To the other threads.
+  Mode mode() const { return mode_.load(std::memory_order_relaxed); }
+  bool rotation_stopped() const { return mode() != Mode::kScheme; }
+  bool stalled() const { return mode() == Mode::kStalled; }
+  bool parked() const { return mode() == Mode::kParked; }
+  std::uint64_t stalls() const { return stalls_.load(std::memory_order_relaxed); }
+
+ private:
+  double t_s(std::int64_t t_ns) const { return static_cast<double>(t_ns - t0_ns_) * 1e-9; }
+  void switch_to(const TablePlan& after, double switch_s);
+  void set_mode(Mode m, std::int64_t t_ns, const char* what, double a = 0.0, double b = 0.0);
+  void move_home(double t, const TableAngles& from, Mode then, std::int64_t t_ns);
+  bool move_done(double t) const;
+
+  MotorSettings s_;
+  double encoder_delay_s_;
+  const motor::Sequencer& seq_;
+  TableDriver& driver_;
+  Ring<EncoderSample>& encoders_;
+  Ring<Event>& events_;
+  std::int64_t t0_ns_;
+
+  PlanPair plan_;
+  std::atomic<Mode> mode_{Mode::kHold};
+  std::atomic<bool> run_requested_{false}, park_requested_{false};
+  std::atomic<std::uint64_t> stalls_{0};
+  double off_since_s_ = -1.0;  // encoder off the command since, -1 = following
+  double stalled_at_s_ = 0.0;
+  bool parking_ = false;       // a stall while parking resumes parking
+  TableAngles measured_;
+};
+
+}  // namespace rotahrs::daemon

@@ -1,0 +1,120 @@
+#include "daemon/rt.hpp"
+
+#include <pthread.h>
+#include <sched.h>
+#include <sys/mman.h>
+#include <time.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+
+namespace rotahrs::daemon {
+namespace {
+
+constexpr std::int64_t kNsPerS = 1'000'000'000;
+
+timespec to_timespec(std::int64_t ns) { return {static_cast<time_t>(ns / kNsPerS), static_cast<long>(ns % kNsPerS)}; }
+
+// Once per process for each kind: a fleet of threads repeating the same
+// missing privilege says nothing new.
+std::atomic<bool> warned_sched{false}, warned_affinity{false};
+
+std::string warn_once(std::atomic<bool>& flag, const std::string& text) {
+  return flag.exchange(true) ? std::string() : text;
+}
+
+// Touches the stack now so that the loop never page-faults on it later.
+__attribute__((noinline)) void prefault_stack(std::size_t bytes) {
+  constexpr std::size_t kChunk = 16 * 1024;
+  volatile unsigned char chunk[kChunk];
+  std::memset(const_cast<unsigned char*>(chunk), 0, kChunk);
+  if (bytes > kChunk) prefault_stack(bytes - kChunk);
+}
+
+}  // namespace
+
+std::int64_t monotonic_ns() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * kNsPerS + ts.tv_nsec;
+}
+
+std::string setup_thread(const char* name, const ThreadRtSettings& s, std::size_t prefault_stack_bytes) {
+  std::string warnings;
+  pthread_setname_np(pthread_self(), name);  // 15 characters at most; failure is harmless
+  if (s.priority > 0) {
+    sched_param p{};
+    p.sched_priority = s.priority;
+    if (const int rc = pthread_setschedparam(pthread_self(), SCHED_FIFO, &p); rc != 0)
+      warnings += warn_once(warned_sched, std::string("SCHED_FIFO not permitted (") + std::strerror(rc) +
+                                              "): real-time threads run with ordinary scheduling; ");
+  }
+  if (s.cpu >= 0) {
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    CPU_SET(static_cast<unsigned>(s.cpu), &set);
+    if (const int rc = pthread_setaffinity_np(pthread_self(), sizeof set, &set); rc != 0)
+      warnings += warn_once(warned_affinity, std::string("CPU affinity ") + std::to_string(s.cpu) + " not applied (" +
+                                                 std::strerror(rc) + "); ");
+  }
+  prefault_stack(prefault_stack_bytes);
+  return warnings;
+}
+
+std::string lock_memory() {
+  if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0) return {};
+  return std::string("mlockall failed (") + std::strerror(errno) + "): memory may page; raise LimitMEMLOCK or grant CAP_IPC_LOCK";
+}
+
+PeriodicLoop::PeriodicLoop(std::int64_t start_ns, std::int64_t period_ns, LoopStats& stats, bool catch_up)
+    : next_ns_(start_ns), period_ns_(period_ns), stats_(stats), catch_up_(catch_up) {}
+
+std::int64_t PeriodicLoop::wait() {
+  next_ns_ += period_ns_;
+  const timespec ts = to_timespec(next_ns_);
+  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+  }
+  const std::int64_t late_ns = monotonic_ns() - next_ns_;
+  if (late_ns > stats_.max_late_ns.load(std::memory_order_relaxed)) stats_.max_late_ns.store(late_ns, std::memory_order_relaxed);
+  if (late_ns > period_ns_) {
+    stats_.deadline_misses.fetch_add(1, std::memory_order_relaxed);
+    if (!catch_up_) next_ns_ += (late_ns / period_ns_) * period_ns_;  // skip the deadlines already gone
+  }
+  stats_.iterations.fetch_add(1, std::memory_order_relaxed);
+  return next_ns_;
+}
+
+int LatencyHistogram::bucket(std::int64_t ns) {
+  const double us = static_cast<double>(ns) / 1000.0;
+  if (us <= 1.0) return 0;
+  const int b = static_cast<int>(std::ceil(std::log2(us) * 12.0));
+  return b >= kBuckets ? kBuckets - 1 : b;
+}
+
+double LatencyHistogram::upper_edge_ns(int b) { return 1000.0 * std::exp2(static_cast<double>(b) / 12.0); }
+
+void LatencyHistogram::add(std::int64_t ns) {
+  counts_[static_cast<std::size_t>(bucket(ns))].fetch_add(1, std::memory_order_relaxed);
+  if (ns > max_ns_.load(std::memory_order_relaxed)) max_ns_.store(ns, std::memory_order_relaxed);
+}
+
+std::uint64_t LatencyHistogram::count() const {
+  std::uint64_t n = 0;
+  for (const auto& c : counts_) n += c.load(std::memory_order_relaxed);
+  return n;
+}
+
+double LatencyHistogram::quantile_ns(double q) const {
+  const std::uint64_t n = count();
+  if (n == 0) return 0.0;
+  const auto target = static_cast<std::uint64_t>(std::ceil(q * static_cast<double>(n)));
+  std::uint64_t seen = 0;
+  for (int b = 0; b < kBuckets; ++b) {
+    seen += counts_[static_cast<std::size_t>(b)].load(std::memory_order_relaxed);
+    if (seen >= target) return std::min(upper_edge_ns(b), static_cast<double>(max_ns()));
+  }
+  return static_cast<double>(max_ns());
+}
+
+}  // namespace rotahrs::daemon

@@ -1,0 +1,70 @@
+#pragma once
+// Real-time plumbing: per-thread scheduling, memory locking, absolute-deadline
+// periodic loops with deadline-miss counters, and a latency histogram.
+// Where a privilege is missing the setup warns once and carries on, so an
+// unprivileged demo runs (with ordinary scheduling).
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <string>
+
+namespace rotahrs::daemon {
+
+std::int64_t monotonic_ns();
+
+struct ThreadRtSettings {
+  int priority = 0;  // SCHED_FIFO priority 1..99; 0 = ordinary scheduling
+  int cpu = -1;      // CPU to pin to; -1 = any
+};
+
+// Applies scheduling and affinity to the calling thread and prefaults its
+// stack. Returns the warnings (empty when all took effect); each kind of
+// warning is returned once per process.
+std::string setup_thread(const char* name, const ThreadRtSettings& settings, std::size_t prefault_stack_bytes);
+// mlockall(MCL_CURRENT | MCL_FUTURE); the warning, or empty.
+std::string lock_memory();
+
+// Progress and timing of one periodic loop; written by its thread, read by
+// the housekeeping thread (relaxed atomics).
+struct LoopStats {
+  std::atomic<std::uint64_t> iterations{0};
+  std::atomic<std::uint64_t> deadline_misses{0};  // wake-ups later than one period past the deadline
+  std::atomic<std::int64_t> max_late_ns{0};       // worst wake-up lateness
+};
+
+// clock_nanosleep(TIMER_ABSTIME) on CLOCK_MONOTONIC from a fixed start: the
+// period does not drift with the work done in it. A wake-up more than one
+// period late counts a miss; then it skips the missed deadlines, or, with
+// catch_up (a sampler whose samples must not be lost), runs them back to back.
+class PeriodicLoop {
+ public:
+  PeriodicLoop(std::int64_t start_ns, std::int64_t period_ns, LoopStats& stats, bool catch_up = false);
+  // Sleeps until the next deadline; returns that deadline (ns).
+  std::int64_t wait();
+  std::int64_t period_ns() const { return period_ns_; }
+
+ private:
+  std::int64_t next_ns_;
+  std::int64_t period_ns_;
+  LoopStats& stats_;
+  bool catch_up_;
+};
+
+// Log-spaced latency histogram, 1 us .. ~1 s; one writer, relaxed atomics.
+class LatencyHistogram {
+ public:
+  void add(std::int64_t ns);
+  // Quantile q in [0, 1] (upper bucket edge, ns); max exact.
+  double quantile_ns(double q) const;
+  std::int64_t max_ns() const { return max_ns_.load(std::memory_order_relaxed); }
+  std::uint64_t count() const;
+
+ private:
+  static constexpr int kBuckets = 240;  // 12 per octave... 20 octaves
+  static int bucket(std::int64_t ns);
+  static double upper_edge_ns(int b);
+  std::array<std::atomic<std::uint64_t>, kBuckets> counts_{};
+  std::atomic<std::int64_t> max_ns_{0};
+};
+
+}  // namespace rotahrs::daemon

@@ -1,0 +1,90 @@
+#include "daemon/state_file.hpp"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+
+#include <nlohmann/json.hpp>
+
+namespace rotahrs::daemon {
+
+std::string state_file_path(const std::string& dir) { return dir + "/rotahrsd.state.json"; }
+
+PersistedState persisted_from(const DaemonStatus& st, const std::string& reason) {
+  PersistedState p;
+  p.parked = st.flags.parked;
+  p.outer_z_deg = st.last.table.outer_z_rad * kRadToDeg;
+  p.inner_y_deg = st.last.table.inner_y_rad * kRadToDeg;
+  p.pitch_deg = st.last.pitch_deg;
+  p.roll_deg = st.last.roll_deg;
+  p.heading_deg = st.last.heading_deg;
+  p.state = to_string(st.state);
+  p.reason = reason;
+  p.uptime_s = st.uptime_s;
+  p.imu_rejected = st.last.counters.rejected();
+  p.gaps = st.last.counters.gaps;
+  p.stalls = st.counters.stalls;
+  const DaemonCounters& c = st.counters;
+  p.ring_overflows = c.imu_ring_overflows + c.encoder_ring_overflows + c.output_ring_overflows + c.event_ring_overflows;
+  p.deadline_misses = c.imu_deadline_misses + c.motor_deadline_misses + c.estimator_deadline_misses;
+  return p;
+}
+
+std::string write_state_file(const std::string& dir, const PersistedState& s) {
+  const nlohmann::json j = {{"version", 1},
+                            {"parked", s.parked},
+                            {"table_deg", {s.outer_z_deg, s.inner_y_deg}},
+                            {"attitude_deg", {{"pitch", s.pitch_deg}, {"roll", s.roll_deg}, {"heading", s.heading_deg}}},
+                            {"state", s.state},
+                            {"reason", s.reason},
+                            {"uptime_s", s.uptime_s},
+                            {"imu_rejected", s.imu_rejected},
+                            {"gaps", s.gaps},
+                            {"stalls", s.stalls},
+                            {"ring_overflows", s.ring_overflows},
+                            {"deadline_misses", s.deadline_misses}};
+  const std::string path = state_file_path(dir), tmp = path + ".tmp";
+  const std::string text = j.dump(2) + "\n";
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) return "cannot create " + tmp + ": " + std::strerror(errno);
+  const bool written = ::write(fd, text.data(), text.size()) == static_cast<ssize_t>(text.size());
+  const bool synced = written && ::fsync(fd) == 0;
+  const int write_errno = errno;
+  ::close(fd);
+  if (!synced) return "cannot write " + tmp + ": " + std::strerror(write_errno);
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) return "cannot rename " + tmp + " to " + path + ": " + std::strerror(errno);
+  return {};
+}
+
+std::optional<PersistedState> read_state_file(const std::string& dir) {
+  std::ifstream in(state_file_path(dir));
+  if (!in) return std::nullopt;
+  const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+  if (j.is_discarded() || !j.is_object() || j.value("version", 0) != 1) return std::nullopt;
+  PersistedState s;
+  try {
+    s.parked = j.at("parked").get<bool>();
+    s.outer_z_deg = j.at("table_deg").at(0).get<double>();
+    s.inner_y_deg = j.at("table_deg").at(1).get<double>();
+    s.pitch_deg = j.at("attitude_deg").at("pitch").get<double>();
+    s.roll_deg = j.at("attitude_deg").at("roll").get<double>();
+    s.heading_deg = j.at("attitude_deg").at("heading").get<double>();
+    s.state = j.at("state").get<std::string>();
+    s.reason = j.at("reason").get<std::string>();
+    s.uptime_s = j.at("uptime_s").get<double>();
+    s.imu_rejected = j.at("imu_rejected").get<std::uint64_t>();
+    s.gaps = j.at("gaps").get<std::uint64_t>();
+    s.stalls = j.at("stalls").get<std::uint64_t>();
+    s.ring_overflows = j.at("ring_overflows").get<std::uint64_t>();
+    s.deadline_misses = j.at("deadline_misses").get<std::uint64_t>();
+  } catch (const nlohmann::json::exception&) {
+    return std::nullopt;
+  }
+  return s;
+}
+
+}  // namespace rotahrs::daemon

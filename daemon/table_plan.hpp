@@ -1,0 +1,51 @@
+#pragma once
+// What the table is told to do, as a function of time: run the rotary
+// scheme, hold, or move smoothly to a target. The motor thread commands from
+// it; the simulated table and IMU share it as their truth, so the IMU senses
+// exactly the motion that was commanded. A plan change takes effect at a
+// switch time slightly in the future, so no reader ever evaluated the old
+// plan past the switch.
+#include <atomic>
+#include <cstdint>
+
+#include "motor/scheme.hpp"
+
+namespace rotahrs::daemon {
+
+struct TablePlan {
+  enum class Kind : std::int64_t { kHold, kScheme, kMove };
+  Kind kind = Kind::kHold;
+  double t0_s = 0.0;        // scheme start or move start (daemon time), s
+  TableAngles from;         // hold angles, or move start, rad
+  TableAngles to;           // move target, rad
+  double duration_s = 0.0;  // move duration, s
+};
+
+// Commanded state at t_s. The scheme starts at home at t0_s.
+motor::GimbalState evaluate(const TablePlan& plan, const motor::Sequencer& seq, double t_s);
+// Move both gimbals to `to` with a raised-cosine profile whose peak rate is at most max_rate_rad_s.
+TablePlan move_plan(const TableAngles& from, const TableAngles& to, double t0_s, double max_rate_rad_s);
+
+// The plan in force before and after a switch time.
+struct PlanPair {
+  TablePlan before, after;
+  double switch_s = 0.0;
+  const TablePlan& plan_at(double t_s) const { return t_s < switch_s ? before : after; }
+  motor::GimbalState at(const motor::Sequencer& seq, double t_s) const { return evaluate(plan_at(t_s), seq, t_s); }
+};
+
+// A PlanPair behind a seqlock (DESIGN-BRIEF sec. 9): one writer (motor
+// thread), lock-free readers (IMU thread) that retry while a write is in
+// flight. Every word is an 8-byte atomic accessed relaxed, with fences.
+class SharedPlan {
+ public:
+  void store(const PlanPair& p);
+  PlanPair load() const;
+
+ private:
+  static constexpr int kWords = 2 * 7 + 1;
+  std::atomic<std::uint64_t> seq_{0};
+  std::atomic<std::uint64_t> words_[kWords] = {};
+};
+
+}  // namespace rotahrs::daemon
