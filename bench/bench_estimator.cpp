@@ -9,6 +9,23 @@
 
 using namespace rotahrs;
 
+// Floor for comparison in the same run: the cheapest usable quaternion
+// update (first order, no coning, no Earth rate), about what a small AHRS
+// library's gyro integration costs.
+static void BM_FloorFirstOrderQuaternion(benchmark::State& state) {
+  Quat q = Quat::Identity();
+  Vec3 w(0.01, 0.78, -0.02);
+  for (auto _ : state) {
+    const Vec3 h = w * 0.005;
+    q = q * Quat(1.0, h.x(), h.y(), h.z());
+    q.normalize();
+    w.x() = -w.x();
+    benchmark::DoNotOptimize(q);
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_FloorFirstOrderQuaternion);
+
 static void BM_StrapdownUpdate(benchmark::State& state) {
   Strapdown sd(StrapdownSettings{});
   sd.reset(Quat::Identity());
