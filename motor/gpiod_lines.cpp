@@ -1,0 +1,145 @@
+#include "motor/gpiod_lines.hpp"
+
+#include <poll.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <stdexcept>
+#include <system_error>
+
+namespace rotahrs::motor {
+namespace {
+
+gpiod::chip open_chip(const std::string& chip) {
+  try {
+    return gpiod::chip(chip, gpiod::chip::OPEN_LOOKUP);
+  } catch (const std::exception& e) {
+    throw std::runtime_error("gpio chip '" + chip + "': cannot open: " + e.what());
+  }
+}
+
+std::string line_label(const std::string& chip, const GpioLineSettings& s, const char* role) {
+  return std::string(role) + " line " + (s.offset >= 0 ? std::to_string(s.offset) : "'" + s.name + "'") + " on " + chip;
+}
+
+gpiod::line find(const gpiod::chip& chip, const std::string& chip_name, const GpioLineSettings& s, const char* role) {
+  gpiod::line line;
+  try {
+    line = s.offset >= 0 ? chip.get_line(static_cast<unsigned>(s.offset)) : chip.find_line(s.name);
+  } catch (const std::exception& e) {
+    throw std::runtime_error(line_label(chip_name, s, role) + ": " + e.what());
+  }
+  if (!line) throw std::runtime_error(line_label(chip_name, s, role) + ": no such line");
+  return line;
+}
+
+void request_line(const gpiod::line& line, const std::string& chip_name, const GpioLineSettings& s, const char* role,
+                  const std::string& consumer, int type) {
+  try {
+    line.request({consumer, type, s.active_low ? gpiod::line_request::FLAG_ACTIVE_LOW : std::bitset<32>{}}, 0);
+  } catch (const std::exception& e) {
+    // EBUSY is the usual cause: another process (or a kernel driver) holds it.
+    throw std::runtime_error(line_label(chip_name, s, role) + ": request failed: " + e.what());
+  }
+}
+
+}  // namespace
+
+GpiodStepLines::Owned::~Owned() {
+  if (line) {
+    try {
+      line.release();
+    } catch (...) {
+      // Releasing only fails if the chip is gone, which frees the line too.
+    }
+  }
+}
+
+void GpiodStepLines::request(Owned& o, const GpioLineSettings& s, const char* role, bool output) {
+  gpiod::line line = find(chip_, settings_.chip, s, role);
+  request_line(line, settings_.chip, s, role, settings_.consumer,
+               output ? gpiod::line_request::DIRECTION_OUTPUT : gpiod::line_request::DIRECTION_INPUT);
+  o.line = line;
+  o.bulk = gpiod::line_bulk({line});
+}
+
+GpiodStepLines::GpiodStepLines(const GpiodStepLinesSettings& settings)
+    : settings_(settings), chip_(open_chip(settings.chip)) {
+  if (!settings_.step.wired() || !settings_.direction.wired()) {
+    throw std::invalid_argument("gpio chip '" + settings_.chip + "': step and direction lines must be configured");
+  }
+  // Members already requested are released by their destructors if a later
+  // request throws.
+  request(step_, settings_.step, "step", true);
+  request(direction_, settings_.direction, "direction", true);
+  if (settings_.enable.wired()) request(enable_, settings_.enable, "enable", true);
+  if (settings_.home_switch.wired()) request(home_, settings_.home_switch, "home switch", false);
+}
+
+GpiodStepLines::~GpiodStepLines() {
+  try {
+    set_step(false);
+    set_enable(false);
+  } catch (...) {
+    // The lines are released below either way.
+  }
+}
+
+void GpiodStepLines::set_enable(bool asserted) {
+  if (enable_) enable_.bulk.set_values(asserted ? high_ : low_);
+}
+void GpiodStepLines::set_direction(bool asserted) { direction_.bulk.set_values(asserted ? high_ : low_); }
+void GpiodStepLines::set_step(bool asserted) { step_.bulk.set_values(asserted ? high_ : low_); }
+bool GpiodStepLines::home_switch_active() { return home_ && home_.line.get_value() != 0; }
+
+GpiodQuadratureEdges::GpiodQuadratureEdges(const GpiodQuadratureSettings& s) : chip_(open_chip(s.chip)) {
+  a_ = find(chip_, s.chip, s.a, "encoder A");
+  b_ = find(chip_, s.chip, s.b, "encoder B");
+  request_line(a_, s.chip, s.a, "encoder A", s.consumer, gpiod::line_request::EVENT_BOTH_EDGES);
+  try {
+    request_line(b_, s.chip, s.b, "encoder B", s.consumer, gpiod::line_request::EVENT_BOTH_EDGES);
+  } catch (...) {
+    a_.release();
+    throw;
+  }
+}
+
+GpiodQuadratureEdges::~GpiodQuadratureEdges() {
+  for (gpiod::line* l : {&a_, &b_}) {
+    try {
+      l->release();
+    } catch (...) {
+      // The chip is gone; so is the request.
+    }
+  }
+}
+
+bool GpiodQuadratureEdges::a_level() const { return a_.get_value() != 0; }
+bool GpiodQuadratureEdges::b_level() const { return b_.get_value() != 0; }
+
+std::size_t GpiodQuadratureEdges::read(std::span<sensors::EdgeEvent> out, int timeout_ms) {
+  // poll() on the two event descriptors directly: line_bulk::event_wait
+  // allocates a bulk per call.
+  pollfd pfd[2] = {{a_.event_get_fd(), POLLIN, 0}, {b_.event_get_fd(), POLLIN, 0}};
+  std::size_t n = 0;
+  int wait_ms = timeout_ms;
+  while (n < out.size()) {
+    const int rc = ::poll(pfd, 2, wait_ms);
+    if (rc < 0 && errno == EINTR) continue;
+    if (rc < 0) throw std::system_error(errno, std::generic_category(), "encoder edge poll");
+    if (rc == 0) break;
+    wait_ms = 0;  // after the first batch, take only what is already queued
+    for (int i = 0; i < 2 && n < out.size(); ++i) {
+      if ((pfd[i].revents & POLLIN) == 0) continue;
+      const gpiod::line_event ev = (i == 0 ? a_ : b_).event_read();
+      out[n++] = {static_cast<std::int64_t>(ev.timestamp.count()), i == 0 ? sensors::QuadLine::kA : sensors::QuadLine::kB,
+                  ev.event_type == gpiod::line_event::RISING_EDGE};
+    }
+  }
+  // The two lines queue separately; the decoder needs one time order.
+  std::sort(out.begin(), out.begin() + static_cast<std::ptrdiff_t>(n),
+            [](const sensors::EdgeEvent& x, const sensors::EdgeEvent& y) { return x.t_ns < y.t_ns; });
+  return n;
+}
+
+}  // namespace rotahrs::motor

@@ -1,0 +1,6 @@
+# Binary record log (format, writer, reader) for record and replay.
+add_library(rotahrs_record
+  log_format.cpp
+  log_writer.cpp
+  log_reader.cpp)
+target_link_libraries(rotahrs_record PUBLIC rotahrs_estimator rotahrs_flags Boost::boost)

@@ -1,0 +1,101 @@
+#pragma once
+// The binary record log: everything the estimator consumes (IMU and encoder
+// samples, commands, state changes) and what it produced (estimates), so a
+// replay can be checked against the live run bit for bit.
+//
+// File:   header (32 bytes), then records back to back.
+//   header: magic "ROTAHRSL" | u16 version | u16 header_bytes | u32 file_index
+//           | u32 flags | i64 created_unix_ns | u32 crc32 (of the 28 bytes before)
+// Record: u32 sync "REC1" | u16 type | u16 payload_bytes | i64 t_ns | payload
+//         | u32 crc32 (of type .. payload: everything but sync and crc)
+// All little-endian; doubles as their IEEE-754 bit patterns. Fields are
+// written one by one (no struct memcpy) so the format does not depend on the
+// compiler's padding or the host's byte order. The sync word lets a reader
+// find the next record after corruption.
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string>
+#include <variant>
+
+#include "estimator/frames.hpp"
+#include "sensors/samples.hpp"
+
+namespace rotahrs::record {
+
+inline constexpr std::array<std::uint8_t, 8> kFileMagic = {'R', 'O', 'T', 'A', 'H', 'R', 'S', 'L'};
+inline constexpr std::uint16_t kFormatVersion = 1;
+inline constexpr std::size_t kFileHeaderBytes = 32;
+inline constexpr std::array<std::uint8_t, 4> kRecordSync = {'R', 'E', 'C', '1'};
+inline constexpr std::size_t kRecordHeaderBytes = 16;
+inline constexpr std::size_t kRecordCrcBytes = 4;
+inline constexpr std::size_t kMaxPayloadBytes = 1024;
+inline constexpr std::size_t kMaxRecordBytes = kRecordHeaderBytes + kMaxPayloadBytes + kRecordCrcBytes;
+inline constexpr std::size_t kMaxTextBytes = 512;  // command arguments, state-change reasons
+
+enum class RecordType : std::uint16_t {
+  kImu = 1,
+  kEncoder = 2,
+  kCommand = 3,
+  kStateChange = 4,
+  kEstimate = 5,
+};
+
+struct FileHeader {
+  std::uint16_t version = kFormatVersion;
+  std::uint32_t file_index = 0;  // position in a rotated set: 0, 1, ...
+  std::uint32_t flags = 0;
+  std::int64_t created_unix_ns = 0;
+};
+
+struct CommandRecord {
+  std::int64_t t_ns = 0;
+  std::uint16_t code = 0;  // the daemon's command code
+  std::string argument;    // at most kMaxTextBytes (longer is cut)
+  bool operator==(const CommandRecord&) const = default;
+};
+
+struct StateChangeRecord {
+  std::int64_t t_ns = 0;
+  std::uint16_t from_state = 0;  // the daemon's state codes
+  std::uint16_t to_state = 0;
+  std::string reason;            // at most kMaxTextBytes (longer is cut)
+  bool operator==(const StateChangeRecord&) const = default;
+};
+
+struct EstimateRecord {
+  std::int64_t t_ns = 0;
+  Quat q_b_n = Quat::Identity();  // IMU attitude
+  TableAngles table;              // table angles used for the vehicle attitude, rad
+  Attitude vehicle;               // vehicle pitch, roll, heading, deg
+};
+
+using Record = std::variant<ImuSample, EncoderSample, CommandRecord, StateChangeRecord, EstimateRecord>;
+
+std::int64_t record_time_ns(const Record& r);
+RecordType record_type(const Record& r);
+const char* record_type_name(std::uint16_t type);
+
+// Bit-exact equality (NaN equals NaN with the same bits): what "replay gives
+// the same estimates" means.
+bool bitwise_equal(const Record& a, const Record& b);
+
+std::uint32_t crc32(std::span<const std::uint8_t> bytes);
+
+void encode_file_header(const FileHeader& h, std::span<std::uint8_t, kFileHeaderBytes> out);
+// nullopt + why on bad magic, CRC or a newer version.
+std::optional<FileHeader> decode_file_header(std::span<const std::uint8_t> in, std::string& why);
+
+// Encoded size of r (header, payload and CRC).
+std::size_t encoded_size(const Record& r);
+// Writes r to out; returns the bytes written, or 0 if out is too small.
+// Allocation-free, so a real-time thread could encode into a ring slot.
+std::size_t encode_record(const Record& r, std::span<std::uint8_t> out);
+// The record from a type, time and payload whose CRC already checked out;
+// nullopt + why when the payload does not fit the type.
+std::optional<Record> decode_payload(std::uint16_t type, std::int64_t t_ns, std::span<const std::uint8_t> payload,
+                                     std::string& why);
+
+}  // namespace rotahrs::record

@@ -1,0 +1,357 @@
+#include "sensors/iio_imu.hpp"
+
+#include <fcntl.h>
+#include <poll.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <cctype>
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <sstream>
+
+#include "sensors/iio_sysfs.hpp"
+
+namespace fs = std::filesystem;
+
+namespace rotahrs::sensors {
+namespace {
+
+bool is_wanted(IioQuantity q, bool want_gyro, bool want_accel) {
+  switch (q) {
+    case IioQuantity::kGyroX:
+    case IioQuantity::kGyroY:
+    case IioQuantity::kGyroZ:
+      return want_gyro;
+    case IioQuantity::kAccelX:
+    case IioQuantity::kAccelY:
+    case IioQuantity::kAccelZ:
+      return want_accel;
+    case IioQuantity::kTemperature:
+    case IioQuantity::kTimestamp:
+      return true;
+    case IioQuantity::kOther:
+      return false;
+  }
+  return false;
+}
+
+// "in_anglvel_x" -> "in_anglvel", "in_temp0" -> "in_temp": the prefix of the
+// attributes a driver shares across one channel type.
+std::string shared_prefix(const std::string& channel) {
+  std::string p = channel;
+  if (p.size() > 2 && p[p.size() - 2] == '_' && (p.back() == 'x' || p.back() == 'y' || p.back() == 'z')) {
+    p.resize(p.size() - 2);
+  }
+  while (!p.empty() && std::isdigit(static_cast<unsigned char>(p.back()))) p.pop_back();
+  return p;
+}
+
+// <channel>_<attr>, else the shared <type>_<attr>; nullopt-like empty path
+// when neither exists.
+fs::path channel_attr(const fs::path& dir, const std::string& channel, const std::string& attr) {
+  for (const fs::path& p : {dir / (channel + "_" + attr), dir / (shared_prefix(channel) + "_" + attr)}) {
+    std::error_code ec;
+    if (fs::exists(p, ec)) return p;
+  }
+  return {};
+}
+
+std::string format_double(double v) {
+  std::ostringstream os;
+  os.precision(17);
+  os << v;
+  return os.str();
+}
+
+}  // namespace
+
+fs::path find_iio_device(const fs::path& sysfs_root, const std::string& name_or_dir) {
+  if (!name_or_dir.empty() && name_or_dir.front() == '/') {
+    std::error_code ec;
+    if (!fs::is_directory(name_or_dir, ec)) throw HardwareError(name_or_dir + ": no such IIO device directory");
+    return name_or_dir;
+  }
+  const fs::path devices = sysfs_root / "bus/iio/devices";
+  std::error_code ec;
+  fs::directory_iterator it(devices, ec);
+  if (ec) throw HardwareError(devices.string() + ": cannot list IIO devices (" + ec.message() + "; is the driver loaded?)");
+  std::vector<fs::path> candidates;
+  for (const auto& e : it) {
+    if (e.path().filename().string().rfind("iio:device", 0) == 0) candidates.push_back(e.path());
+  }
+  std::sort(candidates.begin(), candidates.end());
+  std::string seen;
+  for (const fs::path& dir : candidates) {
+    std::string name;
+    try {
+      name = read_attr(dir / "name");
+    } catch (const HardwareError&) {
+      continue;  // a device without a readable name is not the one asked for
+    }
+    if (name == name_or_dir) return dir;
+    seen += (seen.empty() ? "" : ", ") + name;
+  }
+  throw HardwareError(devices.string() + ": no IIO device named '" + name_or_dir + "' (found: " +
+                      (seen.empty() ? "none" : seen) + ")");
+}
+
+IioImu::IioImu(IioImuSettings settings) : settings_(std::move(settings)) {
+  const bool split = !settings_.accel_device.empty();
+  streams_.resize(split ? 2 : 1);
+  try {
+    setup_stream(streams_[0], settings_.device, true, !split);
+    if (split) setup_stream(streams_[1], settings_.accel_device, false, true);
+  } catch (...) {
+    shutdown();  // disable whatever was already enabled
+    throw;
+  }
+  double fs_hz = streams_[0].info.sampling_frequency_hz;
+  if (split) fs_hz = std::min(fs_hz, streams_[1].info.sampling_frequency_hz);
+  // Both halves of a split driver are stamped from one FIFO read; half a
+  // period keeps neighbouring samples apart.
+  pair_tolerance_ns_ = fs_hz > 0.0 ? static_cast<std::int64_t>(0.5e9 / fs_hz) : 1'000'000;
+}
+
+IioImu::~IioImu() { shutdown(); }
+
+void IioImu::shutdown() {
+  for (Stream& s : streams_) {
+    if (s.fd >= 0) {
+      ::close(s.fd);
+      s.fd = -1;
+    }
+    if (!s.info.sysfs_dir.empty()) {
+      try {
+        write_attr(s.info.sysfs_dir / "buffer/enable", "0");
+      } catch (const HardwareError&) {
+        // Best effort: the device may be gone, which is why we are closing.
+      }
+      s.info.sysfs_dir.clear();
+    }
+  }
+}
+
+void IioImu::setup_stream(Stream& s, const std::string& name_or_dir, bool want_gyro, bool want_accel) {
+  const fs::path dir = find_iio_device(settings_.sysfs_root, name_or_dir);
+  // Changing scan elements, rate or buffer size fails with EBUSY while the
+  // buffer runs, e.g. after a crash of the previous daemon.
+  write_attr(dir / "buffer/enable", "0");
+  s.info.sysfs_dir = dir;
+  s.info.node = settings_.dev_root / dir.filename();
+
+  const fs::path scan = dir / "scan_elements";
+  std::error_code ec;
+  fs::directory_iterator it(scan, ec);
+  if (ec) throw HardwareError(scan.string() + ": cannot list scan elements (" + ec.message() + ")");
+  std::vector<std::string> names;
+  for (const auto& e : it) {
+    const std::string f = e.path().filename().string();
+    if (f.size() > 3 && f.compare(f.size() - 3, 3, "_en") == 0) names.push_back(f.substr(0, f.size() - 3));
+  }
+  std::sort(names.begin(), names.end());
+
+  std::vector<IioChannel> enabled;
+  std::string offered;
+  for (const std::string& name : names) {
+    offered += (offered.empty() ? "" : " ") + name;
+    const IioQuantity q = iio_quantity_from_name(name);
+    const bool want = is_wanted(q, want_gyro, want_accel);
+    const fs::path en = scan / (name + "_en");
+    write_attr(en, want ? "1" : "0");
+    const long long on = read_attr_int(en);
+    if (want && on != 1) throw HardwareError(en.string() + ": channel did not enable (reads " + std::to_string(on) + ")");
+    if (on == 0) continue;
+    IioChannel c;
+    c.name = name;
+    c.quantity = q;
+    const fs::path index_file = scan / (name + "_index");
+    c.index = static_cast<int>(read_attr_int(index_file));
+    if (c.index < 0) throw HardwareError(index_file.string() + ": negative scan index");
+    const fs::path type_file = scan / (name + "_type");
+    c.type = parse_iio_scan_type(read_attr(type_file), type_file.string());
+    if (q != IioQuantity::kTimestamp && q != IioQuantity::kOther) {
+      const fs::path scale_file = channel_attr(dir, name, "scale");
+      if (scale_file.empty()) throw HardwareError((dir / (name + "_scale")).string() + ": no scale for channel " + name);
+      c.scale = read_attr_double(scale_file);
+      if (!std::isfinite(c.scale) || c.scale == 0.0) throw HardwareError(scale_file.string() + ": unusable scale");
+      if (const fs::path off = channel_attr(dir, name, "offset"); !off.empty()) c.offset = read_attr_double(off);
+      if (q == IioQuantity::kTemperature) c.unit = 1e-3;  // IIO reports milli-degC
+    }
+    enabled.push_back(std::move(c));
+  }
+
+  s.info.layout = compute_iio_layout(std::move(enabled), scan.string());
+  const IioRecordLayout& L = s.info.layout;
+  struct Required {
+    IioQuantity q;
+    const char* name;
+    bool needed;
+  };
+  const Required required[] = {
+      {IioQuantity::kTimestamp, "in_timestamp", true}, {IioQuantity::kGyroX, "in_anglvel_x", want_gyro},
+      {IioQuantity::kGyroY, "in_anglvel_y", want_gyro}, {IioQuantity::kGyroZ, "in_anglvel_z", want_gyro},
+      {IioQuantity::kAccelX, "in_accel_x", want_accel}, {IioQuantity::kAccelY, "in_accel_y", want_accel},
+      {IioQuantity::kAccelZ, "in_accel_z", want_accel}};
+  for (const Required& r : required) {
+    if (r.needed && !L.has(r.q)) {
+      throw HardwareError(scan.string() + ": layout does not match: no " + r.name + " channel (device offers: " +
+                          (offered.empty() ? "nothing" : offered) + ")");
+    }
+  }
+  if (settings_.expected_record_bytes != 0 && L.record_bytes != settings_.expected_record_bytes) {
+    throw HardwareError(scan.string() + ": layout does not match: record is " + std::to_string(L.record_bytes) +
+                        " bytes, expected " + std::to_string(settings_.expected_record_bytes) + ": " + L.describe());
+  }
+
+  if (!settings_.timestamp_clock.empty()) {
+    const fs::path clock = dir / "current_timestamp_clock";
+    write_attr(clock, settings_.timestamp_clock);
+    if (const std::string now = read_attr(clock); now != settings_.timestamp_clock) {
+      throw HardwareError(clock.string() + ": reads '" + now + "' after writing '" + settings_.timestamp_clock + "'");
+    }
+  }
+  const fs::path freq = dir / "sampling_frequency";
+  if (settings_.sampling_frequency_hz > 0.0) write_attr(freq, format_double(settings_.sampling_frequency_hz));
+  // Drivers round to the rates they support; pairing uses the real one.
+  s.info.sampling_frequency_hz = read_attr_double(freq);
+  write_attr(dir / "buffer/length", std::to_string(settings_.buffer_length));
+  if (settings_.watermark != 0) write_attr(dir / "buffer/watermark", std::to_string(settings_.watermark));
+
+  const std::size_t chunk = std::max<std::size_t>(1, settings_.read_chunk_records);
+  s.buf.assign(L.record_bytes * chunk, 0);
+  s.pending.assign(2 * chunk, ImuSample{});
+  write_attr(dir / "buffer/enable", "1");
+  s.fd = ::open(s.info.node.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+  if (s.fd < 0) throw HardwareError(s.info.node.string() + ": cannot open IIO device node: " + std::strerror(errno));
+}
+
+IioStatus IioImu::pull(Stream& s, short revents, int& error_number) {
+  // Read until the kernel has nothing more or our buffer is full.
+  for (int guard = 0; guard < 1024 && s.fill < s.buf.size(); ++guard) {
+    const ssize_t n = ::read(s.fd, s.buf.data() + s.fill, s.buf.size() - s.fill);
+    if (n > 0) {
+      s.fill += static_cast<std::size_t>(n);
+      continue;
+    }
+    if (n == 0) return IioStatus::kVanished;  // writer gone (FIFO) or node torn down
+    if (errno == EINTR) continue;
+    if (errno == EAGAIN) break;
+    if (errno == ENODEV) return IioStatus::kVanished;
+    error_number = errno;
+    return IioStatus::kReadError;
+  }
+  if ((revents & (POLLHUP | POLLERR | POLLNVAL)) != 0 && (revents & POLLIN) == 0) return IioStatus::kVanished;
+  return IioStatus::kSamples;
+}
+
+std::size_t IioImu::decode_into(Stream& s, std::span<ImuSample> out) {
+  const std::size_t rb = s.info.layout.record_bytes;
+  const std::size_t k = std::min(s.fill / rb, out.size());
+  for (std::size_t i = 0; i < k; ++i) decode_iio_record(s.info.layout, s.buf.data() + i * rb, out[i]);
+  // Keep the rest, including a partial record, for the next read.
+  std::memmove(s.buf.data(), s.buf.data() + k * rb, s.fill - k * rb);
+  s.fill -= k * rb;
+  return k;
+}
+
+std::size_t IioImu::pair(std::span<ImuSample> out) {
+  Stream& g = streams_[0];
+  Stream& a = streams_[1];
+  for (Stream* s : {&g, &a}) {
+    const std::size_t space = s->pending.size() - s->pending_count;
+    if (space == 0) {
+      // No partner for a whole buffer: the other half has stalled. Drop the
+      // oldest so reading goes on (and poll does not spin on a full buffer).
+      const std::size_t drop = s->pending.size() / 2;
+      std::copy(s->pending.begin() + static_cast<std::ptrdiff_t>(drop), s->pending.end(), s->pending.begin());
+      s->pending_count -= drop;
+      unpaired_ += drop;
+    }
+    const std::size_t n = decode_into(*s, std::span<ImuSample>(s->pending).subspan(s->pending_count));
+    s->pending_count += n;
+  }
+  std::size_t i = 0, j = 0, produced = 0;
+  while (i < g.pending_count && j < a.pending_count && produced < out.size()) {
+    const std::int64_t dt = g.pending[i].t_ns - a.pending[j].t_ns;
+    if (dt <= pair_tolerance_ns_ && dt >= -pair_tolerance_ns_) {
+      ImuSample& o = out[produced++];
+      o = g.pending[i];
+      o.accel_m_s2 = a.pending[j].accel_m_s2;
+      if (std::isnan(o.temperature_degC)) o.temperature_degC = a.pending[j].temperature_degC;
+      ++i;
+      ++j;
+    } else if (dt < 0) {
+      ++i;
+      ++unpaired_;
+    } else {
+      ++j;
+      ++unpaired_;
+    }
+  }
+  std::copy(g.pending.begin() + static_cast<std::ptrdiff_t>(i), g.pending.begin() + static_cast<std::ptrdiff_t>(g.pending_count), g.pending.begin());
+  g.pending_count -= i;
+  std::copy(a.pending.begin() + static_cast<std::ptrdiff_t>(j), a.pending.begin() + static_cast<std::ptrdiff_t>(a.pending_count), a.pending.begin());
+  a.pending_count -= j;
+  return produced;
+}
+
+std::size_t IioImu::drain(std::span<ImuSample> out) {
+  if (streams_.size() == 1) return decode_into(streams_[0], out);
+  return pair(out);
+}
+
+IioReadResult IioImu::read(std::span<ImuSample> out) {
+  IioReadResult r;
+  if (out.empty()) return r;
+  if ((r.samples = drain(out)) > 0) {
+    r.status = IioStatus::kSamples;
+    return r;
+  }
+  std::array<pollfd, 2> pfd{};
+  for (std::size_t i = 0; i < streams_.size(); ++i) pfd[i] = {streams_[i].fd, POLLIN, 0};
+  const int rc = ::poll(pfd.data(), static_cast<nfds_t>(streams_.size()), settings_.poll_timeout_ms);
+  if (rc == 0 || (rc < 0 && errno == EINTR)) return r;
+  if (rc < 0) {
+    r.status = IioStatus::kReadError;
+    r.error_number = errno;
+    return r;
+  }
+  IioStatus failure = IioStatus::kSamples;
+  for (std::size_t i = 0; i < streams_.size(); ++i) {
+    if (pfd[i].revents == 0) continue;
+    const IioStatus st = pull(streams_[i], pfd[i].revents, r.error_number);
+    if (st != IioStatus::kSamples && failure == IioStatus::kSamples) {
+      failure = st;
+      vanished_stream_ = i;
+    }
+  }
+  // Deliver what arrived before a failure; the failure shows on the next call
+  // because the node stays closed/at EOF.
+  if ((r.samples = drain(out)) > 0) {
+    r.status = IioStatus::kSamples;
+    return r;
+  }
+  r.status = failure == IioStatus::kSamples ? IioStatus::kTimeout : failure;
+  return r;
+}
+
+std::string IioImu::describe(const IioReadResult& r) const {
+  const std::string node = streams_[std::min(vanished_stream_, streams_.size() - 1)].info.node.string();
+  switch (r.status) {
+    case IioStatus::kSamples:
+      return std::to_string(r.samples) + " samples";
+    case IioStatus::kTimeout:
+      return streams_[0].info.node.string() + ": no complete record within " + std::to_string(settings_.poll_timeout_ms) +
+             " ms (is the sensor clocked and the buffer enabled?)";
+    case IioStatus::kVanished:
+      return node + ": IIO device vanished (node closed, driver unbound or sensor unplugged)";
+    case IioStatus::kReadError:
+      return node + ": read failed: " + std::strerror(r.error_number);
+  }
+  return {};
+}
+
+}  // namespace rotahrs::sensors
