@@ -1,0 +1,115 @@
+// The rotahrs tool as a user runs it: exit codes, messages, files.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "estimator/frames.hpp"
+#include "ipc/snapshot.hpp"
+#include "storage/calibration_file.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct CliRun {
+  int exit_code = -1;
+  std::string out;  // stdout and stderr together
+};
+
+CliRun run(const std::string& args) {
+  const std::string cmd = std::string(ROTAHRS_CLI) + " " + args + " 2>&1";
+  CliRun r;
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return r;
+  std::array<char, 512> buf{};
+  while (fgets(buf.data(), static_cast<int>(buf.size()), p)) r.out += buf.data();
+  const int status = pclose(p);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+std::string temp_dir(const char* tag) {
+  const fs::path d = fs::temp_directory_path() / ("rotahrs-cli-" + std::string(tag) + "-" + std::to_string(::getpid()));
+  fs::create_directories(d);
+  return d.string();
+}
+
+}  // namespace
+
+TEST(Cli, BadInputExitsTwoNamingTheKey) {
+  CliRun r = run("sim paper-constant --set gyro.bais_deg_h=1 --no-plot");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.out.find("gyro.bais_deg_h"), std::string::npos) << r.out;
+  r = run("sim paper-constant --set run.duration_s=-3 --no-plot");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.out.find("run.duration_s"), std::string::npos) << r.out;
+  r = run("sim no-such-scenario");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.out.find("unknown scenario"), std::string::npos) << r.out;
+  r = run("sim paper-constant --runs -4");
+  EXPECT_EQ(r.exit_code, 2);
+  r = run("frobnicate");
+  EXPECT_EQ(r.exit_code, 2);
+}
+
+TEST(Cli, SimWritesTableJsonAndCsv) {
+  const std::string out = temp_dir("sim");
+  const CliRun r = run("sim paper-sources-bias --no-plot -q --out " + out);
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find("heading"), std::string::npos);
+  EXPECT_TRUE(fs::is_regular_file(fs::path(out) / "paper-sources-bias" / "paper-sources-bias.csv"));
+  const CliRun j = run("sim paper-sources-bias --no-plot -q --json --out " + out);
+  ASSERT_EQ(j.exit_code, 0) << j.out;
+  const auto doc = nlohmann::json::parse(j.out);
+  EXPECT_EQ(doc["scenario"], "paper-sources-bias");
+  EXPECT_TRUE(doc["modes"].contains("rotating"));
+  fs::remove_all(out);
+}
+
+TEST(Cli, CalibrateWritesALoadableFile) {
+  const std::string out = temp_dir("cal");
+  const std::string file = out + "/cal.toml";
+  const CliRun r = run("calibrate --out " + file);
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const rotahrs::storage::CalibrationRecord rec = rotahrs::storage::load_calibration(file);
+  // paper-install mounts the IMU 1 deg off on each axis.
+  EXPECT_NEAR(rec.result.euler.pitch_rad * rotahrs::kRadToDeg, 1.0, 0.05);
+  EXPECT_NEAR(rec.result.euler.roll_rad * rotahrs::kRadToDeg, 1.0, 0.05);
+  EXPECT_NEAR(rec.result.euler.yaw_rad * rotahrs::kRadToDeg, 1.0, 0.05);
+  fs::remove_all(out);
+}
+
+TEST(Cli, GetReportsNoWriterThenReadsTheSnapshot) {
+  const std::string name = "rotahrs-cli-test-" + std::to_string(::getpid());
+  CliRun r = run("get --name " + name);
+  EXPECT_EQ(r.exit_code, 3);
+  EXPECT_NE(r.out.find("not running"), std::string::npos) << r.out;
+
+  rotahrs::ipc::WriterOptions wo;
+  wo.name = name;
+  {
+    rotahrs::ipc::SnapshotWriter writer(wo);
+    rotahrs::ipc::Snapshot s{};
+    s.pitch_rad = 1.5 * rotahrs::kDegToRad;
+    s.heading_rad = 123.25 * rotahrs::kDegToRad;
+    s.output_count = 7;
+    writer.publish(s);
+    r = run("get --json --name " + name);
+    ASSERT_EQ(r.exit_code, 0) << r.out;
+    const auto doc = nlohmann::json::parse(r.out);
+    EXPECT_NEAR(doc["pitch_deg"].get<double>(), 1.5, 1e-12);
+    EXPECT_NEAR(doc["heading_deg"].get<double>(), 123.25, 1e-12);
+    EXPECT_EQ(doc["counters"]["outputs"], 7);
+  }
+  // Writer gone: the lock is released, so "not running" again.
+  r = run("get --name " + name);
+  EXPECT_EQ(r.exit_code, 3) << r.out;
+  rotahrs::ipc::SnapshotWriter::remove(name);
+}
