@@ -10,3 +10,4 @@ function(rotahrs_bench name)
 endfunction()
 
 rotahrs_bench(bench_estimator SOURCES bench_estimator.cpp LIBS rotahrs_sim rotahrs_estimator)
+rotahrs_bench(bench_ipc SOURCES bench_ipc.cpp LIBS rotahrs_dds rotahrs_dds_loopback)

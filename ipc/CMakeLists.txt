@@ -12,3 +12,9 @@ add_library(rotahrs_dds
   commands.cpp
   dds.cpp)
 target_link_libraries(rotahrs_dds PUBLIC rotahrs_flags rotahrs_snapshot rotahrs_idl)
+
+# For benchmarks and demos that start DDS themselves: the path of the
+# loopback-only configuration every one of them must use.
+add_library(rotahrs_dds_loopback INTERFACE)
+target_compile_definitions(rotahrs_dds_loopback INTERFACE
+  ROTAHRS_LOOPBACK_CONFIG="${PROJECT_SOURCE_DIR}/config/cyclonedds-loopback.xml")

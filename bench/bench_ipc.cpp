@@ -1,0 +1,256 @@
+// Output path costs: snapshot publish/read (ns) and DDS publish-to-receive
+// latency on loopback, next to Cyclone's own ddsperf ping-pong run in the
+// same invocation. DDS always uses config/cyclonedds-loopback.xml.
+//   bench_ipc [benchmark flags]          run everything, then ddsperf and the ratio
+//   bench_ipc --pong                     (internal) the echo process
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <benchmark/benchmark.h>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "ipc/dds.hpp"
+#include "ipc/snapshot.hpp"
+#include "tests/ipc/child_process.hpp"
+#include "tests/ipc/pattern.hpp"
+
+namespace ipc = rotahrs::ipc;
+using namespace std::chrono_literals;
+
+namespace {
+
+const std::string kSegment = "rotahrs_bench_" + std::to_string(getpid());
+constexpr const char* kPongTopic = "rotahrs_bench/pong";
+
+double g_dds_rtt_median_us = 0.0;  // filled by BM_DdsRoundTrip, compared with ddsperf in main
+
+void BM_SnapshotPublish(benchmark::State& state) {
+  ipc::SnapshotWriter writer({.name = kSegment, .mode = 0600, .group = {}});
+  const ipc::Snapshot s = ipc::test::make_pattern(1);
+  for (auto _ : state) {
+    writer.publish(s);
+    benchmark::ClobberMemory();
+  }
+}
+BENCHMARK(BM_SnapshotPublish);
+
+void BM_SnapshotRead(benchmark::State& state) {
+  ipc::SnapshotWriter writer({.name = kSegment, .mode = 0600, .group = {}});
+  writer.publish(ipc::test::make_pattern(1));
+  ipc::SnapshotReader reader({.name = kSegment, .stale_after_ns = 3'600'000'000'000});  // no heartbeat here
+  ipc::Snapshot s{};
+  for (auto _ : state) {
+    if (reader.read(s) != ipc::ReadResult::kOk) state.SkipWithError("read failed");
+    benchmark::DoNotOptimize(s);
+  }
+}
+BENCHMARK(BM_SnapshotRead);
+
+// A reader while another thread publishes flat out: the cost with retries.
+void BM_SnapshotReadUnderWriter(benchmark::State& state) {
+  ipc::SnapshotWriter writer({.name = kSegment, .mode = 0600, .group = {}});
+  writer.publish(ipc::test::make_pattern(1));
+  std::atomic<bool> stop{false};
+  std::thread writer_thread([&] {
+    std::uint64_t i = 2;
+    while (!stop.load(std::memory_order_relaxed)) writer.publish(ipc::test::make_pattern(i++));
+  });
+  ipc::SnapshotReader reader({.name = kSegment});
+  ipc::Snapshot s{};
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(reader.read(s));
+    benchmark::DoNotOptimize(s);
+  }
+  stop = true;
+  writer_thread.join();
+  state.counters["retries_per_read"] =
+      benchmark::Counter(static_cast<double>(reader.retries()) / static_cast<double>(state.iterations()));
+}
+BENCHMARK(BM_SnapshotReadUnderWriter);
+
+// Round trip, structured like ddsperf's ping-pong so the two compare like
+// with like: listeners on both sides, the next attitude is published from
+// the listener that received the echo (no application-thread wake-up in the
+// loop). Publish-to-receive latency is half the round trip, as ddsperf reports.
+struct Ping {
+  ipc::DdsPublisher* publisher = nullptr;
+  ipc::Snapshot snapshot{};
+  std::uint64_t last = 0;
+  std::chrono::steady_clock::time_point sent;
+  std::vector<double> rtt_us;
+  std::atomic<bool> done{false};
+  std::atomic<bool> failed{false};
+};
+
+void on_echo(dds_entity_t reader, void* arg) {
+  auto& ping = *static_cast<Ping*>(arg);
+  rotahrs_dds_Attitude back{};
+  void* samples[1] = {&back};
+  dds_sample_info_t info{};
+  while (dds_take(reader, samples, &info, 1, 1) == 1) {
+    if (!info.valid_data || back.output_count != ping.snapshot.output_count || ping.done) continue;
+    const auto now = std::chrono::steady_clock::now();
+    ping.rtt_us.push_back(std::chrono::duration<double, std::micro>(now - ping.sent).count());
+    if (ping.snapshot.output_count == ping.last) {
+      ping.done = true;
+      return;
+    }
+    ++ping.snapshot.output_count;
+    ping.sent = std::chrono::steady_clock::now();
+    try {
+      ping.publisher->publish_attitude(ping.snapshot);
+    } catch (const ipc::DdsError&) {
+      ping.failed = true;
+      ping.done = true;
+    }
+  }
+}
+
+// A reader or writer on the echo topic, with the attitude QoS.
+dds_entity_t echo_endpoint(ipc::DdsNode& node, bool writer, dds_listener_t* listener) {
+  dds_qos_t* qos = ipc::topic_qos(ipc::Topic::kAttitude);
+  const dds_entity_t topic = dds_create_topic(node.participant(), &rotahrs_dds_Attitude_desc, kPongTopic, qos, nullptr);
+  dds_entity_t e = topic;
+  if (topic > 0) {
+    e = writer ? dds_create_writer(node.participant(), topic, qos, listener)
+               : dds_create_reader(node.participant(), topic, qos, listener);
+  }
+  dds_delete_qos(qos);
+  return e;
+}
+
+void BM_DdsRoundTrip(benchmark::State& state) {
+  constexpr std::uint64_t kRoundTrips = 20'000;
+  rotahrs::ipc::test::ChildProcess pong({"/proc/self/exe", "--pong"});
+  if (pong.read_line(20s) != "ready") {
+    state.SkipWithError("pong process did not start");
+    return;
+  }
+  ipc::DdsNode node;
+  ipc::DdsPublisher publisher(node, false);
+  Ping ping;
+  ping.publisher = &publisher;
+  ping.snapshot = ipc::test::make_pattern(1);
+  ping.snapshot.state = ROTAHRS_STATE_RUNNING;
+  ping.rtt_us.reserve(kRoundTrips);
+  dds_listener_t* listener = dds_create_listener(&ping);
+  dds_lset_data_available(listener, on_echo);
+  const dds_entity_t reader = echo_endpoint(node, false, listener);
+  dds_delete_listener(listener);
+  if (reader < 0 || !ipc::wait_for_readers(publisher.writer(ipc::Topic::kAttitude), 1, DDS_SECS(20))) {
+    state.SkipWithError("DDS setup failed or pong never matched");
+    return;
+  }
+  dds_sleepfor(DDS_MSECS(300));  // let the return path match too
+  for (auto _ : state) {
+    ping.last = ping.snapshot.output_count + kRoundTrips;
+    ++ping.snapshot.output_count;
+    ping.sent = std::chrono::steady_clock::now();
+    publisher.publish_attitude(ping.snapshot);
+    const auto end = std::chrono::steady_clock::now() + 60s;
+    while (!ping.done && std::chrono::steady_clock::now() < end) std::this_thread::sleep_for(1ms);
+  }
+  dds_delete(reader);  // stops the listener before `ping` goes out of scope
+  if (!ping.done || ping.failed || ping.rtt_us.empty()) {
+    state.SkipWithError("round trips did not complete");
+    return;
+  }
+  std::sort(ping.rtt_us.begin(), ping.rtt_us.end());
+  g_dds_rtt_median_us = ping.rtt_us[ping.rtt_us.size() / 2];
+  state.counters["round_trips"] = static_cast<double>(ping.rtt_us.size());
+  state.counters["rtt_median_us"] = g_dds_rtt_median_us;
+  state.counters["rtt_p99_us"] = ping.rtt_us[ping.rtt_us.size() * 99 / 100];
+  state.counters["one_way_median_us"] = g_dds_rtt_median_us / 2;
+  pong.kill_hard();
+  pong.wait_exit();
+}
+BENCHMARK(BM_DdsRoundTrip)->Iterations(1)->Unit(benchmark::kMillisecond);
+
+// The echo side: every attitude straight back, from the listener.
+void on_attitude(dds_entity_t reader, void* arg) {
+  const dds_entity_t out = *static_cast<dds_entity_t*>(arg);
+  rotahrs_dds_Attitude a{};
+  void* samples[1] = {&a};
+  dds_sample_info_t info{};
+  while (dds_take(reader, samples, &info, 1, 1) == 1) {
+    if (info.valid_data && dds_write(out, &a) < 0) std::_Exit(1);
+  }
+}
+
+int run_pong() {
+  ipc::DdsNode node;
+  static dds_entity_t out = echo_endpoint(node, true, nullptr);
+  if (out < 0) {
+    std::fprintf(stderr, "pong: %s\n", dds_strretcode(out));
+    return 1;
+  }
+  dds_listener_t* listener = dds_create_listener(&out);
+  dds_lset_data_available(listener, on_attitude);
+  dds_qos_t* qos = ipc::topic_qos(ipc::Topic::kAttitude);
+  const dds_entity_t in = dds_create_reader(node.participant(), node.topic(ipc::Topic::kAttitude), qos, listener);
+  dds_delete_qos(qos);
+  dds_delete_listener(listener);
+  if (in < 0) {
+    std::fprintf(stderr, "pong: %s\n", dds_strretcode(in));
+    return 1;
+  }
+  std::printf("ready\n");
+  std::fflush(stdout);
+  std::this_thread::sleep_for(120s);  // killed by the benchmark; the cap bounds a stuck run
+  return 0;
+}
+
+// Cyclone's ddsperf ping-pong on the same loopback config: median of its
+// per-second "50%" figures. ddsperf reports half the round trip (its
+// update_roundtrip records (tnow - tsent) / 2), i.e. one-way latency.
+double ddsperf_one_way_median_us(int seconds) {
+  const std::string duration = std::to_string(seconds);
+  rotahrs::ipc::test::ChildProcess pong({"/usr/bin/ddsperf", "-D", duration, "pong"});
+  rotahrs::ipc::test::ChildProcess ping({"/usr/bin/ddsperf", "-D", duration, "ping"});
+  std::vector<double> medians;
+  while (auto line = ping.read_line(std::chrono::seconds(seconds + 10))) {
+    const auto at = line->find(" 50% ");
+    if (at != std::string::npos) medians.push_back(std::strtod(line->c_str() + at + 5, nullptr));
+  }
+  ping.wait_exit();
+  pong.wait_exit();
+  if (medians.empty()) return 0.0;
+  std::sort(medians.begin(), medians.end());
+  return medians[medians.size() / 2];
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // 1. Loopback only, whatever the caller's environment says.
+  setenv("CYCLONEDDS_URI", "file://" ROTAHRS_LOOPBACK_CONFIG, 1);
+  if (argc == 2 && std::strcmp(argv[1], "--pong") == 0) return run_pong();
+
+  // 2. Our benchmarks.
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  ipc::SnapshotWriter::remove(kSegment);
+
+  // 3. ddsperf in the same run, and the ratio of one-way latencies (target: within 1.5x).
+  if (g_dds_rtt_median_us > 0.0) {
+    const double ddsperf_us = ddsperf_one_way_median_us(5);
+    if (ddsperf_us <= 0.0) {
+      std::fprintf(stderr, "bench_ipc: no figures from ddsperf (is cyclonedds-tools installed?)\n");
+      return 1;
+    }
+    const double ours_us = g_dds_rtt_median_us / 2;
+    std::printf("\nDDS publish-to-receive (half round trip), loopback, median: rotahrs attitude %.1f us, "
+                "ddsperf ping-pong %.1f us, ratio %.2f (target <= 1.5)\n",
+                ours_us, ddsperf_us, ours_us / ddsperf_us);
+  }
+  return 0;
+}
