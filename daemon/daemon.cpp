@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 
 #include <spdlog/spdlog.h>
 
@@ -147,6 +148,8 @@ std::string Daemon::start() {
       impl_->memory_locked = false;
     }
   }
+  if (std::error_code ec; !std::filesystem::create_directories(state_dir_, ec) && ec)
+    return "cannot create state directory " + state_dir_ + ": " + ec.message();
   if (const auto prev = read_state_file(state_dir_))
     spdlog::info("previous run: {} ({}), parked {}, table {:.1f} {:.1f} deg, uptime {:.0f} s", prev->state,
                  prev->reason, prev->parked, prev->outer_z_deg, prev->inner_y_deg, prev->uptime_s);
@@ -205,11 +208,11 @@ void Daemon::estimator_thread() {
   bool stale = false;
   while (!stop_threads_.load(std::memory_order_relaxed)) {
     const std::int64_t now_ns = loop.wait();
-    nav.set_rotation_active(!m.motor.rotation_stopped());
+    nav.set_rotation_active(m.motor.rotation_active());
     for (EncoderSample e; m.encoder_ring.pop(e);) nav.add_encoder(e);
     for (ImuSample s; m.imu_ring.pop(s);) {
-      nav.add_imu(s);
-      last_arrival_ns = now_ns;
+      // Only a usable sample keeps the IMU fresh: a burst of rejected ones is as bad as none.
+      if (nav.add_imu(s)) last_arrival_ns = now_ns;
       m.imu_samples.fetch_add(1, std::memory_order_relaxed);
     }
     for (NavOutput out; nav.next(out);) {

@@ -28,7 +28,9 @@ class MotorController {
 
   // To the other threads.
   Mode mode() const { return mode_.load(std::memory_order_relaxed); }
-  bool rotation_stopped() const { return mode() != Mode::kScheme; }
+  bool rotation_active() const { return mode() == Mode::kScheme; }
+  // Stopped by a fault (stall, recovery through home): the degraded mode.
+  bool rotation_stopped() const { return mode() == Mode::kStalled || mode() == Mode::kRecovering; }
   bool stalled() const { return mode() == Mode::kStalled; }
   bool parked() const { return mode() == Mode::kParked; }
   std::uint64_t stalls() const { return stalls_.load(std::memory_order_relaxed); }

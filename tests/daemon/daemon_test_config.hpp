@@ -1,0 +1,16 @@
+#pragma once
+// A short daemon configuration for the tests: error-free simulated IMU (so
+// the truth check can be tight), static levelling of 1 s, 2 s scheme steps,
+// ordinary scheduling (the tests run unprivileged) and a stale timeout
+// well above the scheduling hiccups of a shared machine.
+#include <string>
+
+inline std::string short_daemon_config(const std::string& state_dir, const std::string& extra = "") {
+  return "[daemon]\nstate_dir = \"" + state_dir +
+         "\"\nlock_memory = false\nshutdown_bound_s = 10.0\n"
+         "[imu]\npriority = 0\nstale_timeout_s = 0.5\n"
+         "[motor]\npriority = 0\nstep_duration_s = 2.0\nhome_rate_deg_s = 90.0\nstall_retry_s = 1.0\nencoder_resolution_deg = 0.0\n"
+         "[estimator]\npriority = 0\nlevel_mode = \"static\"\nstatic_level_s = 1.0\n"
+         "[sim]\ngyro_bias_deg_h = 0.0\ngyro_scale_factor_ppm = 0.0\ngyro_misalignment_deg = 0.0\naccel_bias_mg = 0.0\n" +
+         extra;
+}

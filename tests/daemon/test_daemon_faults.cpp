@@ -1,0 +1,122 @@
+// The daemon in-process on the simulated rig, with injected faults: each
+// ends in its documented degraded state and recovers, and the attitude stays
+// right against the simulator's truth (the configured vehicle attitude).
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <filesystem>
+#include <thread>
+
+#include "daemon/config.hpp"
+#include "daemon/daemon.hpp"
+#include "tests/daemon/daemon_test_config.hpp"
+
+using namespace rotahrs;
+using namespace rotahrs::daemon;
+
+namespace {
+
+constexpr double kTruthPitch = 2.0, kTruthRoll = -1.0, kTruthHeading = 30.0;  // the [sim] defaults
+constexpr auto kMaxWait = std::chrono::seconds(40);  // bounds each test's run time
+
+std::string temp_dir(const char* name) {
+  const auto d = std::filesystem::temp_directory_path() / (std::string("rotahrsd-test-") + name + "-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(d);
+  return d.string();
+}
+
+bool saw(const std::vector<Transition>& ts, DaemonState from, DaemonState to) {
+  for (const auto& t : ts)
+    if (t.from == from && t.to == to) return true;
+  return false;
+}
+
+// Runs until `done` holds for the status and transitions (or the bound), then stops; returns the exit code.
+template <typename Done>
+int run_until(Daemon& d, Done done) {
+  EXPECT_EQ(d.start(), "");
+  const auto until = std::chrono::steady_clock::now() + kMaxWait;
+  while (!done(d.status(), d.transitions()) && std::chrono::steady_clock::now() < until)
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  d.request_stop("test");
+  return d.join();
+}
+
+void expect_attitude_near_truth(const DaemonStatus& st, double tol_deg) {
+  EXPECT_NEAR(st.last.pitch_deg, kTruthPitch, tol_deg);
+  EXPECT_NEAR(st.last.roll_deg, kTruthRoll, tol_deg);
+  EXPECT_NEAR(wrap_deg_180(st.last.heading_deg - kTruthHeading), 0.0, tol_deg);
+}
+
+}  // namespace
+
+TEST(DaemonFaults, StallStopsRotationThenRecoversThroughHome) {
+  Daemon d(parse_config(short_daemon_config(temp_dir("stall"), "[fault]\nstall_at_s = 3.5\nstall_for_s = 2.0\n"), "stall"));
+  const int code = run_until(d, [](const DaemonStatus& st, const std::vector<Transition>& ts) {
+    return saw(ts, DaemonState::kDegradedRotationStopped, DaemonState::kNavigating) && st.counters.outputs > 0 &&
+           !st.flags.rotation_stopped && st.uptime_s > 12.0;
+  });
+  const auto ts = d.transitions();
+  const DaemonStatus st = d.status();
+  EXPECT_TRUE(saw(ts, DaemonState::kNavigating, DaemonState::kDegradedRotationStopped));
+  EXPECT_TRUE(saw(ts, DaemonState::kDegradedRotationStopped, DaemonState::kNavigating));
+  EXPECT_GE(st.counters.stalls, 1u);
+  EXPECT_TRUE(st.flags.parked);
+  EXPECT_EQ(code, 0);
+  expect_attitude_near_truth(st, 0.1);
+}
+
+TEST(DaemonFaults, ImuGapMakesTheImuStaleThenRecovers) {
+  Daemon d(parse_config(short_daemon_config(temp_dir("gap"), "[fault]\nimu_gap_at_s = 4.0\nimu_gap_for_s = 1.5\n"), "gap"));
+  const int code = run_until(d, [](const DaemonStatus& st, const std::vector<Transition>& ts) {
+    return saw(ts, DaemonState::kDegradedImuStale, DaemonState::kNavigating) && st.uptime_s > 7.0;
+  });
+  const DaemonStatus st = d.status();
+  EXPECT_TRUE(saw(d.transitions(), DaemonState::kNavigating, DaemonState::kDegradedImuStale));
+  EXPECT_TRUE(saw(d.transitions(), DaemonState::kDegradedImuStale, DaemonState::kNavigating));
+  EXPECT_EQ(st.last.counters.gaps, 1u);
+  EXPECT_GE(st.counters.imu_stale_episodes, 1u);  // a loaded machine may add a hiccup of its own
+  EXPECT_EQ(code, 0);
+  expect_attitude_near_truth(st, 0.1);  // the gap is bridged with the encoders
+}
+
+TEST(DaemonFaults, BadSampleBurstIsRejectedCountedAndRecovered) {
+  // 300 bad samples at 200 Hz: 1.5 s without a usable one, beyond the 0.5 s stale timeout.
+  Daemon d(parse_config(short_daemon_config(temp_dir("bad"), "[fault]\nbad_samples_at_s = 4.0\nbad_samples_count = 300\n"), "bad"));
+  const int code = run_until(d, [](const DaemonStatus& st, const std::vector<Transition>& ts) {
+    return saw(ts, DaemonState::kDegradedImuStale, DaemonState::kNavigating) && st.uptime_s > 7.0;
+  });
+  const DaemonStatus st = d.status();
+  EXPECT_TRUE(saw(d.transitions(), DaemonState::kDegradedImuStale, DaemonState::kNavigating));
+  EXPECT_EQ(st.last.counters.rejected_nonfinite, 100u);
+  EXPECT_EQ(st.last.counters.rejected_out_of_range, 100u);
+  EXPECT_EQ(st.last.counters.rejected_saturated, 100u);
+  EXPECT_EQ(code, 0);
+  expect_attitude_near_truth(st, 0.1);
+}
+
+TEST(DaemonFaults, ClockJumpIsAbsorbedWithoutLeavingNavigation) {
+  Daemon d(parse_config(short_daemon_config(temp_dir("jump"), "[fault]\nclock_jump_at_s = 4.0\nclock_jump_s = 5.0\n"), "jump"));
+  const int code = run_until(d, [](const DaemonStatus& st, const std::vector<Transition>&) { return st.uptime_s > 7.0; });
+  const DaemonStatus st = d.status();
+  EXPECT_EQ(st.last.counters.clock_jumps, 1u);
+  EXPECT_EQ(st.last.counters.gaps, 0u);
+  EXPECT_FALSE(saw(d.transitions(), DaemonState::kNavigating, DaemonState::kDegradedRotationStopped));
+  EXPECT_EQ(code, 0);
+  expect_attitude_near_truth(st, 0.1);
+}
+
+TEST(Lifecycle, StatesFollowTheDocumentedPrecedence) {
+  LifecycleInputs in;
+  in.nav = NavState::kNavigating;
+  EXPECT_EQ(next_state(DaemonState::kAligning, in), DaemonState::kNavigating);
+  in.rotation_stopped = true;
+  EXPECT_EQ(next_state(DaemonState::kNavigating, in), DaemonState::kDegradedRotationStopped);
+  in.imu_stale = true;  // stale wins over rotation stopped
+  EXPECT_EQ(next_state(DaemonState::kNavigating, in), DaemonState::kDegradedImuStale);
+  in.stop_requested = true;
+  EXPECT_EQ(next_state(DaemonState::kNavigating, in), DaemonState::kParking);
+  in.parked = true;
+  EXPECT_EQ(next_state(DaemonState::kParking, in), DaemonState::kStopped);
+  EXPECT_EQ(next_state(DaemonState::kStopped, LifecycleInputs{}), DaemonState::kStopped);
+}
