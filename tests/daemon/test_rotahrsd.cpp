@@ -1,0 +1,169 @@
+// The real rotahrsd binary as a child process: SIGTERM mid-step parks the
+// table at home and exits 0 within the configured bound; bad configuration
+// is refused naming key and line; the systemd unit verifies. Only the PIDs
+// started here are signalled.
+#include <gtest/gtest.h>
+
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+#include <thread>
+
+#include "daemon/config.hpp"
+#include "daemon/state_file.hpp"
+#include "tests/daemon/daemon_test_config.hpp"
+
+extern char** environ;
+
+namespace fs = std::filesystem;
+using namespace rotahrs::daemon;
+
+namespace {
+
+fs::path temp_dir(const char* name) {
+  const fs::path d = fs::temp_directory_path() / (std::string("rotahrsd-bin-") + name + "-" + std::to_string(::getpid()));
+  fs::create_directories(d);
+  return d;
+}
+
+std::string read_text(const fs::path& p) {
+  std::ifstream in(p);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// Starts a child with stdout and stderr to `log`.
+pid_t spawn(const std::vector<std::string>& args, const fs::path& log) {
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_adddup2(&fa, 1, 2);
+  std::vector<char*> argv;
+  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  pid_t pid = -1;
+  const int rc = posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&fa);
+  return rc == 0 ? pid : -1;
+}
+
+// Waits for the child at most `bound`; kills it (by its PID) if it overruns. -1 on overrun.
+int wait_exit(pid_t pid, std::chrono::duration<double> bound) {
+  const auto until = std::chrono::steady_clock::now() + bound;
+  int status = 0;
+  while (std::chrono::steady_clock::now() < until) {
+    if (waitpid(pid, &status, WNOHANG) == pid) return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  kill(pid, SIGKILL);
+  waitpid(pid, &status, 0);
+  return -1;
+}
+
+int run_to_exit(const std::vector<std::string>& args, const fs::path& log) {
+  const pid_t pid = spawn(args, log);
+  if (pid <= 0) return -2;
+  return wait_exit(pid, std::chrono::seconds(30));
+}
+
+bool wait_for_text(const fs::path& log, const std::string& text, std::chrono::seconds bound) {
+  const auto until = std::chrono::steady_clock::now() + bound;
+  while (std::chrono::steady_clock::now() < until) {
+    if (read_text(log).find(text) != std::string::npos) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  return false;
+}
+
+}  // namespace
+
+TEST(Rotahrsd, SigtermMidStepParksAtHomeAndExitsZeroWithinTheBound) {
+  const fs::path dir = temp_dir("sigterm");
+  const fs::path cfg = dir / "short.toml", log = dir / "log.txt";
+  std::ofstream(cfg) << short_daemon_config((dir / "state").string());
+  const double bound_s = parse_config(read_text(cfg), cfg.string()).daemon.shutdown_bound_s;
+
+  const pid_t pid = spawn({ROTAHRSD_PATH, "--config", cfg.string()}, log);
+  ASSERT_GT(pid, 0);
+  ASSERT_TRUE(wait_for_text(log, "rotary scheme running", std::chrono::seconds(30))) << read_text(log);
+  std::this_thread::sleep_for(std::chrono::milliseconds(2700));  // into the second 2 s step: the table is turning
+  const auto t_term = std::chrono::steady_clock::now();
+  ASSERT_EQ(kill(pid, SIGTERM), 0);
+  const int code = wait_exit(pid, std::chrono::duration<double>(bound_s + 10.0));
+  const double took_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_term).count();
+
+  const std::string text = read_text(log);
+  EXPECT_EQ(code, 0) << text;
+  EXPECT_LE(took_s, bound_s);
+  // It was away from home when told to stop ...
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(text, m, std::regex(R"(table parking: homing \(([-0-9.]+), ([-0-9.]+)\))"))) << text;
+  EXPECT_GT(std::max(std::abs(std::stod(m[1])), std::abs(std::stod(m[2]))), 5.0);
+  // ... and is at home now, as the state file it persisted says.
+  const auto st = read_state_file((dir / "state").string());
+  ASSERT_TRUE(st.has_value());
+  EXPECT_TRUE(st->parked);
+  EXPECT_LT(std::abs(st->outer_z_deg), 0.2);
+  EXPECT_LT(std::abs(st->inner_y_deg), 0.2);
+  EXPECT_EQ(st->reason, "SIGTERM");
+}
+
+TEST(Rotahrsd, CheckConfigAcceptsTheShippedConfigs) {
+  const fs::path dir = temp_dir("check-ok");
+  for (const char* f : {"config/sim.toml", "config/hardware.toml.template"})
+    EXPECT_EQ(run_to_exit({ROTAHRSD_PATH, "--check-config", std::string(SOURCE_DIR) + "/" + f}, dir / "log.txt"), 0)
+        << f << ": " << read_text(dir / "log.txt");
+}
+
+TEST(Rotahrsd, CheckConfigNamesKeyAndLine) {
+  const fs::path dir = temp_dir("check-bad");
+  const fs::path cfg = dir / "bad.toml", log = dir / "log.txt";
+  std::ofstream(cfg) << "[imu]\nrate_hz = 200.0\n\n[motor]\nstall_treshold_deg = 2.0\n";
+  EXPECT_EQ(run_to_exit({ROTAHRSD_PATH, "--check-config", cfg.string()}, log), 2);
+  const std::string text = read_text(log);
+  EXPECT_NE(text.find("bad.toml:5"), std::string::npos) << text;
+  EXPECT_NE(text.find("motor.stall_treshold_deg"), std::string::npos) << text;
+}
+
+TEST(Config, OutOfRangeWrongTypeAndSyntaxErrorsNameKeyAndLine) {
+  auto error_of = [](const std::string& text) {
+    try {
+      parse_config(text, "t.toml");
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(error_of("[imu]\n\nrate_hz = 5.0\n"), "t.toml:3: key 'imu.rate_hz': must be in [10, 4000] Hz, got 5");
+  EXPECT_EQ(error_of("[estimator]\nlevel_mode = \"sometimes\"\n"),
+            "t.toml:2: key 'estimator.level_mode': must be one of cycle, static, got \"sometimes\"");
+  EXPECT_EQ(error_of("[rings]\nimu_capacity = \"big\"\n"), "t.toml:2: key 'rings.imu_capacity': expected an integer");
+  EXPECT_EQ(error_of("[nonsense]\nx = 1\n"), "t.toml:2: key 'nonsense.x': unknown key (see rotahrsd --list-keys)");
+  EXPECT_NE(error_of("[imu\nrate_hz = 1\n").find("t.toml:1"), std::string::npos);
+  EXPECT_NE(error_of("[motor]\nrate_hz = 100.0\n").find("motor.rate_hz"), std::string::npos);  // below the IMU rate
+  EXPECT_EQ(error_of(""), "no error");  // the built-in defaults are a valid sim configuration
+}
+
+TEST(SystemdUnit, Verifies) {
+  const char* analyze = "/usr/bin/systemd-analyze";
+  if (access(analyze, X_OK) != 0) GTEST_SKIP() << "systemd-analyze not installed";
+  // The unit names the installed paths; point them at this build.
+  const fs::path dir = temp_dir("unit");
+  std::string unit = read_text(fs::path(SOURCE_DIR) / "systemd/rotahrsd.service");
+  unit = std::regex_replace(unit, std::regex("/usr/local/sbin/rotahrsd"), ROTAHRSD_PATH);
+  std::ofstream(dir / "rotahrsd.service") << unit;
+  const fs::path log = dir / "verify.txt";
+  EXPECT_EQ(run_to_exit({analyze, "verify", (dir / "rotahrsd.service").string()}, log), 0) << read_text(log);
+  EXPECT_EQ(read_text(log), "") << "systemd-analyze verify warned";
+}
