@@ -35,9 +35,11 @@ void QuadratureDecoder::on_edge(const EdgeEvent& e) {
   const unsigned line = e.line == QuadLine::kA ? 0u : 1u;
   const unsigned bit = line == 0 ? 2u : 1u;
   const bool level = (state_ & bit) != 0;
-  const std::int64_t since = e.t_ns - last_edge_t_ns_[line];
-  if (last_edge_t_ns_[line] != INT64_MIN && since >= 0 && since < settings_.bounce_ns &&
-      e.rising != last_edge_rising_[line]) {
+  const std::int64_t last = last_edge_t_ns_[line];
+  // Unsigned difference: kernel timestamps are trusted for order, not range.
+  if (last != INT64_MIN && e.t_ns >= last && e.rising != last_edge_rising_[line] &&
+      static_cast<std::uint64_t>(e.t_ns) - static_cast<std::uint64_t>(last) <
+          static_cast<std::uint64_t>(settings_.bounce_ns)) {
     ++stats_.bounces;
   }
   last_edge_t_ns_[line] = e.t_ns;

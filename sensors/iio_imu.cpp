@@ -275,15 +275,18 @@ std::size_t IioImu::pair(std::span<ImuSample> out) {
   }
   std::size_t i = 0, j = 0, produced = 0;
   while (i < g.pending_count && j < a.pending_count && produced < out.size()) {
-    const std::int64_t dt = g.pending[i].t_ns - a.pending[j].t_ns;
-    if (dt <= pair_tolerance_ns_ && dt >= -pair_tolerance_ns_) {
+    const std::int64_t tg = g.pending[i].t_ns, ta = a.pending[j].t_ns;
+    // Device timestamps can be anything: an unsigned distance cannot overflow.
+    const std::uint64_t dist = tg >= ta ? static_cast<std::uint64_t>(tg) - static_cast<std::uint64_t>(ta)
+                                        : static_cast<std::uint64_t>(ta) - static_cast<std::uint64_t>(tg);
+    if (dist <= static_cast<std::uint64_t>(pair_tolerance_ns_)) {
       ImuSample& o = out[produced++];
       o = g.pending[i];
       o.accel_m_s2 = a.pending[j].accel_m_s2;
       if (std::isnan(o.temperature_degC)) o.temperature_degC = a.pending[j].temperature_degC;
       ++i;
       ++j;
-    } else if (dt < 0) {
+    } else if (tg < ta) {
       ++i;
       ++unpaired_;
     } else {
