@@ -5,5 +5,6 @@ add_library(rotahrs_estimator
   ahrs.cpp
   alignment.cpp
   calibration.cpp
+  table_gyro_cal.cpp
   navigator.cpp)
 target_link_libraries(rotahrs_estimator PUBLIC rotahrs_flags Eigen3::Eigen)

@@ -45,7 +45,7 @@ void print_table(std::ostream& out, const StudyResult& r) {
       if (sc.runs > 1) os << std::setw(10) << f3(s.sigma_final) << std::setw(10) << f3(s.sigma_max);
       os << "\n";
       const auto ref = sc.reference.find(m.mode);
-      if (ref != sc.reference.end() && m.compensation == Compensation::kAssumed) {
+      if (ref != sc.reference.end() && m.compensation == Compensation::kAssumed && !m.gyro_cal) {
         const auto it = ref->second.by_angle.find(kAngleNames[a]);
         if (it != ref->second.by_angle.end()) {
           os << "  " << std::left << std::setw(9) << "" << std::setw(14) << "  (paper)" << std::right;
@@ -59,7 +59,7 @@ void print_table(std::ostream& out, const StudyResult& r) {
   const ModeResult* rot = nullptr;
   const ModeResult* fix = nullptr;
   for (const auto& m : r.modes)
-    if (m.compensation == Compensation::kAssumed) (m.mode == TableMode::kRotating ? rot : fix) = &m;
+    if (m.compensation == Compensation::kAssumed && !m.gyro_cal) (m.mode == TableMode::kRotating ? rot : fix) = &m;
   if (rot && fix) {
     os << "  peak |error| fixed / rotating:";
     for (int a = 0; a < 3; ++a) {
@@ -76,7 +76,7 @@ void print_table(std::ostream& out, const StudyResult& r) {
        << " deg; " << c.verdict << "\n";
   }
   // Oscillation range (max - min) per case, the figure the paper's Figs. 10/11 compare.
-  if (sc.compensations.size() > 1) {
+  if (r.modes.size() > sc.modes.size()) {
     os << "  oscillation range (max - min), deg:";
     for (const auto& m : r.modes) {
       os << "  " << m.label;

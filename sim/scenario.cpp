@@ -32,6 +32,7 @@ const std::map<std::string, std::set<std::string>>& schema() {
       {"motion",
        {"kind", "pitch_deg", "roll_deg", "heading_deg", "swing_amplitude_deg", "swing_frequency_hz", "waypoints"}},
       {"reference", {"rotating", "fixed"}},
+      {"estimator", {"gyro_cal"}},
   };
   return s;
 }
@@ -291,6 +292,16 @@ Scenario build(toml::table& root, const std::string& source, const std::vector<s
     if (c == "assumed") s.compensations.push_back(Compensation::kAssumed);
     else if (c == "calibrated") s.compensations.push_back(Compensation::kCalibrated);
     else r.fail("install.compensation", "unknown compensation '" + c + "' (\"assumed\" or \"calibrated\")");
+  }
+  s.gyro_cal.clear();
+  const toml::node* gc = r.find("estimator.gyro_cal");
+  const std::vector<std::string> gcs =
+      gc && gc->is_string() ? std::vector<std::string>{r.string("estimator.gyro_cal", "")}
+                            : r.strings("estimator.gyro_cal", {"off"});
+  if (gcs.empty()) r.fail("estimator.gyro_cal", "name at least one of \"off\", \"on\"");
+  for (const auto& g : gcs) {
+    if (g != "off" && g != "on") r.fail("estimator.gyro_cal", "unknown value '" + g + "' (\"off\" or \"on\")");
+    s.gyro_cal.push_back(g == "on");
   }
   s.calibration.settle_s = r.non_negative("calibration.settle_s", s.calibration.settle_s);
   s.calibration.dwell_s = r.positive("calibration.dwell_s", s.calibration.dwell_s);

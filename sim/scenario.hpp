@@ -67,6 +67,9 @@ struct Scenario {
   sensors::EncoderSettings encoder;
   Mat3 C_b_r_assumed = Mat3::Identity();    // installation DCM the estimator uses
   std::vector<Compensation> compensations{Compensation::kAssumed};
+  // Online gyro scale-factor/misalignment estimation (estimator/table_gyro_cal.hpp):
+  // each value listed is run side by side.
+  std::vector<bool> gyro_cal{false};
   CalibrationProcedure calibration;
 
   std::map<TableMode, ReferenceStats> reference;

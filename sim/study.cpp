@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "estimator/ahrs.hpp"
+#include "estimator/table_gyro_cal.hpp"
 #include "sensors/sim_rig.hpp"
 #include "sim/calibration_run.hpp"
 
@@ -20,7 +21,8 @@ using Clock = std::chrono::steady_clock;
 // What every run of one mode shares: the ideal IMU stream and the truth at the
 // output times. Computed once; the runs only add their own errors.
 struct Truth {
-  std::vector<Vec3> gyro_rad_s;      // sample k covers (t_{k}, t_{k+1}]
+  std::vector<Vec3> gyro_rad_s;                // sample k covers (t_{k}, t_{k+1}]
+  std::vector<TableAngles> encoder_at_sample;  // measured at the end of sample k (gyro calibration only)
   std::vector<Attitude> attitude;    // at output j
   std::vector<TableAngles> encoder;  // measured (quantised, delayed) at output j
   TableAngles encoder_start;
@@ -47,6 +49,11 @@ Truth make_truth(const Scenario& sc, TableMode mode) {
     return TableAngles{sensors::quantise_angle_rad(a.outer_z_rad, sc.encoder.resolution_deg),
                        sensors::quantise_angle_rad(a.inner_y_rad, sc.encoder.resolution_deg)};
   };
+  if (sc.gyro_cal.size() > 1 || sc.gyro_cal.front()) {
+    tr.encoder_at_sample.resize(static_cast<std::size_t>(n));
+    for (long k = 0; k < n; ++k)
+      tr.encoder_at_sample[static_cast<std::size_t>(k)] = measured(static_cast<double>(k + 1) * dt);
+  }
   tr.encoder_start = measured(0.0);
   tr.C_d_n_start = rig.at(0.0).C_d_n;
   for (long k = tr.samples_per_output; k <= n; k += tr.samples_per_output) {
@@ -58,7 +65,7 @@ Truth make_truth(const Scenario& sc, TableMode mode) {
 }
 
 // One run: errors (deg) at each output time, written to out[angle][j].
-void run_once(const Scenario& sc, const Truth& tr, const Mat3& C_b_r_assumed, std::uint64_t run_seed,
+void run_once(const Scenario& sc, const Truth& tr, const Mat3& C_b_r_assumed, bool gyro_cal, std::uint64_t run_seed,
               std::array<double*, 3> out) {
   sensors::TriadErrorModel gyro(sc.gyro, sensors::derive_seed(run_seed, 1));
   AhrsSettings settings;
@@ -72,8 +79,17 @@ void run_once(const Scenario& sc, const Truth& tr, const Mat3& C_b_r_assumed, st
   const std::size_t n = tr.gyro_rad_s.size();
   const auto per = static_cast<std::size_t>(tr.samples_per_output);
   std::size_t j = 0;
+  TableGyroCalibrator cal(TableGyroCalSettings{}, C_b_r_assumed, earth_rate_n_rad_s(sc.rig.latitude_deg * kDegToRad));
+  const auto samples_per_cycle = static_cast<std::size_t>(std::lround(sc.scheme.cycle_s() / dt));
   for (std::size_t k = 0; k < n; ++k) {
-    ahrs.update(gyro.apply(tr.gyro_rad_s[k], dt), dt);
+    const Vec3 raw = gyro.apply(tr.gyro_rad_s[k], dt);
+    if (gyro_cal) {
+      cal.add(raw, dt, tr.encoder_at_sample[k], ahrs.q_b_n().toRotationMatrix());
+      if ((k + 1) % samples_per_cycle == 0) cal.apply_at_cycle_end();
+      ahrs.update(cal.correct(raw), dt);
+    } else {
+      ahrs.update(raw, dt);
+    }
     if ((k + 1) % per == 0) {
       const Attitude est = ahrs.vehicle_attitude(tr.encoder[j]);
       const Attitude& truth = tr.attitude[j];
@@ -139,58 +155,62 @@ StudyResult run_study(const Scenario& sc, const RunOptions& options) {
     auto t1 = Clock::now();
     result.truth_s += std::chrono::duration<double>(t1 - t0).count();
     for (const Compensation comp : sc.compensations) {
-      const Mat3 C_b_r_assumed = comp == Compensation::kCalibrated ? result.calibration->C_b_r : sc.C_b_r_assumed;
-      const std::string label = std::string(to_string(mode)) + (comp == Compensation::kCalibrated ? "+cal" : "");
-      t1 = Clock::now();
+      for (const bool gcal : sc.gyro_cal) {
+        const Mat3 C_b_r_assumed = comp == Compensation::kCalibrated ? result.calibration->C_b_r : sc.C_b_r_assumed;
+        const std::string label =
+            std::string(to_string(mode)) + (comp == Compensation::kCalibrated ? "+cal" : "") + (gcal ? "+gcal" : "");
+        t1 = Clock::now();
 
-      const std::size_t m = tr.attitude.size();
-      const auto runs = static_cast<std::size_t>(sc.runs);
-      // errors[run][angle * m + j]: each run writes only its own row, so the
-      // aggregate does not depend on which thread ran what.
-      std::vector<std::vector<double>> errors(runs, std::vector<double>(3 * m));
-      std::atomic<std::size_t> next{0};
-      std::atomic<int> done{0};
-      auto worker = [&] {
-        for (std::size_t r; (r = next.fetch_add(1)) < runs;) {
-          double* row = errors[r].data();
-          run_once(sc, tr, C_b_r_assumed, sensors::derive_seed(sc.seed, r), {row, row + m, row + 2 * m});
-          const int d = ++done;
-          if (options.progress) {
-            const std::lock_guard<std::mutex> lock(progress_mutex);
-            options.progress(label, d, sc.runs);
+        const std::size_t m = tr.attitude.size();
+        const auto runs = static_cast<std::size_t>(sc.runs);
+        // errors[run][angle * m + j]: each run writes only its own row, so the
+        // aggregate does not depend on which thread ran what.
+        std::vector<std::vector<double>> errors(runs, std::vector<double>(3 * m));
+        std::atomic<std::size_t> next{0};
+        std::atomic<int> done{0};
+        auto worker = [&] {
+          for (std::size_t r; (r = next.fetch_add(1)) < runs;) {
+            double* row = errors[r].data();
+            run_once(sc, tr, C_b_r_assumed, gcal, sensors::derive_seed(sc.seed, r), {row, row + m, row + 2 * m});
+            const int d = ++done;
+            if (options.progress) {
+              const std::lock_guard<std::mutex> lock(progress_mutex);
+              options.progress(label, d, sc.runs);
+            }
           }
-        }
-      };
-      std::vector<std::thread> pool;
-      const int n_threads = std::min<int>(jobs, sc.runs);
-      for (int i = 1; i < n_threads; ++i) pool.emplace_back(worker);
-      worker();
-      for (auto& th : pool) th.join();
-      result.runs_s += std::chrono::duration<double>(Clock::now() - t1).count();
+        };
+        std::vector<std::thread> pool;
+        const int n_threads = std::min<int>(jobs, sc.runs);
+        for (int i = 1; i < n_threads; ++i) pool.emplace_back(worker);
+        worker();
+        for (auto& th : pool) th.join();
+        result.runs_s += std::chrono::duration<double>(Clock::now() - t1).count();
 
-      ModeResult mr;
-      mr.mode = mode;
-      mr.compensation = comp;
-      mr.label = label;
-      for (std::size_t j = 0; j < m; ++j)
-        mr.t_s.push_back(static_cast<double>((j + 1) * static_cast<std::size_t>(tr.samples_per_output)) * sc.dt_s());
-      for (int a = 0; a < 3; ++a) {
-        auto& mean = mr.mean_deg[a];
-        auto& sigma = mr.sigma_deg[a];
-        mean.assign(m, 0.0);
-        sigma.assign(m, 0.0);
-        for (std::size_t j = 0; j < m; ++j) {
-          double s = 0.0, s2 = 0.0;
-          for (std::size_t r = 0; r < runs; ++r) s += errors[r][a * m + j];
-          const double mu = s / static_cast<double>(runs);
-          for (std::size_t r = 0; r < runs; ++r) s2 += (errors[r][a * m + j] - mu) * (errors[r][a * m + j] - mu);
-          mean[j] = mu;
-          // Sample standard deviation across runs (n - 1).
-          sigma[j] = runs > 1 ? std::sqrt(s2 / static_cast<double>(runs - 1)) : 0.0;
+        ModeResult mr;
+        mr.mode = mode;
+        mr.compensation = comp;
+        mr.gyro_cal = gcal;
+        mr.label = label;
+        for (std::size_t j = 0; j < m; ++j)
+          mr.t_s.push_back(static_cast<double>((j + 1) * static_cast<std::size_t>(tr.samples_per_output)) * sc.dt_s());
+        for (int a = 0; a < 3; ++a) {
+          auto& mean = mr.mean_deg[a];
+          auto& sigma = mr.sigma_deg[a];
+          mean.assign(m, 0.0);
+          sigma.assign(m, 0.0);
+          for (std::size_t j = 0; j < m; ++j) {
+            double s = 0.0, s2 = 0.0;
+            for (std::size_t r = 0; r < runs; ++r) s += errors[r][a * m + j];
+            const double mu = s / static_cast<double>(runs);
+            for (std::size_t r = 0; r < runs; ++r) s2 += (errors[r][a * m + j] - mu) * (errors[r][a * m + j] - mu);
+            mean[j] = mu;
+            // Sample standard deviation across runs (n - 1).
+            sigma[j] = runs > 1 ? std::sqrt(s2 / static_cast<double>(runs - 1)) : 0.0;
+          }
+          mr.summary[a] = summarise(mr.t_s, mean, sigma, sc.scheme.cycle_s());
         }
-        mr.summary[a] = summarise(mr.t_s, mean, sigma, sc.scheme.cycle_s());
+        result.modes.push_back(std::move(mr));
       }
-      result.modes.push_back(std::move(mr));
     }
   }
   return result;

@@ -29,6 +29,7 @@ struct AngleSummary {
 struct ModeResult {
   TableMode mode = TableMode::kRotating;
   Compensation compensation = Compensation::kAssumed;
+  bool gyro_cal = false;  // online table-referenced gyro calibration
   std::string label;  // "rotating", "fixed", "rotating+cal", ...
   std::vector<double> t_s;                     // output times
   std::array<std::vector<double>, 3> mean_deg;   // [angle][time], mean over runs
