@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include "estimator/frames.hpp"
+#include "ipc/commands.hpp"
 #include "ipc/snapshot.hpp"
 #include "tools/commands.hpp"
 
@@ -32,25 +33,6 @@ struct ClientArgs {
   double seconds = 0.0;  // watch: 0 = until Ctrl-C
   double rate_hz = 5.0;
 };
-
-const char* state_name(std::uint64_t s) {
-  switch (s) {
-    case ROTAHRS_STATE_STARTING:
-      return "starting";
-    case ROTAHRS_STATE_ALIGNING:
-      return "aligning";
-    case ROTAHRS_STATE_RUNNING:
-      return "running";
-    case ROTAHRS_STATE_CALIBRATING:
-      return "calibrating";
-    case ROTAHRS_STATE_PARKED:
-      return "parked";
-    case ROTAHRS_STATE_FAULT:
-      return "fault";
-    default:
-      return "unknown";
-  }
-}
 
 const char* mode_name(std::uint64_t m) {
   return m == ROTAHRS_MODE_ROTATING ? "rotating" : m == ROTAHRS_MODE_FIXED ? "fixed" : "unknown";
@@ -79,7 +61,7 @@ nlohmann::json to_json(const ipc::Snapshot& s, const ipc::WriterInfo& w, ipc::Re
       {"accel_d_m_s2", s.accel_d_m_s2},
       {"sigma_deg", {s.sigma_pitch_rad * kRadToDeg, s.sigma_roll_rad * kRadToDeg, s.sigma_heading_rad * kRadToDeg}},
       {"table_deg", {s.table_az_rad * kRadToDeg, s.table_ay_rad * kRadToDeg}},
-      {"state", state_name(s.state)},
+      {"state", ipc::state_name(s.state)},
       {"mode", mode_name(s.mode)},
       {"status_flags", flag_names(s.status_flags)},
       {"counters",
@@ -104,7 +86,7 @@ std::string human(const ipc::Snapshot& s, const ipc::WriterInfo& w) {
   o << "rate   " << std::setw(7) << s.gyro_d_rad_s[0] * kRadToDeg << " " << std::setw(7)
     << s.gyro_d_rad_s[1] * kRadToDeg << " " << std::setw(7) << s.gyro_d_rad_s[2] * kRadToDeg << " deg/s    table az "
     << std::setw(8) << s.table_az_rad * kRadToDeg << "  ay " << std::setw(8) << s.table_ay_rad * kRadToDeg << " deg\n";
-  o << "state " << state_name(s.state) << ", " << mode_name(s.mode) << ", flags " << flag_names(s.status_flags)
+  o << "state " << ipc::state_name(s.state) << ", " << mode_name(s.mode) << ", flags " << flag_names(s.status_flags)
     << "   outputs " << s.output_count << ", imu " << s.imu_samples << " (dropped " << s.imu_dropped << "), commands "
     << s.commands_accepted << "/" << s.commands_rejected << " rejected\n";
   o << "writer pid " << w.writer_pid << ", generation " << w.generation << ", heartbeat "

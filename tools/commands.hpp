@@ -19,5 +19,7 @@ Command add_scheme_check_command(CLI::App& app);
 Command add_calibrate_command(CLI::App& app);
 Command add_get_command(CLI::App& app);
 Command add_watch_command(CLI::App& app);
+Command add_dds_echo_command(CLI::App& app);
+Command add_cmd_command(CLI::App& app);
 
 }  // namespace rotahrs::tools
