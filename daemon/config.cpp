@@ -12,7 +12,6 @@
 namespace rotahrs::daemon {
 namespace {
 
-constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // One key: where it lives in DaemonConfig, its unit, range and meaning.
 // Reading, range checks, defaults and documentation all come from here.
