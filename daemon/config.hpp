@@ -48,7 +48,7 @@ struct ImuSettings {
 
 struct MotorSettings {
   std::string backend = "sim";
-  double rate_hz = 500.0;              // step/encoder loop rate, Hz
+  double rate_hz = 200.0;              // step/encoder loop rate, Hz (sim: one encoder sample per IMU sample)
   double step_duration_s = 8.0;        // one 180 deg scheme step, s
   double stall_threshold_deg = 2.0;    // encoder vs command beyond this ...
   double stall_time_s = 0.2;           // ... for this long is a stall, s
@@ -60,7 +60,7 @@ struct MotorSettings {
 };
 
 struct EstimatorSettings {
-  double poll_rate_hz = 1000.0;       // estimator loop rate, Hz
+  double poll_rate_hz = 200.0;        // estimator loop rate, Hz (= IMU rate: every wake-up finds a sample)
   std::string level_mode = "cycle";   // "cycle": one rotation cycle, rotating; "static": table held
   double static_level_s = 10.0;       // levelling window in static mode, s
   std::string heading_source = "sim";     // "config": heading_deg; "sim": the simulator's truth

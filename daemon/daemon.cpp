@@ -202,7 +202,11 @@ void Daemon::estimator_thread() {
   Impl& m = *impl_;
   report_setup("estimator", setup_thread("rotahrs-est", cfg_.estimator.thread, static_cast<std::size_t>(cfg_.daemon.prefault_stack_kib) * 1024), m.realtime_ok);
   Navigator nav(navigator_settings(cfg_));
-  PeriodicLoop loop(m.t0_ns, std::llround(1e9 / cfg_.estimator.poll_rate_hz), m.estimator_loop);
+  // A tenth of a period behind the IMU and motor ticks, so that a wake-up finds
+  // the sample and the encoder angle after it already in the rings: one
+  // wake-up per sample, not a poll at many times the IMU rate (CPU).
+  const std::int64_t est_period_ns = std::llround(1e9 / cfg_.estimator.poll_rate_hz);
+  PeriodicLoop loop(m.t0_ns + est_period_ns / 10, est_period_ns, m.estimator_loop);
   const auto stale_ns = static_cast<std::int64_t>(cfg_.imu.stale_timeout_s * 1e9);
   std::int64_t last_arrival_ns = m.t0_ns;
   bool stale = false;
