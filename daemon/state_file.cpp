@@ -1,14 +1,10 @@
 #include "daemon/state_file.hpp"
 
-#include <fcntl.h>
-#include <unistd.h>
-
-#include <cerrno>
-#include <cstdio>
-#include <cstring>
 #include <fstream>
 
 #include <nlohmann/json.hpp>
+
+#include "storage/atomic_file.hpp"
 
 namespace rotahrs::daemon {
 
@@ -47,16 +43,11 @@ std::string write_state_file(const std::string& dir, const PersistedState& s) {
                             {"stalls", s.stalls},
                             {"ring_overflows", s.ring_overflows},
                             {"deadline_misses", s.deadline_misses}};
-  const std::string path = state_file_path(dir), tmp = path + ".tmp";
-  const std::string text = j.dump(2) + "\n";
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) return "cannot create " + tmp + ": " + std::strerror(errno);
-  const bool written = ::write(fd, text.data(), text.size()) == static_cast<ssize_t>(text.size());
-  const bool synced = written && ::fsync(fd) == 0;
-  const int write_errno = errno;
-  ::close(fd);
-  if (!synced) return "cannot write " + tmp + ": " + std::strerror(write_errno);
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) return "cannot rename " + tmp + " to " + path + ": " + std::strerror(errno);
+  try {
+    storage::write_file_atomically(state_file_path(dir), j.dump(2) + "\n");
+  } catch (const storage::FileError& e) {
+    return e.what();
+  }
   return {};
 }
 

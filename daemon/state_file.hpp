@@ -1,6 +1,6 @@
 #pragma once
 // The small state the daemon keeps across restarts, written atomically
-// (temporary file, fsync, rename) in the state directory.
+// (storage/atomic_file.hpp) in the state directory.
 #include <optional>
 #include <string>
 
