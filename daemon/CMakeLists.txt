@@ -11,7 +11,12 @@ add_library(rotahrs_daemon
   logging.cpp
   log_sink.cpp
   state_file.cpp
-  daemon.cpp)
+  daemon.cpp
+  recorder.cpp
+  backend_factory.cpp
+  iio_backend.cpp
+  replay_backends.cpp)
+target_link_libraries(rotahrs_daemon PUBLIC rotahrs_record rotahrs_sensors_hw rotahrs_storage)
 target_link_libraries(rotahrs_daemon PUBLIC rotahrs_flags rotahrs_estimator rotahrs_sensors rotahrs_motor
   PkgConfig::TOMLPP PkgConfig::SYSTEMD spdlog::spdlog nlohmann_json::nlohmann_json Threads::Threads Boost::boost)
 

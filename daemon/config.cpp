@@ -96,6 +96,17 @@ class KeyTable {
         });
   }
 
+  void path(const char* key, const char* help, std::filesystem::path& (*field)(Cfg&)) {
+    Cfg defaults;
+    std::ostringstream def;  // not operator+: GCC 12 -Wrestrict (see range_text)
+    def << '"' << field(defaults).string() << '"';
+    add(key, "string", "-", def.str(), "a path", help,
+        [=](Cfg& c, const toml::node& n, const std::string& w) {
+          if (!n.is_string()) fail(w, key, "expected a string (a path)");
+          field(c) = std::string(**n.as_string());
+        });
+  }
+
   const std::map<std::string, Key>& keys() const { return keys_; }
   const std::vector<std::string>& order() const { return order_; }
 
@@ -130,15 +141,27 @@ const KeyTable& table() {
     k.integer("rings.output_capacity", "records", 8, 1 << 20, "estimator -> publisher ring", FIELD(rings.output_capacity));
     k.integer("rings.event_capacity", "events", 8, 1 << 20, "each real-time thread -> housekeeping events", FIELD(rings.event_capacity));
     // [imu]
-    k.string("imu.backend", {"sim"}, "IMU source (hardware backends join later)", FIELD(imu.backend));
+    k.string("imu.backend", {"sim", "iio", "replay"}, "IMU source: simulator, Linux IIO device, or a record log (replay.log)", FIELD(imu.backend));
     k.number("imu.rate_hz", "Hz", 10.0, 4000.0, "IMU sample rate", FIELD(imu.rate_hz));
     k.number("imu.gyro_range_deg_s", "deg/s", 1.0, 1e5, "gyro full scale", FIELD(imu.gyro_range_deg_s));
     k.number("imu.accel_range_g", "g", 1.0, 1000.0, "accelerometer full scale", FIELD(imu.accel_range_g));
     k.number("imu.stale_timeout_s", "s", 0.005, 60.0, "no sample for this long: IMU stale", FIELD(imu.stale_timeout_s));
     k.integer("imu.priority", "-", 0, 99, "SCHED_FIFO priority of the IMU thread; 0 = ordinary", FIELD(imu.thread.priority));
     k.integer("imu.cpu", "-", -1, 1023, "CPU the IMU thread is pinned to; -1 = any", FIELD(imu.thread.cpu));
+    // [imu.iio] (imu.backend = "iio"; docs/hardware.md)
+    k.string("imu.iio.device", {}, "IIO device name (e.g. adis16475, icm42688-gyro) or absolute sysfs directory", FIELD(imu.iio.device));
+    k.string("imu.iio.accel_device", {}, "second device of drivers that split gyro and accel (icm42688-accel); \"\" = none", FIELD(imu.iio.accel_device));
+    k.path("imu.iio.sysfs_root", "sysfs root; devices under <root>/bus/iio/devices", FIELD(imu.iio.sysfs_root));
+    k.path("imu.iio.dev_root", "device nodes <dev_root>/iio:deviceN", FIELD(imu.iio.dev_root));
+    k.number("imu.iio.sampling_frequency_hz", "Hz", 0.0, 100000.0, "written to sampling_frequency; 0 = leave as is", FIELD(imu.iio.sampling_frequency_hz));
+    k.integer("imu.iio.buffer_length", "records", 2, 1 << 20, "kernel buffer (buffer/length)", FIELD(imu.iio.buffer_length));
+    k.integer("imu.iio.watermark", "records", 0, 1 << 16, "records per wake-up (buffer/watermark); 0 = leave", FIELD(imu.iio.watermark));
+    k.string("imu.iio.timestamp_clock", {}, "current_timestamp_clock (monotonic: the daemon's clock); \"\" = leave", FIELD(imu.iio.timestamp_clock));
+    k.integer("imu.iio.poll_timeout_ms", "ms", 1, 10000, "a read without data returns after this", FIELD(imu.iio.poll_timeout_ms));
+    k.integer("imu.iio.expected_record_bytes", "bytes", 0, 4096, "refuse to start unless the scan record has this size; 0 = any", FIELD(imu.iio.expected_record_bytes));
+    k.integer("imu.iio.read_chunk_records", "records", 1, 4096, "user-space read buffer per device", FIELD(imu.iio.read_chunk_records));
     // [motor]
-    k.string("motor.backend", {"sim"}, "table driver and encoders (hardware backends join later)", FIELD(motor.backend));
+    k.string("motor.backend", {"sim", "replay"}, "table driver and encoders: simulator, or a record log (replay.log)", FIELD(motor.backend));
     k.number("motor.rate_hz", "Hz", 10.0, 20000.0, "motor/encoder loop rate", FIELD(motor.rate_hz));
     k.number("motor.step_duration_s", "s", 0.5, 600.0, "duration of one 180 deg scheme step", FIELD(motor.step_duration_s));
     k.number("motor.stall_threshold_deg", "deg", 0.01, 90.0, "encoder off the command by more than this ...", FIELD(motor.stall_threshold_deg));
@@ -181,6 +204,13 @@ const KeyTable& table() {
     k.number("sim.accel_noise_ug_rthz", "ug/sqrt(Hz)", 0.0, 1e5, "accelerometer white noise", FIELD(sim.accel_noise_ug_rthz));
     k.number("sim.encoder_delay_s", "s", 0.0, 1.0, "simulated encoders report the angle this much late", FIELD(sim.encoder_delay_s));
     k.integer("sim.seed", "-", 0, std::numeric_limits<std::int64_t>::max(), "random seed of the error models", FIELD(sim.seed));
+    // [record]
+    k.boolean("record.enabled", "record what the estimator consumes and produces (rotahrs replay)", FIELD(record.enabled));
+    k.string("record.prefix", {}, "log files <prefix>-<UTC time>.NNNNNN.rlog; \"\" = <state_dir>/rotahrsd", FIELD(record.prefix));
+    k.integer("record.max_file_bytes", "bytes", 4096, std::int64_t{1} << 40, "rotate to the next file before one would exceed this", FIELD(record.max_file_bytes));
+    k.integer("record.ring_capacity", "records", 8, 1 << 22, "estimator -> recorder ring; full: records dropped, counted, marked", FIELD(record.ring_capacity));
+    // [replay]
+    k.string("replay.log", {}, "record log for the replay backends: a prefix or one .rlog file", FIELD(replay.log));
     // [fault]
     k.number("fault.stall_at_s", "s", -1.0, 1e9, "inject a table stall at this time from start; -1 = off", FIELD(fault.stall_at_s));
     k.number("fault.stall_for_s", "s", 0.0, 1e9, "stall duration", FIELD(fault.stall_for_s));
@@ -215,6 +245,8 @@ void check_relations(const DaemonConfig& c) {
   auto bad = [&](const std::string& key, const std::string& what) { throw ConfigError(c.source + ": key '" + key + "': " + what); };
   if (c.motor.rate_hz < c.imu.rate_hz) bad("motor.rate_hz", "must be >= imu.rate_hz (encoder angles bracket every IMU sample)");
   if (c.estimator.poll_rate_hz < c.imu.rate_hz) bad("estimator.poll_rate_hz", "must be >= imu.rate_hz");
+  if ((c.imu.backend == "replay" || c.motor.backend == "replay") && c.replay.log.empty())
+    bad("replay.log", "must name a record log when imu.backend or motor.backend is \"replay\"");
   if (c.imu.stale_timeout_s <= 2.0 / c.imu.rate_hz) bad("imu.stale_timeout_s", "must exceed two IMU periods");
   const double park_s = 2.0 * kPi / (c.motor.home_rate_deg_s * kDegToRad);  // 180 deg at the homing rate
   if (park_s > c.daemon.shutdown_bound_s - 1.0)

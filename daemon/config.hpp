@@ -10,6 +10,7 @@
 
 #include "daemon/rt.hpp"
 #include "estimator/navigator.hpp"
+#include "sensors/iio_imu.hpp"
 
 namespace rotahrs::daemon {
 
@@ -43,6 +44,7 @@ struct ImuSettings {
   double gyro_range_deg_s = 2000.0;  // full scale, deg/s
   double accel_range_g = 16.0;       // full scale, g
   double stale_timeout_s = 0.1;      // no sample for this long: IMU stale, s
+  sensors::IioImuSettings iio;       // backend "iio": device, sysfs root, rate, buffer (sensors/iio_imu.hpp)
   ThreadRtSettings thread{80, -1};
 };
 
@@ -91,6 +93,20 @@ struct FaultSettings {
   double clock_jump_at_s = -1.0, clock_jump_s = 0.0;  // IMU stamps jump by this, s
 };
 
+// The record log (docs/hardware.md, "Record log"): what the estimator consumed
+// and produced, for `rotahrs replay`.
+struct RecordSettings {
+  bool enabled = false;
+  std::string prefix;                      // files <prefix>-<UTC time>.NNNNNN.rlog; "" = <state_dir>/rotahrsd
+  std::int64_t max_file_bytes = 64 << 20;  // rotate before a file would exceed this, bytes
+  int ring_capacity = 8192;                // estimator -> recorder ring, records (the recorder drains it every 20 ms)
+};
+
+// Backends "replay": a record log played in real time (original pacing).
+struct ReplaySettings {
+  std::string log;  // a log prefix (<prefix>.NNNNNN.rlog) or one .rlog file
+};
+
 struct DaemonConfig {
   std::string source = "<built-in sim defaults>";
   DaemonSettings daemon;
@@ -100,6 +116,8 @@ struct DaemonConfig {
   EstimatorSettings estimator;
   SimSettings sim;
   FaultSettings fault;
+  RecordSettings record;
+  ReplaySettings replay;
 };
 
 // Parses and checks a file / text. Throws ConfigError naming key and line.

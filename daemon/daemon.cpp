@@ -15,6 +15,10 @@
 #include "daemon/motor_control.hpp"
 #include "daemon/sim_backends.hpp"
 #include "daemon/state_file.hpp"
+#include "daemon/backend_factory.hpp"
+#include "daemon/recorder.hpp"
+#include "estimator/estimator_step.hpp"
+#include "record/log_writer.hpp"
 
 namespace rotahrs::daemon {
 namespace {
@@ -87,26 +91,24 @@ struct Daemon::Impl {
       : t0_ns(monotonic_ns() + kStartLeadNs),
         seq(motor::RotaryScheme::paper16(c.motor.step_duration_s)),
         world(c, seq, t0_ns),
-        imu(c, world),
-        table(c, world),
+        backends(make_backends(c, world, t0_ns)),
         imu_ring(static_cast<std::size_t>(c.rings.imu_capacity)),
         encoder_ring(static_cast<std::size_t>(c.rings.encoder_capacity)),
         output_ring(static_cast<std::size_t>(c.rings.output_capacity)),
         imu_events(static_cast<std::size_t>(c.rings.event_capacity)),
         motor_events(static_cast<std::size_t>(c.rings.event_capacity)),
         estimator_events(static_cast<std::size_t>(c.rings.event_capacity)),
-        motor(c.motor, c.estimator.nav.encoder_delay_s, seq, table, encoder_ring, motor_events, t0_ns),
+        motor(c.motor, c.estimator.nav.encoder_delay_s, seq, *backends.table, encoder_ring, motor_events, t0_ns),
         cpu_start_s(cpu_seconds()) {}
 
   std::int64_t t0_ns;
   motor::Sequencer seq;
-  // Backends. The hardware ones (issue 6) take the place of these two.
-  SimWorld world;
-  SimImu imu;
-  SimTable table;
-  ImuSource& imu_source() { return imu; }
-  TableDriver& table_driver() { return table; }
-  const TruthSource* truth() const { return &world; }
+  SimWorld world;      // the simulator's truth (used when both backends are simulated)
+  Backends backends;   // imu.backend, motor.backend
+  ImuSource& imu_source() { return *backends.imu; }
+  TableDriver& table_driver() { return *backends.table; }
+  const TruthSource* truth() const { return backends.simulated ? &world : nullptr; }
+  std::unique_ptr<Recorder> recorder;  // record.enabled
 
   Ring<ImuSample> imu_ring;
   Ring<EncoderSample> encoder_ring;
@@ -140,7 +142,11 @@ void Daemon::add_realtime_sink(std::unique_ptr<RealtimeSink> sink) { rt_sinks_.p
 
 std::string Daemon::start() {
   // Backends and rings are allocated here, before any loop runs.
-  impl_ = std::make_unique<Impl>(cfg_);
+  try {
+    impl_ = std::make_unique<Impl>(cfg_);
+  } catch (const std::exception& e) {  // a backend that cannot start: names the device or file at fault
+    return e.what();
+  }
   sinks_.push_back(std::make_unique<LogLineSink>(cfg_.daemon.status_interval_s, impl_->truth()));
   if (cfg_.daemon.lock_memory) {
     if (const std::string w = lock_memory(); !w.empty()) {
@@ -153,6 +159,16 @@ std::string Daemon::start() {
   if (const auto prev = read_state_file(state_dir_))
     spdlog::info("previous run: {} ({}), parked {}, table {:.1f} {:.1f} deg, uptime {:.0f} s", prev->state,
                  prev->reason, prev->parked, prev->outer_z_deg, prev->inner_y_deg, prev->uptime_s);
+  if (cfg_.record.enabled) {
+    try {
+      impl_->recorder = std::make_unique<Recorder>(cfg_.record, recording_prefix(cfg_.record, state_dir_),
+                                                   navigator_settings(cfg_), impl_->t0_ns);
+    } catch (const record::LogError& e) {
+      return std::string("record: ") + e.what();
+    }
+    impl_->recorder->start();
+    spdlog::info("recording to {}.*.rlog", impl_->recorder->prefix().string());
+  }
   if (cfg_.estimator.level_mode == "cycle") impl_->motor.request_run();  // level while rotating
   threads_.emplace_back(&Daemon::housekeeping_thread, this);
   threads_.emplace_back(&Daemon::estimator_thread, this);
@@ -169,6 +185,7 @@ void Daemon::request_stop(const char* reason) {
 int Daemon::join() {
   for (auto& t : threads_) t.join();
   threads_.clear();
+  if (impl_ && impl_->recorder) impl_->recorder->stop();  // after its producers
   return exit_code_;
 }
 
@@ -212,19 +229,25 @@ void Daemon::estimator_thread() {
   bool stale = false;
   while (!stop_threads_.load(std::memory_order_relaxed)) {
     const std::int64_t now_ns = loop.wait();
-    nav.set_rotation_active(m.motor.rotation_active());
-    for (EncoderSample e; m.encoder_ring.pop(e);) nav.add_encoder(e);
-    for (ImuSample s; m.imu_ring.pop(s);) {
-      // Only a usable sample keeps the IMU fresh: a burst of rejected ones is as bad as none.
-      if (nav.add_imu(s)) last_arrival_ns = now_ns;
-      m.imu_samples.fetch_add(1, std::memory_order_relaxed);
-    }
-    for (NavOutput out; nav.next(out);) {
-      m.latency.add(monotonic_ns() - out.t_ns);
-      for (auto& sink : rt_sinks_) sink->on_output(out);
-      m.output_ring.push(out);
-      m.outputs.fetch_add(1, std::memory_order_relaxed);
-    }
+    // The Navigator calls go through estimator_step(), as in `rotahrs replay`;
+    // the recorder gets every input in the order consumed.
+    const bool rotating = m.motor.rotation_active();
+    PassRecorder rec(m.recorder.get(), now_ns, rotating, rotating != nav.flags().rotation_active);
+    estimator_step(
+        nav, rotating, [&](EncoderSample& e) { return m.encoder_ring.pop(e) && rec.consumed(e); },
+        [&](ImuSample& s) { return m.imu_ring.pop(s) && rec.consumed(s); },
+        [&](const ImuSample&, bool accepted) {
+          // Only a usable sample keeps the IMU fresh: a burst of rejected ones is as bad as none.
+          if (accepted) last_arrival_ns = now_ns;
+          m.imu_samples.fetch_add(1, std::memory_order_relaxed);
+        },
+        [&](const NavOutput& out) {
+          m.latency.add(monotonic_ns() - out.t_ns);
+          for (auto& sink : rt_sinks_) sink->on_output(out);
+          m.output_ring.push(out);
+          m.outputs.fetch_add(1, std::memory_order_relaxed);
+          rec.produced(out);
+        });
     const bool stale_now = now_ns - last_arrival_ns > stale_ns;
     if (stale_now != stale) {
       stale = stale_now;
@@ -322,6 +345,9 @@ void Daemon::housekeeping_thread() {
         const std::lock_guard<std::mutex> lock(status_mutex_);
         transitions_.push_back({st.uptime_s, state, next_st});
       }
+      if (m.recorder)
+        m.recorder->push_event(record::StateChangeRecord{now_ns, static_cast<std::uint16_t>(state), static_cast<std::uint16_t>(next_st),
+                                                         std::string(to_string(state)) + " -> " + to_string(next_st)});
       state = next_st;
       st.state = state;
       sd_notifyf(0, "STATUS=%s", to_string(state));
@@ -385,7 +411,7 @@ RunSummary Daemon::summary() const {
   s.latency_p99_us = m.latency.quantile_ns(0.99) * 1e-3;
   s.latency_max_us = static_cast<double>(m.latency.max_ns()) * 1e-3;
   s.latency_samples = m.latency.count();
-  s.max_late_us_imu = static_cast<double>(impl_->imu.loop_stats().max_late_ns.load()) * 1e-3;
+  s.max_late_us_imu = static_cast<double>(impl_->backends.imu->loop_stats().max_late_ns.load()) * 1e-3;
   s.max_late_us_motor = static_cast<double>(m.motor_loop.max_late_ns.load()) * 1e-3;
   s.max_late_us_estimator = static_cast<double>(m.estimator_loop.max_late_ns.load()) * 1e-3;
   const double wall_s = static_cast<double>(monotonic_ns() - m.t0_ns) * 1e-9;

@@ -4,6 +4,8 @@
 #include <bit>
 #include <boost/crc.hpp>
 #include <cstring>
+#include <iterator>
+#include <type_traits>
 
 namespace rotahrs::record {
 namespace {
@@ -57,6 +59,7 @@ class In {
     p_ += static_cast<std::size_t>(n);
     return v;
   }
+  std::uint8_t u8() { return static_cast<std::uint8_t>(le(1)); }
   std::uint16_t u16() { return static_cast<std::uint16_t>(le(2)); }
   std::uint32_t u32() { return static_cast<std::uint32_t>(le(4)); }
   std::int64_t i64() { return static_cast<std::int64_t>(le(8)); }
@@ -78,6 +81,43 @@ class In {
   bool ok_ = true;
 };
 
+constexpr std::size_t kNavOutputDoubles = 18, kNavOutputCounters = 10;
+
+// The NavigatorSettings values in payload order; bools as 0.0 / 1.0. Shared
+// by the encoder and the decoder so the two cannot disagree.
+template <typename S, typename F>
+void for_each_setting(S& n, F&& f) {
+  f(n.imu_rate_hz), f(n.gyro_range_rad_s), f(n.accel_range_m_s2), f(n.saturation_fraction);
+  f(n.encoder_delay_s), f(n.max_encoder_wait_s), f(n.gap_factor), f(n.clock_jump_tolerance_s);
+  f(n.level_window_s), f(n.level_whole_cycles), f(n.heading_deg), f(n.heading_sigma_deg);
+  f(n.gyro_noise_rad_s_rthz), f(n.accel_noise_m_s2_rthz), f(n.accel_bias_m_s2), f(n.gyro_bias_rad_s);
+  f(n.rotation_residual_deg), f(n.ahrs.strapdown.latitude_deg), f(n.ahrs.strapdown.coning_correction);
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) f(n.ahrs.C_b_r(i, j));
+}
+
+template <typename O, typename F>
+void for_each_output_double(O& o, F&& f) {
+  for (auto& v : o.q_d_n) f(v);
+  f(o.pitch_deg), f(o.roll_deg), f(o.heading_deg);
+  for (auto& v : o.sigma_deg) f(v);
+  for (auto& v : o.w_nd_d_rad_s) f(v);
+  for (auto& v : o.f_d_m_s2) f(v);
+  f(o.table.outer_z_rad), f(o.table.inner_y_rad);
+}
+
+template <typename C, typename F>
+void for_each_counter(C& c, F&& f) {
+  f(c.imu_accepted), f(c.rejected_nonfinite), f(c.rejected_out_of_range), f(c.rejected_saturated);
+  f(c.rejected_non_monotonic), f(c.gaps), f(c.clock_jumps), f(c.encoder_extrapolated), f(c.encoder_rejected);
+  f(c.pending_overflow);
+}
+
+template <typename Fl, typename F>
+void for_each_flag(Fl& fl, F&& f) {
+  f(fl.aligned), f(fl.rotation_active), f(fl.imu_gap), f(fl.clock_jump), f(fl.encoder_extrapolated), f(fl.sample_rejected);
+}
+
 std::size_t payload_size(const Record& r) {
   struct V {
     std::size_t operator()(const ImuSample&) const { return 7 * 8; }
@@ -85,6 +125,9 @@ std::size_t payload_size(const Record& r) {
     std::size_t operator()(const CommandRecord& c) const { return 2 + 2 + std::min(c.argument.size(), kMaxTextBytes); }
     std::size_t operator()(const StateChangeRecord& s) const { return 4 + 2 + std::min(s.reason.size(), kMaxTextBytes); }
     std::size_t operator()(const EstimateRecord&) const { return 9 * 8; }
+    std::size_t operator()(const EstimatorStepRecord&) const { return 1; }
+    std::size_t operator()(const NavSettingsRecord&) const { return 2 + kNavSettingsFields * 8; }
+    std::size_t operator()(const NavOutput&) const { return kNavOutputDoubles * 8 + 2 + kNavOutputCounters * 8; }
   };
   return std::visit(V{}, r);
 }
@@ -121,6 +164,20 @@ void encode_payload(const Record& r, Out& o) {
       o.f64(e.vehicle.roll_deg);
       o.f64(e.vehicle.heading_deg);
     }
+    void operator()(const EstimatorStepRecord& s) const { o.u8(s.rotation_active ? 1 : 0); }
+    void operator()(const NavSettingsRecord& s) const {
+      o.u16(kNavSettingsFields);
+      const auto put = [this](const auto& v) { o.f64(static_cast<double>(v)); };
+      for_each_setting(s.settings, put);
+    }
+    void operator()(const NavOutput& n) const {
+      for_each_output_double(n, [this](double v) { o.f64(v); });
+      o.u8(static_cast<std::uint8_t>(n.state));
+      std::uint8_t bits = 0, bit = 0;
+      for_each_flag(n.flags, [&](bool v) { bits = static_cast<std::uint8_t>(bits | (v ? 1u << bit : 0u)), ++bit; });
+      o.u8(bits);
+      for_each_counter(n.counters, [this](std::uint64_t v) { o.u64(v); });
+    }
   };
   std::visit(V{o}, r);
 }
@@ -132,8 +189,11 @@ std::int64_t record_time_ns(const Record& r) {
 }
 
 RecordType record_type(const Record& r) {
-  constexpr RecordType kByIndex[] = {RecordType::kImu, RecordType::kEncoder, RecordType::kCommand,
-                                     RecordType::kStateChange, RecordType::kEstimate};
+  constexpr RecordType kByIndex[] = {RecordType::kImu,           RecordType::kEncoder,
+                                     RecordType::kCommand,       RecordType::kStateChange,
+                                     RecordType::kEstimate,      RecordType::kEstimatorStep,
+                                     RecordType::kNavSettings,   RecordType::kNavOutput};
+  static_assert(std::size(kByIndex) == std::variant_size_v<Record>);
   return kByIndex[r.index()];
 }
 
@@ -144,6 +204,9 @@ const char* record_type_name(std::uint16_t type) {
     case RecordType::kCommand: return "command";
     case RecordType::kStateChange: return "state-change";
     case RecordType::kEstimate: return "estimate";
+    case RecordType::kEstimatorStep: return "estimator-step";
+    case RecordType::kNavSettings: return "nav-settings";
+    case RecordType::kNavOutput: return "nav-output";
   }
   return "unknown";
 }
@@ -269,6 +332,48 @@ std::optional<Record> decode_payload(std::uint16_t type, std::int64_t t_ns, std:
       e.vehicle.roll_deg = in.f64();
       e.vehicle.heading_deg = in.f64();
       out = e;
+      break;
+    }
+    case RecordType::kEstimatorStep: {
+      EstimatorStepRecord s;
+      s.t_ns = t_ns;
+      const std::uint8_t v = in.u8();
+      if (v > 1) {
+        why = "estimator-step record: rotation_active byte " + std::to_string(v) + " is not 0 or 1";
+        return std::nullopt;
+      }
+      s.rotation_active = v == 1;
+      out = s;
+      break;
+    }
+    case RecordType::kNavSettings: {
+      NavSettingsRecord s;
+      s.t_ns = t_ns;
+      const std::uint16_t fields = in.u16();
+      if (in.ok() && fields != kNavSettingsFields) {
+        why = "nav-settings record has " + std::to_string(fields) + " fields, this build has " +
+              std::to_string(kNavSettingsFields) + " (a log from another version: replay it with --config)";
+        return std::nullopt;
+      }
+      for_each_setting(s.settings, [&in](auto& v) { v = static_cast<std::remove_reference_t<decltype(v)>>(in.f64()); });
+      out = s;
+      break;
+    }
+    case RecordType::kNavOutput: {
+      NavOutput n;
+      n.t_ns = t_ns;
+      for_each_output_double(n, [&in](double& v) { v = in.f64(); });
+      const std::uint8_t state = in.u8();
+      if (state > static_cast<std::uint8_t>(NavState::kNavigating)) {
+        why = "nav-output record: state " + std::to_string(state) + " unknown";
+        return std::nullopt;
+      }
+      n.state = static_cast<NavState>(state);
+      const std::uint8_t bits = in.u8();
+      std::uint8_t bit = 0;
+      for_each_flag(n.flags, [&](bool& v) { v = ((bits >> bit++) & 1u) != 0; });
+      for_each_counter(n.counters, [&in](std::uint64_t& v) { v = static_cast<std::uint64_t>(in.le(8)); });
+      out = n;
       break;
     }
     default:

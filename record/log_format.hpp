@@ -21,6 +21,7 @@
 #include <variant>
 
 #include "estimator/frames.hpp"
+#include "estimator/navigator.hpp"
 #include "sensors/samples.hpp"
 
 namespace rotahrs::record {
@@ -41,6 +42,10 @@ enum class RecordType : std::uint16_t {
   kCommand = 3,
   kStateChange = 4,
   kEstimate = 5,
+  // Added for the daemon's record/replay (readers of the first types skip these):
+  kEstimatorStep = 6,  // one pass of the estimator loop begins (estimator/estimator_step.hpp)
+  kNavSettings = 7,    // the NavigatorSettings the estimator runs with
+  kNavOutput = 8,      // a complete Navigator output record
 };
 
 struct FileHeader {
@@ -72,7 +77,24 @@ struct EstimateRecord {
   Attitude vehicle;               // vehicle pitch, roll, heading, deg
 };
 
-using Record = std::variant<ImuSample, EncoderSample, CommandRecord, StateChangeRecord, EstimateRecord>;
+// The estimator thread starts a pass: the samples that follow (encoders, then
+// IMU) were consumed in this pass, after set_rotation_active(rotation_active).
+struct EstimatorStepRecord {
+  std::int64_t t_ns = 0;  // loop wake-up time, CLOCK_MONOTONIC ns
+  bool rotation_active = true;
+};
+
+// The Navigator's settings, field by field: a replay needs no config file.
+struct NavSettingsRecord {
+  std::int64_t t_ns = 0;
+  NavigatorSettings settings;
+};
+// Values in a NavSettingsRecord payload; a record with another count comes
+// from a build with other settings (replay it with --config).
+inline constexpr std::uint16_t kNavSettingsFields = 28;
+
+using Record = std::variant<ImuSample, EncoderSample, CommandRecord, StateChangeRecord, EstimateRecord,
+                            EstimatorStepRecord, NavSettingsRecord, NavOutput>;
 
 std::int64_t record_time_ns(const Record& r);
 RecordType record_type(const Record& r);

@@ -179,6 +179,10 @@ std::string write_plot(const fs::path& dir, const StudyResult& r, const fs::path
     }
     g << "unset multiplot\n";
   }
+  return run_gnuplot(gp);
+}
+
+std::string run_gnuplot(const fs::path& gp) {
   const std::string cmd = "gnuplot '" + gp.string() + "' 2>&1";
   FILE* p = popen(cmd.c_str(), "r");
   if (!p) return "cannot run gnuplot";

@@ -18,5 +18,7 @@ void write_csv(const std::filesystem::path& file, const StudyResult& r);
 // Writes <dir>/<name>.gp and runs gnuplot on it for <dir>/<name>.png.
 // Returns an empty string on success, else why no figure was made.
 std::string write_plot(const std::filesystem::path& dir, const StudyResult& r, const std::filesystem::path& csv);
+// Runs gnuplot on a script; empty on success, else why (gnuplot's output).
+std::string run_gnuplot(const std::filesystem::path& gp_script);
 
 }  // namespace rotahrs::sim

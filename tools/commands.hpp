@@ -21,5 +21,6 @@ Command add_get_command(CLI::App& app);
 Command add_watch_command(CLI::App& app);
 Command add_dds_echo_command(CLI::App& app);
 Command add_cmd_command(CLI::App& app);
+Command add_replay_command(CLI::App& app);
 
 }  // namespace rotahrs::tools

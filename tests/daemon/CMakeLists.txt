@@ -4,3 +4,4 @@ rotahrs_test(test_daemon_faults SOURCES test_daemon_faults.cpp LIBS rotahrs_daem
 rotahrs_test(test_rotahrsd SOURCES test_rotahrsd.cpp LIBS rotahrs_daemon LABELS integration)
 target_compile_definitions(test_rotahrsd PRIVATE ROTAHRSD_PATH="$<TARGET_FILE:rotahrsd>" SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_rotahrsd rotahrsd)
+rotahrs_test(test_record_replay SOURCES test_record_replay.cpp LIBS rotahrs_daemon rotahrs_record LABELS integration)
