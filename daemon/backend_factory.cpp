@@ -2,6 +2,7 @@
 
 #include <stdexcept>
 
+#include "daemon/gpiod_backend.hpp"
 #include "daemon/iio_backend.hpp"
 #include "daemon/replay_backends.hpp"
 
@@ -18,6 +19,7 @@ Backends make_backends(const DaemonConfig& cfg, SimWorld& world, std::int64_t t0
   else throw std::runtime_error("imu.backend: unknown backend \"" + cfg.imu.backend + "\"");
 
   if (cfg.motor.backend == "sim") b.table = std::make_unique<SimTable>(cfg, world);
+  else if (cfg.motor.backend == "gpiod") b.table = make_gpiod_table(cfg.motor);
   else if (cfg.motor.backend == "replay") b.table = std::make_unique<ReplayTable>(log, cfg.motor.stall_threshold_deg);
   else throw std::runtime_error("motor.backend: unknown backend \"" + cfg.motor.backend + "\"");
 

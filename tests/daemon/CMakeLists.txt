@@ -5,3 +5,5 @@ rotahrs_test(test_rotahrsd SOURCES test_rotahrsd.cpp LIBS rotahrs_daemon LABELS 
 target_compile_definitions(test_rotahrsd PRIVATE ROTAHRSD_PATH="$<TARGET_FILE:rotahrsd>" SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_rotahrsd rotahrsd)
 rotahrs_test(test_record_replay SOURCES test_record_replay.cpp LIBS rotahrs_daemon rotahrs_record LABELS integration)
+# motor.backend = "gpiod" on fake lines and clock; the gpio-sim case skips without a chip.
+rotahrs_test(test_gpiod_backend SOURCES test_gpiod_backend.cpp LIBS rotahrs_daemon LABELS unit hardware)
