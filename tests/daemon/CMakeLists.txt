@@ -7,3 +7,5 @@ add_dependencies(test_rotahrsd rotahrsd)
 rotahrs_test(test_record_replay SOURCES test_record_replay.cpp LIBS rotahrs_daemon rotahrs_record LABELS integration)
 # motor.backend = "gpiod" on fake lines and clock; the gpio-sim case skips without a chip.
 rotahrs_test(test_gpiod_backend SOURCES test_gpiod_backend.cpp LIBS rotahrs_daemon LABELS unit hardware)
+# imu.backend = "iio" through make_backends on a fake sysfs tree and FIFO.
+rotahrs_test(test_iio_backend SOURCES test_iio_backend.cpp LIBS rotahrs_daemon LABELS unit hardware)
