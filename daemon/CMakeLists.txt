@@ -15,14 +15,18 @@ add_library(rotahrs_daemon
   recorder.cpp
   backend_factory.cpp
   iio_backend.cpp
-  replay_backends.cpp
-  gpiod_backend.cpp)
-target_link_libraries(rotahrs_daemon PUBLIC rotahrs_record rotahrs_sensors_hw rotahrs_storage rotahrs_gpiod)
-target_link_libraries(rotahrs_daemon PUBLIC rotahrs_flags rotahrs_estimator rotahrs_sensors rotahrs_motor
+  replay_backends.cpp)
+target_link_libraries(rotahrs_daemon PUBLIC rotahrs_record rotahrs_sensors_hw rotahrs_storage)
+target_link_libraries(rotahrs_daemon PUBLIC rotahrs_flags rotahrs_estimator rotahrs_sensors rotahrs_motor rotahrs_storage
   PkgConfig::TOMLPP PkgConfig::SYSTEMD spdlog::spdlog nlohmann_json::nlohmann_json Threads::Threads Boost::boost)
 
+# The outputs (issue 5): shared-memory snapshot (estimator thread) and DDS
+# (publisher thread); apart so that the daemon core does not depend on DDS.
+add_library(rotahrs_daemon_outputs snapshot_sink.cpp dds_sink.cpp)
+target_link_libraries(rotahrs_daemon_outputs PUBLIC rotahrs_daemon rotahrs_snapshot rotahrs_dds)
+
 add_executable(rotahrsd main.cpp)
-target_link_libraries(rotahrsd PRIVATE rotahrs_daemon CLI11::CLI11)
+target_link_libraries(rotahrsd PRIVATE rotahrs_daemon rotahrs_daemon_outputs CLI11::CLI11)
 
 install(TARGETS rotahrsd RUNTIME DESTINATION ${CMAKE_INSTALL_SBINDIR})
 install(FILES ${PROJECT_SOURCE_DIR}/systemd/rotahrsd.service DESTINATION lib/systemd/system)

@@ -5,6 +5,7 @@
 // now, the shared-memory snapshot and DDS later (issue 5).
 #include <cstdint>
 #include <optional>
+#include <string>
 
 #include "estimator/navigator.hpp"
 #include "motor/scheme.hpp"
@@ -45,7 +46,9 @@ enum class DaemonState : std::uint8_t {
   kNavigating,
   kDegradedRotationStopped,
   kDegradedImuStale,
-  kParking,
+  kParking,       // homing: on a park command, or at shutdown (flags.stopping)
+  kParked,        // park command done: the table holds at home, the estimator runs in no-rotation mode
+  kCalibrating,   // the installation calibration procedure runs on the table
   kStopped
 };
 const char* to_string(DaemonState s);
@@ -57,13 +60,20 @@ struct DaemonFlags {
   bool parked = false;            // the table is at home and holds
   bool realtime = true;           // every requested real-time privilege took effect
   bool memory_locked = true;
+  bool stopping = false;          // a stop was requested: parking for shutdown, commands refused
+  bool heading_set = false;       // the heading came from a set-heading command
 };
+
+// The installation calibration against the running daemon (issue 3).
+enum class CalibrationState : std::uint8_t { kNone, kRunning, kDone, kFailed };
 
 struct DaemonCounters {
   std::uint64_t imu_ring_overflows = 0, encoder_ring_overflows = 0, output_ring_overflows = 0, event_ring_overflows = 0;
   std::uint64_t imu_deadline_misses = 0, motor_deadline_misses = 0, estimator_deadline_misses = 0;
   std::uint64_t stalls = 0, imu_stale_episodes = 0;
   std::uint64_t imu_samples = 0, outputs = 0;
+  std::uint64_t encoder_samples = 0;
+  std::uint64_t commands_accepted = 0, commands_rejected = 0;
 };
 
 struct DaemonStatus {
@@ -72,6 +82,9 @@ struct DaemonStatus {
   DaemonCounters counters;
   NavOutput last;        // latest navigator record
   double uptime_s = 0.0;
+  CalibrationState calibration = CalibrationState::kNone;
+  double calibration_progress = 0.0;  // 0..1 through the table procedure
+  std::string detail;                 // why the last command or calibration failed; empty when healthy
 };
 
 // Called on the (non-real-time) publisher thread for every record and on
@@ -81,6 +94,8 @@ class OutputSink {
   virtual ~OutputSink() = default;
   virtual void on_output(const NavOutput& out, const DaemonStatus& status) = 0;
   virtual void on_state(const DaemonStatus& status) { (void)status; }
+  // Once per housekeeping period (20 Hz), records or not: commands, timed outputs.
+  virtual void on_tick(const DaemonStatus& status) { (void)status; }
 };
 
 // Sinks that are real-time safe (no allocation, no blocking: a seqlocked
@@ -90,6 +105,9 @@ class RealtimeSink {
  public:
   virtual ~RealtimeSink() = default;
   virtual void on_output(const NavOutput& out) = 0;
+  // On the housekeeping thread once per period (20 Hz): the daemon's status
+  // for the next records, and liveness while no record comes (heartbeat).
+  virtual void on_tick(const DaemonStatus& status) { (void)status; }
 };
 
 // The simulator's truth, where there is one: lets the daemon report its error.

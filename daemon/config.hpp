@@ -4,7 +4,6 @@
 // prints that table and docs/daemon.md reproduces it. The defaults are the
 // simulated rig, so the daemon runs anywhere without a file.
 #include <cstdint>
-#include <filesystem>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -49,42 +48,6 @@ struct ImuSettings {
   ThreadRtSettings thread{80, -1};
 };
 
-// Backend motor.backend = "gpiod" (docs/hardware.md): a step/dir driver per
-// axis on GPIO lines. A line is an offset on the chip ("17") or a line name.
-struct GpiodAxisSettings {
-  std::string step, dir;          // required
-  std::string enable, home;       // "" = not wired (driver always enabled; no home switch)
-  double gear_ratio = 1.0;        // motor revolutions per table revolution
-  bool invert_direction = false;  // dir asserted turns the table negatively
-};
-struct GpiodTableSettings {
-  std::string chip = "gpiochip0";  // chip name, /dev path, number or label
-  bool active_low = false;         // step, dir and enable asserted = electrically low
-  bool home_active_low = true;     // home switches asserted = low (switch to ground, pull-up)
-  double steps_per_rev = 200.0;    // motor full steps per revolution
-  int microstepping = 16;          // driver microsteps per full step
-  double pulse_width_us = 5.0;     // step high time, and the minimum low time after it, us
-  double dir_setup_us = 20.0;      // dir stable before a step edge, us
-  double max_rate_deg_s = 90.0;    // fastest table rate followed; sizes the pulse budget per motor period, deg/s
-  GpiodAxisSettings outer, inner;  // outer = z gimbal, inner = y gimbal
-};
-
-// Table angle measurement of the gpiod backend.
-struct EncoderAxisSettings {
-  std::string counter;        // kind "counter": counter device (counter0) or absolute sysfs path
-  std::string a, b;           // kind "quadrature": the A and B lines (offset or name)
-  double offset_deg = 0.0;    // table angle at count 0, deg
-  int direction = 1;          // +1: counts grow with the right-handed table angle; -1: reversed
-};
-struct EncoderSettings {
-  std::string kind = "open-loop";  // "open-loop" (step count), "counter" (Linux counter), "quadrature" (GPIO edges)
-  double counts_per_rev = 4096.0;  // counts per table revolution after x4 decoding and gearing
-  std::string chip;                // quadrature lines' chip; "" = motor.gpiod.chip
-  std::filesystem::path sysfs_root = "/sys";  // counters under <root>/bus/counter/devices
-  std::string function = "quadrature x4";      // written to countN/function; "" = leave as is
-  EncoderAxisSettings outer, inner;
-};
-
 struct MotorSettings {
   std::string backend = "sim";
   double rate_hz = 200.0;              // step/encoder loop rate, Hz (sim: one encoder sample per IMU sample)
@@ -95,8 +58,6 @@ struct MotorSettings {
   double home_rate_deg_s = 45.0;       // peak rate when homing and parking, deg/s
   double home_tolerance_deg = 0.2;     // parked when both encoders are this close to zero, deg
   double encoder_resolution_deg = 0.03;  // simulated encoder quantisation, deg
-  GpiodTableSettings gpiod;            // backend "gpiod"
-  EncoderSettings encoder;             // backend "gpiod": how the table angles are measured
   ThreadRtSettings thread{70, -1};
 };
 
@@ -107,6 +68,7 @@ struct EstimatorSettings {
   std::string heading_source = "sim";     // "config": heading_deg; "sim": the simulator's truth
   double heading_deg = 0.0;           // deg compass, for heading_source = "config"
   NavigatorSettings nav;              // delay, wait, gap, sigma model, latitude
+  std::string calibration_file;       // installation calibration; "" = <state_dir>/calibration.toml if it exists
   ThreadRtSettings thread{60, -1};
 };
 
@@ -121,6 +83,30 @@ struct SimSettings {
   double accel_noise_ug_rthz = 0.0;  // white noise, ug/sqrt(Hz)
   double encoder_delay_s = 0.0;      // the encoder reports the angle this much earlier, s
   std::uint64_t seed = 1;
+  // True installation error C_b_r of the simulated IMU, 3-1-2 angles (deg).
+  double install_pitch_deg = 0.0, install_roll_deg = 0.0, install_yaw_deg = 0.0;
+};
+
+// The installation calibration on the live table (command "calibrate"):
+// motor::make_calibration_plan with these, then calibrate_installation.
+struct CalibrationSettings {
+  double settle_s = 2.0;          // still time after each move before averaging, s
+  double dwell_s = 10.0;          // averaging window per direction, s (>= 2)
+  double peak_rate_deg_s = 30.0;  // peak table rate of the moves, deg/s
+};
+
+// Shared-memory snapshot and DDS (docs/dds.md, docs/snapshot-layout.md).
+struct OutputSettings {
+  std::string shm_name = "rotahrs";  // shm_open name without '/'; "" = no snapshot
+  int shm_mode = 0640;               // segment permissions, exactly (octal in the file: 0o640)
+  std::string shm_group;             // group owner by name; "" = the daemon's group
+  bool dds_enabled = true;
+  int dds_domain = -1;               // DDS domain id; -1 = the Cyclone configuration's (CYCLONEDDS_URI)
+  std::string ros_imu_topic = "/rotahrs/imu";  // ROS 2 name of the sensor_msgs/Imu topic
+  std::string imu_frame_id = "rotahrs_base";   // header.frame_id of the Imu messages
+  double attitude_rate_hz = 50.0;    // rotahrs/attitude and the ROS Imu topic, Hz
+  double imu_raw_rate_hz = 0.0;      // rotahrs/imu_raw, Hz; 0 = off
+  double status_rate_hz = 1.0;       // rotahrs/status besides on every change, Hz
 };
 
 // Fault injection for tests and demos (daemon time from start, s; < 0 = off).
@@ -155,6 +141,8 @@ struct DaemonConfig {
   EstimatorSettings estimator;
   SimSettings sim;
   FaultSettings fault;
+  CalibrationSettings calibration;
+  OutputSettings outputs;
   RecordSettings record;
   ReplaySettings replay;
 };

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <utility>
 
 #include <spdlog/spdlog.h>
 
@@ -15,6 +16,9 @@
 #include "daemon/motor_control.hpp"
 #include "daemon/sim_backends.hpp"
 #include "daemon/state_file.hpp"
+#include "estimator/calibration.hpp"
+#include "motor/moves.hpp"
+#include "storage/calibration_file.hpp"
 #include "daemon/backend_factory.hpp"
 #include "daemon/recorder.hpp"
 #include "estimator/estimator_step.hpp"
@@ -57,6 +61,8 @@ const char* to_string(DaemonState s) {
     case DaemonState::kDegradedRotationStopped: return "degraded-rotation-stopped";
     case DaemonState::kDegradedImuStale: return "degraded-imu-stale";
     case DaemonState::kParking: return "parking";
+    case DaemonState::kParked: return "parked";
+    case DaemonState::kCalibrating: return "calibrating";
     case DaemonState::kStopped: return "stopped";
   }
   return "?";
@@ -64,10 +70,11 @@ const char* to_string(DaemonState s) {
 
 DaemonState next_state(DaemonState current, const LifecycleInputs& in) {
   if (current == DaemonState::kStopped) return current;
-  const bool stopping = in.stop_requested || current == DaemonState::kParking;
-  if (stopping) return in.parked || in.park_timed_out ? DaemonState::kStopped : DaemonState::kParking;
+  if (in.stop_requested) return in.parked || in.park_timed_out ? DaemonState::kStopped : DaemonState::kParking;
   const bool had_imu = current != DaemonState::kStarting;
   if (in.imu_stale && had_imu) return DaemonState::kDegradedImuStale;
+  if (in.park_commanded) return in.parked ? DaemonState::kParked : DaemonState::kParking;
+  if (in.calibrating) return DaemonState::kCalibrating;
   if (in.nav == NavState::kWaiting) return DaemonState::kStarting;
   if (in.nav == NavState::kAligning) return DaemonState::kAligning;
   if (in.rotation_stopped) return DaemonState::kDegradedRotationStopped;
@@ -86,6 +93,68 @@ NavigatorSettings navigator_settings(const DaemonConfig& c) {
   return n;
 }
 
+namespace {
+
+// Housekeeping -> estimator thread: what a command changes in the navigator.
+struct EstimatorRequest {
+  enum class Kind : std::uint8_t { kSetHeading, kSetInstallation };
+  Kind kind = Kind::kSetHeading;
+  double heading_deg = 0.0;
+  std::array<double, 9> C_b_r{};  // row-major
+};
+
+std::array<double, 9> to_row_major(const Mat3& m) {
+  std::array<double, 9> a{};
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) a[static_cast<std::size_t>(3 * i + j)] = m(i, j);
+  return a;
+}
+
+Mat3 from_row_major(const std::array<double, 9>& a) {
+  Mat3 m;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) m(i, j) = a[static_cast<std::size_t>(3 * i + j)];
+  return m;
+}
+
+motor::CalibrationPlan calibration_plan(const CalibrationSettings& c) {
+  const auto dirs = calibration_directions();
+  return motor::make_calibration_plan({dirs.begin(), dirs.end()}, c.settle_s, c.dwell_s, c.peak_rate_deg_s * kDegToRad);
+}
+
+// The estimator thread's side of a calibration: averages each dwell of the
+// procedure that started at `start_s` (daemon time). No allocation.
+class DwellCollector {
+ public:
+  // A new procedure (or none: start_s < 0) starts the averages over.
+  void follow(double start_s) {
+    if (start_s == start_s_) return;
+    start_s_ = start_s;
+    avg_ = {};
+    delivered_ = false;
+  }
+  // One accepted sample covering [t_s - dt_s, t_s] (daemon time). True once
+  // the last window is over and the dwells are due (once per procedure).
+  bool add(const ImuSample& s, double t_s, double dt_s, const TableAngles& table,
+           const std::vector<motor::DwellWindow>& windows) {
+    if (start_s_ < 0.0 || delivered_) return false;
+    const double t_plan_s = t_s - start_s_;
+    for (std::size_t i = 0; i < avg_.size() && i < windows.size(); ++i)
+      if (const double mid_s = t_plan_s - 0.5 * dt_s; mid_s >= windows[i].start_s && mid_s < windows[i].end_s)
+        avg_[i].add(s.accel_m_s2, s.gyro_rad_s, table, dt_s);
+    delivered_ = t_plan_s > windows.back().end_s;
+    return delivered_;
+  }
+  CalibrationDwell finish(std::size_t i, const TableAngles& commanded) const { return avg_[i].finish(commanded); }
+
+ private:
+  double start_s_ = -1.0;
+  std::array<DwellAverager, 4> avg_{};
+  bool delivered_ = false;
+};
+
+}  // namespace
+
 struct Daemon::Impl {
   explicit Impl(const DaemonConfig& c)
       : t0_ns(monotonic_ns() + kStartLeadNs),
@@ -99,7 +168,11 @@ struct Daemon::Impl {
         motor_events(static_cast<std::size_t>(c.rings.event_capacity)),
         estimator_events(static_cast<std::size_t>(c.rings.event_capacity)),
         motor(c.motor, c.estimator.nav.encoder_delay_s, seq, *backends.table, encoder_ring, motor_events, t0_ns),
-        cpu_start_s(cpu_seconds()) {}
+        estimator_requests(16),
+        cal_plan(calibration_plan(c.calibration)),
+        cpu_start_s(cpu_seconds()) {
+    motor.set_calibration(cal_plan, c.calibration.settle_s);
+  }
 
   std::int64_t t0_ns;
   motor::Sequencer seq;
@@ -123,6 +196,12 @@ struct Daemon::Impl {
   std::atomic<bool> imu_stale{false};
   std::atomic<std::uint64_t> imu_samples{0}, outputs{0}, stale_episodes{0};
   std::atomic<bool> realtime_ok{true}, memory_locked{true};
+  std::atomic<std::uint64_t> encoder_samples{0};
+  // Housekeeping -> estimator (commands), estimator -> housekeeping (calibration dwells).
+  Ring<EstimatorRequest> estimator_requests;
+  const motor::CalibrationPlan cal_plan;  // immutable once built: read by the estimator thread
+  std::array<CalibrationDwell, 4> cal_dwells{};  // written by the estimator, then cal_ready (release)
+  std::atomic<bool> cal_ready{false};
 
   double cpu_start_s;
   double max_error_deg[3] = {0, 0, 0}, final_error_deg[3] = {0, 0, 0};
@@ -138,6 +217,21 @@ Daemon::~Daemon() {
 }
 
 void Daemon::add_sink(std::unique_ptr<OutputSink> sink) { sinks_.push_back(std::move(sink)); }
+
+void Daemon::post_command(const DaemonCommand& command) {
+  const std::lock_guard<std::mutex> lock(command_mutex_);
+  commands_.push_back(command);
+}
+
+void Daemon::record_command_verdict(bool accepted, const std::string& reason) {
+  const std::lock_guard<std::mutex> lock(command_mutex_);
+  ++(accepted ? commands_accepted_ : commands_rejected_);
+  if (!accepted) command_detail_ = "command rejected: " + reason;
+}
+
+std::string Daemon::calibration_path() const {
+  return cfg_.estimator.calibration_file.empty() ? state_dir_ + "/calibration.toml" : cfg_.estimator.calibration_file;
+}
 void Daemon::add_realtime_sink(std::unique_ptr<RealtimeSink> sink) { rt_sinks_.push_back(std::move(sink)); }
 
 std::string Daemon::start() {
@@ -156,6 +250,17 @@ std::string Daemon::start() {
   }
   if (std::error_code ec; !std::filesystem::create_directories(state_dir_, ec) && ec)
     return "cannot create state directory " + state_dir_ + ": " + ec.message();
+  // The installation calibration: required if configured, else used if there.
+  const std::string cal_path = calibration_path();
+  if (std::error_code ec; !cfg_.estimator.calibration_file.empty() || std::filesystem::exists(cal_path, ec)) {
+    try {
+      const storage::CalibrationRecord rec = storage::load_calibration(cal_path);
+      cfg_.estimator.nav.ahrs.C_b_r = rec.result.C_b_r;
+      spdlog::info("installation calibration {} ({}): {}", cal_path, rec.created_utc, rec.result.verdict);
+    } catch (const std::exception& e) {
+      return "installation calibration file " + cal_path + ": " + e.what();
+    }
+  }
   if (const auto prev = read_state_file(state_dir_))
     spdlog::info("previous run: {} ({}), parked {}, table {:.1f} {:.1f} deg, uptime {:.0f} s", prev->state,
                  prev->reason, prev->parked, prev->outer_z_deg, prev->inner_y_deg, prev->uptime_s);
@@ -227,19 +332,38 @@ void Daemon::estimator_thread() {
   const auto stale_ns = static_cast<std::int64_t>(cfg_.imu.stale_timeout_s * 1e9);
   std::int64_t last_arrival_ns = m.t0_ns;
   bool stale = false;
+  DwellCollector dwells;
+  TableAngles table_now;  // latest encoder angles (the table holds still while a dwell is averaged)
+  const double imu_dt_s = 1.0 / cfg_.imu.rate_hz;
   while (!stop_threads_.load(std::memory_order_relaxed)) {
     const std::int64_t now_ns = loop.wait();
+    for (EstimatorRequest r; m.estimator_requests.pop(r);) {
+      if (r.kind == EstimatorRequest::Kind::kSetHeading) nav.set_heading(r.heading_deg);
+      else nav.set_installation(from_row_major(r.C_b_r));
+    }
+    dwells.follow(m.motor.calibration_start_s());
     // The Navigator calls go through estimator_step(), as in `rotahrs replay`;
     // the recorder gets every input in the order consumed.
     const bool rotating = m.motor.rotation_active();
     PassRecorder rec(m.recorder.get(), now_ns, rotating, rotating != nav.flags().rotation_active);
     estimator_step(
-        nav, rotating, [&](EncoderSample& e) { return m.encoder_ring.pop(e) && rec.consumed(e); },
+        nav, rotating,
+        [&](EncoderSample& e) {
+          if (!m.encoder_ring.pop(e)) return false;
+          table_now = e.angles;
+          m.encoder_samples.fetch_add(1, std::memory_order_relaxed);
+          return rec.consumed(e);
+        },
         [&](ImuSample& s) { return m.imu_ring.pop(s) && rec.consumed(s); },
-        [&](const ImuSample&, bool accepted) {
+        [&](const ImuSample& s, bool accepted) {
           // Only a usable sample keeps the IMU fresh: a burst of rejected ones is as bad as none.
           if (accepted) last_arrival_ns = now_ns;
           m.imu_samples.fetch_add(1, std::memory_order_relaxed);
+          const double t_s = static_cast<double>(s.t_ns - m.t0_ns) * 1e-9;
+          if (accepted && dwells.add(s, t_s, imu_dt_s, table_now, m.cal_plan.windows)) {
+            for (std::size_t i = 0; i < m.cal_dwells.size(); ++i) m.cal_dwells[i] = dwells.finish(i, m.cal_plan.windows[i].commanded);
+            m.cal_ready.store(true, std::memory_order_release);
+          }
         },
         [&](const NavOutput& out) {
           m.latency.add(monotonic_ns() - out.t_ns);
@@ -307,6 +431,7 @@ void Daemon::housekeeping_thread() {
     c.imu_stale_episodes = m.stale_episodes.load();
     c.imu_samples = m.imu_samples.load();
     c.outputs = m.outputs.load();
+    c.encoder_samples = m.encoder_samples.load();
 
     // Records to the sinks; error against the simulator's truth.
     for (NavOutput out; m.output_ring.pop(out);) {
@@ -338,6 +463,9 @@ void Daemon::housekeeping_thread() {
     in.stop_requested = stop_at_ns >= 0;
     in.parked = st.flags.parked;
     in.park_timed_out = stop_at_ns >= 0 && now_ns - stop_at_ns > park_bound_ns;
+    in.park_commanded = park_commanded_;
+    in.calibrating = calibrating_;
+    st.flags.stopping = in.stop_requested;
     const DaemonState next_st = next_state(state, in);
     if (next_st != state) {
       spdlog::info("state: {} -> {}", to_string(state), to_string(next_st));
@@ -358,6 +486,11 @@ void Daemon::housekeeping_thread() {
       const std::lock_guard<std::mutex> lock(status_mutex_);
       status_ = st;
     }
+    // Timed outputs, liveness and commands; what they post takes effect now.
+    for (auto& sink : rt_sinks_) sink->on_tick(st);
+    for (auto& sink : sinks_) sink->on_tick(st);
+    apply_commands(st);
+    calibration_housekeeping(st, now_ns);
 
     // Watchdog: only while every real-time loop makes progress.
     const std::uint64_t now_seen[3] = {m.imu_source().loop_stats().iterations.load(), m.motor_loop.iterations.load(),
@@ -391,6 +524,107 @@ void Daemon::housekeeping_thread() {
   spdlog::info("exit: max |error| vs sim truth while navigating: pitch {:.3f} roll {:.3f} heading {:.3f} deg; code {}",
                sum.max_error_deg[0], sum.max_error_deg[1], sum.max_error_deg[2], exit_code_);
   finished_.store(true);
+}
+
+void Daemon::apply_commands(DaemonStatus& st) {
+  Impl& m = *impl_;
+  std::vector<DaemonCommand> todo;
+  {
+    const std::lock_guard<std::mutex> lock(command_mutex_);
+    todo.swap(commands_);
+    st.counters.commands_accepted = commands_accepted_;
+    st.counters.commands_rejected = commands_rejected_;
+    if (!command_detail_.empty()) st.detail = std::exchange(command_detail_, {});  // the latest news stays
+  }
+  for (const DaemonCommand& c : todo) {
+    switch (c.kind) {
+      case DaemonCommand::Kind::kSetHeading: {
+        EstimatorRequest r;
+        r.heading_deg = c.heading_deg;
+        if (!m.estimator_requests.push(r)) spdlog::error("set-heading lost: estimator request ring full");
+        st.flags.heading_set = true;
+        spdlog::info("command: set-heading {:.3f} deg", c.heading_deg);
+        break;
+      }
+      case DaemonCommand::Kind::kPark:
+        park_commanded_ = true;
+        m.motor.request_hold(true);
+        spdlog::info("command: park (table home and hold, estimator without rotation)");
+        break;
+      case DaemonCommand::Kind::kResume:
+        park_commanded_ = false;
+        m.motor.request_hold(false);
+        spdlog::info("command: resume (rotary scheme from home)");
+        break;
+      case DaemonCommand::Kind::kCalibrate:
+        calibrating_ = true;
+        calibration_left_ns_ = -1;
+        st.calibration = CalibrationState::kRunning;
+        st.calibration_progress = 0.0;
+        m.cal_ready.store(false, std::memory_order_relaxed);
+        m.motor.request_calibration();  // before releasing a park: the table goes straight to the procedure
+        park_commanded_ = false;
+        m.motor.request_hold(false);
+        spdlog::info("command: calibrate (installation, {:.1f} s on the table)", m.cal_plan.plan.duration_s());
+        break;
+    }
+  }
+}
+
+void Daemon::calibration_housekeeping(DaemonStatus& st, std::int64_t now_ns) {
+  if (!calibrating_) return;
+  Impl& m = *impl_;
+  st.calibration_progress = m.motor.calibration_progress();
+  auto fail = [&](const std::string& why) {
+    st.calibration = CalibrationState::kFailed;
+    st.detail = "calibration failed: " + why;
+    calibrating_ = false;
+    spdlog::error("{}", st.detail);
+  };
+  if (m.cal_ready.exchange(false, std::memory_order_acquire)) {
+    calibrating_ = false;
+    storage::CalibrationRecord rec;
+    try {
+      // The vehicle level and still (f_d = +z, the default); a dwell may come
+      // out a sample short of calibration.dwell_s at the window edges.
+      InstallCalibrationSettings settings;
+      settings.min_dwell_s = std::min(settings.min_dwell_s, cfg_.calibration.dwell_s - 2.0 / cfg_.imu.rate_hz);
+      rec.result = calibrate_installation(m.cal_dwells, settings);
+    } catch (const CalibrationError& e) {
+      fail(std::string("refused: ") + e.what());
+      return;
+    }
+    rec.created_utc = storage::utc_now_iso8601();
+    rec.imu_id = cfg_.imu.backend;
+    rec.table_id = cfg_.motor.backend;
+    try {
+      storage::save_calibration(calibration_path(), rec);
+    } catch (const std::exception& e) {
+      fail("not saved (" + calibration_path() + "): " + e.what());
+      return;
+    }
+    EstimatorRequest r;
+    r.kind = EstimatorRequest::Kind::kSetInstallation;
+    r.C_b_r = to_row_major(rec.result.C_b_r);
+    if (!m.estimator_requests.push(r)) {
+      fail("saved but not applied: estimator request ring full");
+      return;
+    }
+    st.calibration = CalibrationState::kDone;
+    st.calibration_progress = 1.0;
+    st.detail.clear();
+    spdlog::info("calibration done: {}; saved to {}", rec.result.verdict, calibration_path());
+    return;
+  }
+  // Out of the procedure before its last dwell: a stall, a park or a stop took the table.
+  constexpr std::int64_t kGraceNs = 1'000'000'000;  // the motor takes the request within a tick
+  if (m.motor.calibrating()) {
+    calibration_left_ns_ = -1;
+  } else if (calibration_left_ns_ < 0) {
+    calibration_left_ns_ = now_ns;
+  } else if (now_ns - calibration_left_ns_ > kGraceNs) {
+    fail("the table left the procedure before the last dwell (stall, park or stop)");
+  }
 }
 
 DaemonStatus Daemon::status() const {

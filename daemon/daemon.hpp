@@ -40,6 +40,16 @@ struct RunSummary {
 struct LifecycleInputs {
   NavState nav = NavState::kWaiting;
   bool imu_stale = false, rotation_stopped = false, stop_requested = false, parked = false, park_timed_out = false;
+  bool park_commanded = false;  // a park command holds the table (until resume)
+  bool calibrating = false;     // the calibration procedure runs or its result is pending
+};
+
+// A command the daemon acts on, already validated (ipc::validate_command
+// against the published state): the DDS sink posts it, housekeeping applies it.
+struct DaemonCommand {
+  enum class Kind : std::uint8_t { kSetHeading, kCalibrate, kPark, kResume };
+  Kind kind = Kind::kPark;
+  double heading_deg = 0.0;  // kSetHeading, compass deg in [0, 360)
 };
 DaemonState next_state(DaemonState current, const LifecycleInputs& in);
 
@@ -62,6 +72,13 @@ class Daemon {
   void request_stop(const char* reason);
   void request_log_reopen() { reopen_logs_.store(true); }
   bool finished() const { return finished_.load(); }
+  // Thread-safe, never called from a real-time thread (takes a mutex): the
+  // command is applied on the housekeeping thread's next period.
+  void post_command(const DaemonCommand& command);
+  // Counts a command's verdict for the status; a rejection's reason becomes the status detail.
+  void record_command_verdict(bool accepted, const std::string& reason);
+  // Where the installation calibration is read at start and written by "calibrate".
+  std::string calibration_path() const;
   // Joins all threads. 0: parked at home; 3: parking did not finish in the bound.
   int join();
 
@@ -86,6 +103,17 @@ class Daemon {
   std::atomic<const char*> stop_reason_{"?"};
   int exit_code_ = 0;
   std::vector<std::thread> threads_;
+
+  void apply_commands(DaemonStatus& st);
+  void calibration_housekeeping(DaemonStatus& st, std::int64_t now_ns);
+
+  std::mutex command_mutex_;  // posters (DDS sink, tests) -> housekeeping
+  std::vector<DaemonCommand> commands_;
+  std::uint64_t commands_accepted_ = 0, commands_rejected_ = 0;  // under command_mutex_
+  std::string command_detail_;                                    // under command_mutex_
+  bool park_commanded_ = false;  // housekeeping only
+  bool calibrating_ = false;     // housekeeping only
+  std::int64_t calibration_left_ns_ = -1;  // when the motor left the procedure, -1 while in it
 
   mutable std::mutex status_mutex_;  // housekeeping writes, anyone reads
   DaemonStatus status_;

@@ -10,6 +10,8 @@
 
 #include "daemon/config.hpp"
 #include "daemon/daemon.hpp"
+#include "daemon/dds_sink.hpp"
+#include "daemon/snapshot_sink.hpp"
 #include "daemon/logging.hpp"
 
 using namespace rotahrs::daemon;
@@ -43,6 +45,31 @@ void print_bench(const RunSummary& s, const DaemonStatus& st) {
   std::printf("bench: max |error| vs sim truth: pitch %.3f, roll %.3f, heading %.3f deg; final %+.3f %+.3f %+.3f deg\n",
               s.max_error_deg[0], s.max_error_deg[1], s.max_error_deg[2], s.final_error_deg[0], s.final_error_deg[1],
               s.final_error_deg[2]);
+}
+
+// The snapshot (estimator thread) and DDS (publisher thread) per [outputs].
+// Returns an error naming the key, or empty.
+std::string add_outputs(Daemon& daemon, const OutputSettings& o) {
+  std::uint64_t generation = 0;
+  if (!o.shm_name.empty()) {
+    try {
+      auto sink = std::make_unique<SnapshotSink>(snapshot_writer_options(o));
+      generation = sink->generation();
+      spdlog::info("snapshot: /dev/shm/{} generation {}", o.shm_name, generation);
+      daemon.add_realtime_sink(std::move(sink));
+    } catch (const std::exception& e) {
+      return std::string("outputs.shm_name/shm_mode/shm_group: ") + e.what();
+    }
+  }
+  if (o.dds_enabled) {
+    try {
+      daemon.add_sink(std::make_unique<DdsSink>(o, daemon, generation));
+      spdlog::info("DDS: domain {}, ROS Imu topic {}", o.dds_domain, o.ros_imu_topic);
+    } catch (const std::exception& e) {
+      return std::string("outputs.dds_enabled/dds_domain/ros_imu_topic: ") + e.what();
+    }
+  }
+  return {};
 }
 
 }  // namespace
@@ -100,6 +127,10 @@ int main(int argc, char** argv) {
 
   // Threads.
   Daemon daemon(cfg);
+  if (const std::string err = add_outputs(daemon, cfg.outputs); !err.empty()) {
+    spdlog::error("outputs: {}", err);
+    return kExitStart;
+  }
   if (const std::string err = daemon.start(); !err.empty()) {
     spdlog::error("start failed: {}", err);
     return kExitStart;

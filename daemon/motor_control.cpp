@@ -45,8 +45,63 @@ void MotorController::move_home(double t, const TableAngles& from, Mode then, st
   // within +-180 deg, so going straight to zero is the short way and unwinds the cables.
   const double start = t + kSwitchLead_s;
   switch_to(move_plan(from, kHome, start, s_.home_rate_deg_s * kDegToRad), start);
-  set_mode(then, t_ns, then == Mode::kParking ? "table parking: homing" : "table homing to resume the scheme",
+  set_mode(then, t_ns,
+           then == Mode::kParking       ? "table parking: homing"
+           : then == Mode::kCalibrating ? "calibration: table homing"
+                                        : "table homing to resume the scheme",
            from.outer_z_rad * kRadToDeg, from.inner_y_rad * kRadToDeg);
+}
+
+void MotorController::start_scheme(double t, std::int64_t t_ns, const char* what) {
+  const double start = t + kSwitchLead_s;
+  switch_to({TablePlan::Kind::kScheme, start, kHome, kHome, 0.0}, start);
+  set_mode(Mode::kScheme, t_ns, what);
+}
+
+void MotorController::set_calibration(const motor::CalibrationPlan& plan, double settle_s) {
+  // The procedure as the plan kinds the motor thread and the simulated table
+  // share: per direction a move, then a hold through settle and dwell; then home.
+  calibration_segments_.clear();
+  TableAngles at = kHome;
+  double t = 0.0;
+  for (const motor::DwellWindow& w : plan.windows) {
+    const double move_end = w.start_s - settle_s;
+    if (move_end > t) calibration_segments_.push_back({TablePlan::Kind::kMove, t, at, w.commanded, move_end - t});
+    calibration_segments_.push_back({TablePlan::Kind::kHold, move_end, w.commanded, w.commanded, w.end_s - move_end});
+    at = w.commanded;
+    t = w.end_s;
+  }
+  if (plan.plan.duration_s() > t) calibration_segments_.push_back({TablePlan::Kind::kMove, t, at, kHome, plan.plan.duration_s() - t});
+  calibration_duration_s_ = plan.plan.duration_s();
+}
+
+void MotorController::calibration_tick(double t, std::int64_t t_ns) {
+  if (calibration_segment_ < 0) {  // homing first: the procedure starts at home
+    if (!move_done(t) || angle_error_deg(measured_, kHome) > s_.home_tolerance_deg) return;
+    const double start = t + kSwitchLead_s;
+    calibration_segment_ = 0;
+    calibration_progress_.store(0.0, std::memory_order_relaxed);
+    calibration_start_s_.store(start, std::memory_order_relaxed);
+    TablePlan first = calibration_segments_.front();
+    first.t0_s += start;
+    switch_to(first, start);
+    events_.push(Event{t_ns, Event::Level::kInfo, "calibration: procedure started at home (s long)", calibration_duration_s_, 0.0});
+    return;
+  }
+  const double start = calibration_start_s_.load(std::memory_order_relaxed);
+  calibration_progress_.store(std::clamp((t - start) / calibration_duration_s_, 0.0, 1.0), std::memory_order_relaxed);
+  if (!move_done(t)) return;
+  // Segments join without a jump (each starts where the last one holds), so
+  // switching on the first tick after a segment's end changes no angle.
+  if (++calibration_segment_ < static_cast<int>(calibration_segments_.size())) {
+    TablePlan next = calibration_segments_[static_cast<std::size_t>(calibration_segment_)];
+    next.t0_s += start;
+    switch_to(next, next.t0_s);
+    return;
+  }
+  calibration_start_s_.store(-1.0, std::memory_order_relaxed);
+  calibration_progress_.store(1.0, std::memory_order_relaxed);
+  start_scheme(t, t_ns, "calibration procedure done: rotary scheme restarted from home");
 }
 
 bool MotorController::move_done(double t) const {
@@ -57,15 +112,26 @@ bool MotorController::move_done(double t) const {
 void MotorController::tick(std::int64_t t_ns) {
   const double t = t_s(t_ns);
   const Mode m = mode();
+  const bool hold = hold_requested_.load(std::memory_order_relaxed);  // park command in force
 
   // Requests from housekeeping.
   if (park_requested_.load(std::memory_order_relaxed) && !parking_) {
     parking_ = true;
+    calibration_start_s_.store(-1.0, std::memory_order_relaxed);
     if (m != Mode::kStalled) move_home(t, plan_.at(seq_, t + kSwitchLead_s).angles, Mode::kParking, t_ns);
-  } else if (run_requested_.load(std::memory_order_relaxed) && m == Mode::kHold && !parking_) {
-    const double start = t + kSwitchLead_s;
-    switch_to({TablePlan::Kind::kScheme, start, kHome, kHome, 0.0}, start);
-    set_mode(Mode::kScheme, t_ns, "rotary scheme running");
+  } else if (parking_) {
+    // Stopping: nothing else is taken up.
+  } else if (hold && (m == Mode::kScheme || m == Mode::kHold || m == Mode::kCalibrating)) {
+    calibration_start_s_.store(-1.0, std::memory_order_relaxed);  // a park aborts a calibration
+    move_home(t, plan_.at(seq_, t + kSwitchLead_s).angles, Mode::kParking, t_ns);
+  } else if (calibration_requested_.exchange(false, std::memory_order_relaxed) && !hold &&
+             (m == Mode::kScheme || m == Mode::kHold || m == Mode::kParked)) {
+    calibration_segment_ = -1;
+    move_home(t, plan_.at(seq_, t + kSwitchLead_s).angles, Mode::kCalibrating, t_ns);
+  } else if (!hold && m == Mode::kParked) {
+    start_scheme(t, t_ns, "park released: rotary scheme restarted from home");
+  } else if (run_requested_.load(std::memory_order_relaxed) && m == Mode::kHold) {
+    start_scheme(t, t_ns, "rotary scheme running");
   }
 
   // Command and read back.
@@ -77,7 +143,7 @@ void MotorController::tick(std::int64_t t_ns) {
 
   // Stall: the encoders stay off the command (at their own latch time) too long.
   const Mode now = mode();
-  const bool moving_mode = now == Mode::kScheme || now == Mode::kRecovering || now == Mode::kParking;
+  const bool moving_mode = now == Mode::kScheme || now == Mode::kRecovering || now == Mode::kParking || now == Mode::kCalibrating;
   const double err_deg = angle_error_deg(e.angles, plan_.at(seq_, t_s(e.t_ns) - encoder_delay_s_).angles);
   if (moving_mode && err_deg > s_.stall_threshold_deg) {
     if (off_since_s_ < 0.0) off_since_s_ = t;
@@ -87,6 +153,7 @@ void MotorController::tick(std::int64_t t_ns) {
       stalls_.fetch_add(1, std::memory_order_relaxed);
       stalled_at_s_ = t;
       off_since_s_ = -1.0;
+      calibration_start_s_.store(-1.0, std::memory_order_relaxed);  // a stall aborts a calibration
       set_mode(Mode::kStalled, t_ns, "table stall: encoders not following (deg off, s)", err_deg, s_.stall_time_s);
     }
     return;
@@ -95,14 +162,15 @@ void MotorController::tick(std::int64_t t_ns) {
 
   switch (now) {
     case Mode::kStalled:
-      if (t - stalled_at_s_ >= s_.stall_retry_s) move_home(t, measured_, parking_ ? Mode::kParking : Mode::kRecovering, t_ns);
+      if (t - stalled_at_s_ >= s_.stall_retry_s)
+        move_home(t, measured_, parking_ || hold ? Mode::kParking : Mode::kRecovering, t_ns);
       break;
     case Mode::kRecovering:
-      if (move_done(t) && angle_error_deg(measured_, kHome) <= s_.home_tolerance_deg) {
-        const double start = t + kSwitchLead_s;
-        switch_to({TablePlan::Kind::kScheme, start, kHome, kHome, 0.0}, start);
-        set_mode(Mode::kScheme, t_ns, "table following again: rotary scheme restarted");
-      }
+      if (move_done(t) && angle_error_deg(measured_, kHome) <= s_.home_tolerance_deg)
+        start_scheme(t, t_ns, "table following again: rotary scheme restarted");
+      break;
+    case Mode::kCalibrating:
+      calibration_tick(t, t_ns);
       break;
     case Mode::kParking:
       if (move_done(t) && angle_error_deg(measured_, kHome) <= s_.home_tolerance_deg)

@@ -39,7 +39,10 @@ bool in_window(double t, double at, double length) { return at >= 0.0 && t >= at
 SimWorld::SimWorld(const DaemonConfig& cfg, const motor::Sequencer& seq, std::int64_t t0_ns)
     : seq_(seq),
       t0_ns_(t0_ns),
-      rig_(sensors::RigSettings{cfg.sim.latitude_deg, 0.0, Mat3::Identity()}, static_vehicle(cfg.sim),
+      rig_(sensors::RigSettings{cfg.sim.latitude_deg, 0.0,
+                                dcm_from_euler({cfg.sim.install_pitch_deg * kDegToRad, cfg.sim.install_roll_deg * kDegToRad,
+                                                cfg.sim.install_yaw_deg * kDegToRad})},
+           static_vehicle(cfg.sim),
            [this](double t) { return table_at(t); }) {}
 
 Attitude SimWorld::vehicle_attitude(std::int64_t t_ns) const { return attitude_from_dcm(rig_.at(t_s(t_ns)).C_d_n); }

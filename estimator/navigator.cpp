@@ -54,6 +54,21 @@ void Navigator::set_rotation_active(bool active) {
   rotation_stopped_t_ns_ = active ? -1 : last_imu_t_ns_;
 }
 
+void Navigator::set_heading(double heading_deg) {
+  s_.heading_deg = heading_deg;
+  if (state_ != NavState::kNavigating) return;
+  Attitude a = ahrs_.vehicle_attitude(last_table_);
+  a.heading_deg = heading_deg;
+  ahrs_.set_vehicle_attitude(dcm_from_attitude(a), last_table_);
+}
+
+void Navigator::set_installation(const Mat3& C_b_r) {
+  s_.ahrs.C_b_r = C_b_r;
+  ahrs_.set_installation(C_b_r);
+  leveller_ = Leveller(C_b_r);  // a levelling in progress starts over with it
+  if (state_ == NavState::kAligning) restart_alignment();
+}
+
 const EncoderSample& Navigator::encoder(std::size_t age) const {
   return enc_[(enc_head_ + kEncoderHistory - 1 - age) % kEncoderHistory];
 }
@@ -245,6 +260,8 @@ void Navigator::fill_output(const ImuSample& s, const Lookup& table, const Looku
   for (int i = 0; i < 3; ++i) {
     out.w_nd_d_rad_s[static_cast<std::size_t>(i)] = w_nd_d[i];
     out.f_d_m_s2[static_cast<std::size_t>(i)] = f_d[i];
+    out.gyro_b_rad_s[static_cast<std::size_t>(i)] = s.gyro_rad_s[i];
+    out.accel_b_m_s2[static_cast<std::size_t>(i)] = s.accel_m_s2[i];
   }
   out.sigma_deg = sigma_deg(static_cast<double>(s.t_ns - aligned_t_ns_) * kNsToS);
 }

@@ -79,6 +79,8 @@ struct NavOutput {
   std::array<double, 3> sigma_deg{};          // 1-sigma estimate: pitch, roll, heading, deg
   std::array<double, 3> w_nd_d_rad_s{};       // vehicle angular rate (Earth rate removed) in d, rad/s
   std::array<double, 3> f_d_m_s2{};           // specific force in d, m/s^2
+  std::array<double, 3> gyro_b_rad_s{};       // the IMU sample as measured, b frame, rad/s
+  std::array<double, 3> accel_b_m_s2{};       // the IMU sample as measured, b frame, m/s^2
   TableAngles table;                          // encoder angles at the IMU time, rad
   NavState state = NavState::kWaiting;
   NavFlags flags;
@@ -99,6 +101,13 @@ class Navigator {
   // Whether the table runs the rotary scheme (it stops on a stall): changes
   // the error model only, the integration is the same.
   void set_rotation_active(bool active);
+  // A heading from outside (command): while aligning it becomes the initial
+  // heading; while navigating the vehicle attitude is re-headed at once,
+  // pitch and roll kept.
+  void set_heading(double heading_deg);
+  // A new installation calibration C_b_r: the IMU attitude is kept, so the
+  // vehicle attitude takes the corrected installation from the next record.
+  void set_installation(const Mat3& C_b_r);
 
   void add_encoder(const EncoderSample& s);
   // Queues an IMU sample (rejected ones are counted and dropped). Returns false if rejected.

@@ -20,7 +20,19 @@ build/release/tools/rotahrs sim error-free paper-constant paper-constant-worst \
 mkdir -p rotahrs-out/daemon
 build/release/daemon/rotahrsd --config config/sim.toml --state-dir rotahrs-out/daemon --bench &
 daemon_pid=$!
-sleep "${ROTAHRSD_DEMO_S:-90}"
+demo_s="${ROTAHRSD_DEMO_S:-90}"
+# Its outputs from other processes, while it navigates (after the 64 s
+# levelling): the shared-memory snapshot (watch, get) and one DDS command
+# round trip (the simulator's true heading, so the attitude stays right).
+# Every client is bounded by its own options and by timeout.
+client_at_s=$(( demo_s > 80 ? 70 : demo_s / 2 ))
+sleep "$client_at_s"
+rotahrs=build/release/tools/rotahrs
+timeout 20 "$rotahrs" watch --seconds 3 --rate 1 || echo "rotahrs watch exited with $?"
+timeout 10 "$rotahrs" get || echo "rotahrs get exited with $?"
+timeout 20 "$rotahrs" cmd set-heading 30 --timeout 10 || echo "rotahrs cmd exited with $?"
+timeout 10 "$rotahrs" dds-echo status --count 1 --seconds 5 || echo "rotahrs dds-echo exited with $?"
+sleep $(( demo_s > client_at_s + 10 ? demo_s - client_at_s - 10 : 1 ))
 kill -TERM "$daemon_pid"
 daemon_rc=0
 wait "$daemon_pid" || daemon_rc=$?

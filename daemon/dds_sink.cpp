@@ -1,0 +1,138 @@
+#include "daemon/dds_sink.hpp"
+
+#include <cmath>
+
+#include <spdlog/spdlog.h>
+
+#include "daemon/daemon.hpp"
+#include "daemon/rt.hpp"
+#include "daemon/snapshot_sink.hpp"
+
+namespace rotahrs::daemon {
+namespace {
+
+std::int64_t period_ns(double rate_hz) { return rate_hz > 0.0 ? std::llround(1e9 / rate_hz) : 0; }
+
+DaemonCommand to_daemon_command(const ipc::Command& c) {
+  DaemonCommand d;
+  d.heading_deg = c.heading_deg;
+  switch (c.kind) {
+    case ipc::CommandKind::kSetHeading: d.kind = DaemonCommand::Kind::kSetHeading; break;
+    case ipc::CommandKind::kStartCalibration: d.kind = DaemonCommand::Kind::kCalibrate; break;
+    case ipc::CommandKind::kPark: d.kind = DaemonCommand::Kind::kPark; break;
+    case ipc::CommandKind::kResume: d.kind = DaemonCommand::Kind::kResume; break;
+  }
+  return d;
+}
+
+// The state an accepted command leads to, for the reply (it takes effect within a period).
+rotahrs_state state_after(ipc::CommandKind kind, rotahrs_state now) {
+  switch (kind) {
+    case ipc::CommandKind::kPark: return ROTAHRS_STATE_PARKED;
+    case ipc::CommandKind::kResume: return ROTAHRS_STATE_RUNNING;
+    case ipc::CommandKind::kStartCalibration: return ROTAHRS_STATE_CALIBRATING;
+    case ipc::CommandKind::kSetHeading: break;
+  }
+  return now;
+}
+
+rotahrs_dds_ImuRaw to_imu_raw(const NavOutput& out) {
+  rotahrs_dds_ImuRaw r{};
+  r.t_ns = out.t_ns;
+  for (std::size_t i = 0; i < 3; ++i) {
+    r.gyro_b_rad_s[i] = out.gyro_b_rad_s[i];
+    r.accel_b_m_s2[i] = out.accel_b_m_s2[i];
+  }
+  r.table_az_rad = out.table.outer_z_rad;
+  r.table_ay_rad = out.table.inner_y_rad;
+  return r;
+}
+
+}  // namespace
+
+ipc::DdsSettings dds_settings(const OutputSettings& o) {
+  ipc::DdsSettings d;
+  d.domain_id = o.dds_domain < 0 ? DDS_DOMAIN_DEFAULT : static_cast<dds_domainid_t>(o.dds_domain);
+  d.ros_imu_topic = o.ros_imu_topic;
+  d.imu_frame_id = o.imu_frame_id;
+  return d;
+}
+
+DdsSink::DdsSink(const OutputSettings& outputs, Daemon& daemon, std::uint64_t writer_generation)
+    : settings_(outputs),
+      daemon_(daemon),
+      writer_generation_(writer_generation),
+      node_(dds_settings(outputs)),
+      publisher_(node_, outputs.imu_raw_rate_hz > 0.0),
+      attitude_period_ns_(period_ns(outputs.attitude_rate_hz)),
+      raw_period_ns_(period_ns(outputs.imu_raw_rate_hz)),
+      status_period_ns_(period_ns(outputs.status_rate_hz)) {}
+
+template <class F>
+void DdsSink::guarded(const char* what, F&& action) {
+  try {
+    action();
+  } catch (const std::exception& e) {
+    if (errors_++ % 100 == 0) spdlog::error("DDS {} failed ({} failures so far): {}", what, errors_, e.what());
+  }
+}
+
+void DdsSink::on_output(const NavOutput& out, const DaemonStatus& status) {
+  ++records_;
+  last_ = out;
+  have_record_ = true;
+  const bool attitude_due = out.t_ns >= next_attitude_ns_;
+  const bool raw_due = raw_period_ns_ > 0 && out.t_ns >= next_raw_ns_;
+  if (!attitude_due && !raw_due) return;
+  if (attitude_due) {
+    // On the record clock: the rate holds however the records arrive in bursts.
+    next_attitude_ns_ = std::max(next_attitude_ns_ + attitude_period_ns_, out.t_ns);
+    const ipc::Snapshot s = make_snapshot(out, records_, snapshot_status(status));
+    guarded("attitude", [&] { publisher_.publish_attitude(s); });
+    guarded("ROS Imu", [&] { publisher_.publish_ros_imu(s); });
+  }
+  if (raw_due) {
+    next_raw_ns_ = std::max(next_raw_ns_ + raw_period_ns_, out.t_ns);
+    guarded("imu_raw", [&] { publisher_.publish_imu_raw(to_imu_raw(out)); });
+  }
+}
+
+void DdsSink::publish_status(const DaemonStatus& status) {
+  const ipc::Snapshot s = make_snapshot(have_record_ ? last_ : NavOutput{}, records_, snapshot_status(status));
+  guarded("status", [&] { publisher_.publish_status(s, writer_generation_, status.detail); });
+  next_status_ns_ = monotonic_ns() + status_period_ns_;
+}
+
+void DdsSink::on_state(const DaemonStatus& status) { publish_status(status); }
+
+void DdsSink::on_tick(const DaemonStatus& status) {
+  handle_commands(status);
+  if (monotonic_ns() >= next_status_ns_) publish_status(status);
+}
+
+void DdsSink::handle_commands(const DaemonStatus& status) {
+  const SnapshotStatus published = snapshot_status(status);
+  const ipc::DaemonStateView view{static_cast<rotahrs_state>(published.state), static_cast<rotahrs_mode>(published.mode)};
+  for (int i = 0; i < kMaxCommandsPerTick; ++i) {
+    std::optional<ipc::Command> command;
+    guarded("take command", [&] { command = publisher_.take_command(); });
+    if (!command) return;
+    const ipc::CommandVerdict verdict = status.flags.stopping
+                                            ? ipc::CommandVerdict{false, "daemon is stopping: commands refused"}
+                                            : ipc::validate_command(*command, view);
+    rotahrs_state after = view.state;
+    if (verdict.accepted) {
+      daemon_.post_command(to_daemon_command(*command));
+      after = state_after(command->kind, view.state);
+      spdlog::info("command {} from '{}' (request {}) accepted", ipc::to_string(command->kind), command->client_id,
+                   command->request_id);
+    } else {
+      spdlog::warn("command {} from '{}' (request {}) rejected: {}", ipc::to_string(command->kind), command->client_id,
+                   command->request_id, verdict.reason);
+    }
+    daemon_.record_command_verdict(verdict.accepted, verdict.reason);
+    guarded("command reply", [&] { publisher_.reply(*command, verdict, after); });
+  }
+}
+
+}  // namespace rotahrs::daemon

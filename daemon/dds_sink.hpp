@@ -1,0 +1,59 @@
+#pragma once
+// DDS outputs and commands, on the daemon's publisher (housekeeping) thread,
+// where dds_write may serialise, allocate and block (DESIGN-BRIEF.md sec. 9):
+// rotahrs/attitude and the ROS 2 Imu topic at outputs.attitude_rate_hz,
+// rotahrs/imu_raw at outputs.imu_raw_rate_hz (0 = off), rotahrs/status on
+// every state change and at outputs.status_rate_hz. Commands are taken each
+// period, validated against the published state (ipc::validate_command),
+// posted to the daemon when accepted, and answered in every case. A DDS
+// failure at run time is logged and counted, never fatal.
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "daemon/backends.hpp"
+#include "daemon/config.hpp"
+#include "ipc/dds.hpp"
+
+namespace rotahrs::daemon {
+
+class Daemon;
+
+ipc::DdsSettings dds_settings(const OutputSettings& outputs);
+
+class DdsSink : public OutputSink {
+ public:
+  // Creates the participant, writers and the command reader; throws
+  // ipc::DdsError or std::invalid_argument (bad topic name) naming what.
+  DdsSink(const OutputSettings& outputs, Daemon& daemon, std::uint64_t writer_generation);
+
+  void on_output(const NavOutput& out, const DaemonStatus& status) override;
+  void on_state(const DaemonStatus& status) override;
+  void on_tick(const DaemonStatus& status) override;
+
+  std::uint64_t errors() const { return errors_; }
+
+ private:
+  void handle_commands(const DaemonStatus& status);
+  void publish_status(const DaemonStatus& status);
+  // Runs one DDS action; a failure is logged (the first of a kind and then
+  // every 100th) and counted.
+  template <class F>
+  void guarded(const char* what, F&& action);
+
+  static constexpr int kMaxCommandsPerTick = 16;  // the rest wait a period: no command starves the outputs
+
+  OutputSettings settings_;
+  Daemon& daemon_;
+  std::uint64_t writer_generation_;
+  ipc::DdsNode node_;
+  ipc::DdsPublisher publisher_;
+  std::int64_t attitude_period_ns_, raw_period_ns_, status_period_ns_;
+  std::int64_t next_attitude_ns_ = 0, next_raw_ns_ = 0, next_status_ns_ = 0;  // record time (attitude, raw), monotonic (status)
+  std::uint64_t records_ = 0;
+  NavOutput last_{};
+  bool have_record_ = false;
+  std::uint64_t errors_ = 0;
+};
+
+}  // namespace rotahrs::daemon

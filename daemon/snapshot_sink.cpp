@@ -1,0 +1,123 @@
+#include "daemon/snapshot_sink.hpp"
+
+#include <cmath>
+
+#include "daemon/rt.hpp"
+#include "estimator/frames.hpp"
+
+namespace rotahrs::daemon {
+
+rotahrs_state to_rotahrs_state(DaemonState state) {
+  switch (state) {
+    case DaemonState::kStarting: return ROTAHRS_STATE_STARTING;
+    case DaemonState::kAligning: return ROTAHRS_STATE_ALIGNING;
+    case DaemonState::kNavigating:
+    case DaemonState::kDegradedRotationStopped: return ROTAHRS_STATE_RUNNING;  // attitude still valid, mode FIXED
+    case DaemonState::kDegradedImuStale: return ROTAHRS_STATE_FAULT;
+    case DaemonState::kParking:
+    case DaemonState::kParked:
+    case DaemonState::kStopped: return ROTAHRS_STATE_PARKED;
+    case DaemonState::kCalibrating: return ROTAHRS_STATE_CALIBRATING;
+  }
+  return ROTAHRS_STATE_FAULT;
+}
+
+SnapshotStatus snapshot_status(const DaemonStatus& st) {
+  SnapshotStatus s;
+  s.state = to_rotahrs_state(st.state);
+  // The table's operation: the scheme (AHWR) unless a fault stopped it (AHNR).
+  // A park or a calibration is a pause of the rotating operation, not a change of it.
+  s.mode = st.state == DaemonState::kDegradedRotationStopped ? ROTAHRS_MODE_FIXED : ROTAHRS_MODE_ROTATING;
+  s.calibration_state = static_cast<std::uint64_t>(st.calibration);  // same values as rotahrs_calibration_state
+  std::uint64_t f = 0;
+  if (st.flags.heading_set) f |= ROTAHRS_FLAG_HEADING_SET;
+  if (st.flags.imu_stale) f |= ROTAHRS_FLAG_IMU_TIMEOUT;
+  if (st.flags.stall || st.flags.rotation_stopped) f |= ROTAHRS_FLAG_TABLE_FAULT;
+  s.status_flags = f;
+  s.imu_ring_overflows = st.counters.imu_ring_overflows;
+  s.encoder_samples = st.counters.encoder_samples;
+  s.commands_accepted = st.counters.commands_accepted;
+  s.commands_rejected = st.counters.commands_rejected;
+  return s;
+}
+
+static_assert(static_cast<int>(CalibrationState::kNone) == ROTAHRS_CAL_NONE &&
+                  static_cast<int>(CalibrationState::kRunning) == ROTAHRS_CAL_RUNNING &&
+                  static_cast<int>(CalibrationState::kDone) == ROTAHRS_CAL_DONE &&
+                  static_cast<int>(CalibrationState::kFailed) == ROTAHRS_CAL_FAILED,
+              "CalibrationState mirrors rotahrs_calibration_state");
+
+ipc::Snapshot make_snapshot(const NavOutput& out, std::uint64_t output_count, const SnapshotStatus& st) {
+  ipc::Snapshot s{};
+  s.t_ns = out.t_ns;
+  s.output_count = output_count;
+  for (std::size_t i = 0; i < 4; ++i) s.q_d_n[i] = out.q_d_n[i];
+  s.pitch_rad = out.pitch_deg * kDegToRad;
+  s.roll_rad = out.roll_deg * kDegToRad;
+  s.heading_rad = out.heading_deg * kDegToRad;
+  for (std::size_t i = 0; i < 3; ++i) {
+    s.gyro_d_rad_s[i] = out.w_nd_d_rad_s[i];
+    s.accel_d_m_s2[i] = out.f_d_m_s2[i];
+  }
+  s.sigma_pitch_rad = out.sigma_deg[0] * kDegToRad;
+  s.sigma_roll_rad = out.sigma_deg[1] * kDegToRad;
+  s.sigma_heading_rad = out.sigma_deg[2] * kDegToRad;
+  s.table_az_rad = out.table.outer_z_rad;
+  s.table_ay_rad = out.table.inner_y_rad;
+  s.state = st.state;
+  s.mode = st.mode;
+  s.calibration_state = st.calibration_state;
+  s.status_flags = st.status_flags | (out.flags.aligned ? ROTAHRS_FLAG_ALIGNED : 0) |
+                   (out.flags.encoder_extrapolated ? ROTAHRS_FLAG_ENCODER_TIMEOUT : 0);
+  s.imu_samples = out.counters.imu_accepted + out.counters.rejected();
+  s.imu_dropped = out.counters.rejected() + st.imu_ring_overflows;
+  s.encoder_samples = st.encoder_samples;
+  s.commands_accepted = st.commands_accepted;
+  s.commands_rejected = st.commands_rejected;
+  return s;
+}
+
+ipc::WriterOptions snapshot_writer_options(const OutputSettings& o) {
+  ipc::WriterOptions w;
+  w.name = o.shm_name;
+  w.mode = static_cast<mode_t>(o.shm_mode);
+  w.group = o.shm_group;
+  return w;
+}
+
+SnapshotSink::SnapshotSink(const ipc::WriterOptions& options) : writer_(options) {}
+
+void SnapshotSink::on_output(const NavOutput& out) {
+  SnapshotStatus st;
+  st.state = state_.load(std::memory_order_relaxed);
+  st.mode = mode_.load(std::memory_order_relaxed);
+  st.calibration_state = cal_.load(std::memory_order_relaxed);
+  st.status_flags = flags_.load(std::memory_order_relaxed);
+  // Saturation is per record: a newly rejected saturated sample since the last one.
+  const bool saturated_now = out.counters.rejected_saturated != last_saturated_count_;
+  last_saturated_count_ = out.counters.rejected_saturated;
+  if (saturated_now) st.status_flags |= ROTAHRS_FLAG_SENSOR_SATURATED;
+  st.imu_ring_overflows = imu_overflows_.load(std::memory_order_relaxed);
+  st.encoder_samples = encoder_samples_.load(std::memory_order_relaxed);
+  st.commands_accepted = accepted_.load(std::memory_order_relaxed);
+  st.commands_rejected = rejected_.load(std::memory_order_relaxed);
+  writer_.publish(make_snapshot(out, ++output_count_, st));
+  last_publish_ns_.store(out.t_ns, std::memory_order_relaxed);
+}
+
+void SnapshotSink::on_tick(const DaemonStatus& status) {
+  const SnapshotStatus st = snapshot_status(status);
+  state_.store(st.state, std::memory_order_relaxed);
+  mode_.store(st.mode, std::memory_order_relaxed);
+  cal_.store(st.calibration_state, std::memory_order_relaxed);
+  flags_.store(st.status_flags, std::memory_order_relaxed);
+  imu_overflows_.store(st.imu_ring_overflows, std::memory_order_relaxed);
+  encoder_samples_.store(st.encoder_samples, std::memory_order_relaxed);
+  accepted_.store(st.commands_accepted, std::memory_order_relaxed);
+  rejected_.store(st.commands_rejected, std::memory_order_relaxed);
+  // Only the heartbeat word is shared with publish(), and it is one atomic store.
+  const bool no_recent_record = monotonic_ns() - last_publish_ns_.load(std::memory_order_relaxed) > kHeartbeatAfterNs;
+  if (no_recent_record) writer_.heartbeat();
+}
+
+}  // namespace rotahrs::daemon

@@ -1,0 +1,286 @@
+// rotahrsd's outputs and commands end to end: the real binary as a child
+// process (simulated rig, short config, bounded run), read from this process
+// through shared memory (ipc::SnapshotReader), DDS on loopback (ctest sets
+// CYCLONEDDS_URI) and the `rotahrs` CLI. Truth is the simulator's
+// configuration and the values sent, never the daemon's own output. Each test
+// has its own segment name and DDS domain (the tests run in parallel); only
+// PIDs started here are signalled.
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <thread>
+
+#include <Eigen/Geometry>
+#include <nlohmann/json.hpp>
+
+#include "ipc/dds.hpp"
+#include "ipc/snapshot.hpp"
+#include "storage/calibration_file.hpp"
+#include "tests/daemon/daemon_test_config.hpp"
+#include "tests/ipc/child_process.hpp"
+
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+using rotahrs::ipc::test::ChildProcess;
+namespace ipc = rotahrs::ipc;
+
+namespace {
+
+constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
+constexpr double kTruthHeadingDeg = 30.0;  // [sim] heading_deg default; pitch 2, roll -1
+constexpr double kOutputPeriodNs = 1e9 / 200.0;  // one record per IMU sample at imu.rate_hz 200
+
+struct RunningDaemon {
+  fs::path dir;
+  std::string shm_name;
+  int domain;
+  std::unique_ptr<ChildProcess> child;
+
+  // sim_extra: more [sim] keys; sections: whole extra sections.
+  RunningDaemon(const char* name, int dds_domain, const std::string& sim_extra = "", const std::string& sections = "")
+      : dir(fs::temp_directory_path() / (std::string("rotahrsd-out-") + name + "-" + std::to_string(::getpid()))),
+        shm_name(std::string("rotahrs-test-") + name + "-" + std::to_string(::getpid())),
+        domain(dds_domain) {
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    const std::string outputs = "shm_name = \"" + shm_name + "\"\ndds_domain = " + std::to_string(domain) +
+                                "\nattitude_rate_hz = 20.0\nstatus_rate_hz = 2.0\n";
+    std::ofstream(dir / "rotahrsd.toml")
+        << short_daemon_config((dir / "state").string(), sim_extra + sections, outputs);
+    // A bounded run: the daemon stops by itself even if this test dies.
+    child = std::make_unique<ChildProcess>(std::vector<std::string>{
+        ROTAHRSD_PATH, "--config", (dir / "rotahrsd.toml").string(), "--run-for", "90"});
+  }
+  ~RunningDaemon() { stop(); }
+  ipc::DdsSettings dds() const { return {.domain_id = static_cast<dds_domainid_t>(domain), .ros_imu_topic = "/rotahrs/imu", .imu_frame_id = "x"}; }
+  void stop() {
+    if (!child || child->pid() <= 0) return;
+    kill(child->pid(), SIGTERM);  // our child's own PID
+    child->wait_exit();
+    child.reset();
+  }
+};
+
+// Reads until `pred` holds (or the bound passes); the last snapshot read in `out`.
+bool wait_snapshot(ipc::SnapshotReader& reader, ipc::Snapshot& out, const std::function<bool(const ipc::Snapshot&)>& pred,
+                   std::chrono::seconds bound) {
+  const auto until = std::chrono::steady_clock::now() + bound;
+  while (std::chrono::steady_clock::now() < until) {
+    ipc::Snapshot s{};
+    if (reader.read(s) == ipc::ReadResult::kOk) {
+      out = s;
+      if (pred(s)) return true;
+    }
+    std::this_thread::sleep_for(5ms);
+  }
+  return false;
+}
+
+bool is_running(const ipc::Snapshot& s) { return s.state == ROTAHRS_STATE_RUNNING; }
+
+double wrap_deg(double d) { return std::remainder(d, 360.0); }
+
+}  // namespace
+
+TEST(DaemonOutputs, DdsAttitudeMatchesTheSnapshotAndImuHasTheRos2NameAndType) {
+  RunningDaemon d("dds", 41);
+  ipc::SnapshotReader reader({.name = d.shm_name});
+  ipc::Snapshot snap{};
+  ASSERT_TRUE(wait_snapshot(reader, snap, is_running, 30s)) << "state " << snap.state;  // levelled, navigating
+
+  ipc::DdsNode node(d.dds());
+  ipc::DdsSubscriber attitude(node, ipc::Topic::kAttitude);
+  ipc::DdsSubscriber imu(node, ipc::Topic::kRosImu);
+
+  // Snapshots by record time, read faster than they are written, while DDS samples come in.
+  std::map<std::int64_t, ipc::Snapshot> by_time;
+  std::vector<rotahrs_dds_Attitude> dds;
+  std::vector<ipc::RosImu> ros;
+  const auto until = std::chrono::steady_clock::now() + 3s;
+  while (std::chrono::steady_clock::now() < until) {
+    if (reader.read(snap) == ipc::ReadResult::kOk) by_time[snap.t_ns] = snap;
+    for (const auto& a : attitude.take<rotahrs_dds_Attitude>()) dds.push_back(a);
+    for (auto& m : imu.take_ros_imu()) ros.push_back(std::move(m));
+    std::this_thread::sleep_for(1ms);
+  }
+  ASSERT_GE(dds.size(), 20u) << "20 Hz for 3 s";
+  ASSERT_FALSE(ros.empty());
+
+  std::size_t matched = 0;
+  double worst_deg = 0.0;
+  for (const auto& a : dds) {
+    // The vehicle is static in the simulator: the heading is the configured one.
+    EXPECT_NEAR(wrap_deg(a.heading_rad * kRadToDeg - kTruthHeadingDeg), 0.0, 0.5);
+    EXPECT_EQ(a.state, rotahrs_dds_STATE_RUNNING);
+    auto it = by_time.lower_bound(a.t_ns - static_cast<std::int64_t>(kOutputPeriodNs));
+    if (it == by_time.end() || std::abs(static_cast<double>(it->first - a.t_ns)) > kOutputPeriodNs) continue;
+    ++matched;
+    const ipc::Snapshot& s = it->second;
+    for (int i = 0; i < 4; ++i) EXPECT_NEAR(a.q_d_n[i], s.q_d_n[i], 1e-4);
+    worst_deg = std::max({worst_deg, std::abs(wrap_deg((a.heading_rad - s.heading_rad) * kRadToDeg)),
+                          std::abs((a.pitch_rad - s.pitch_rad) * kRadToDeg), std::abs((a.roll_rad - s.roll_rad) * kRadToDeg)});
+  }
+  EXPECT_GE(matched, dds.size() / 2) << "most DDS samples have a snapshot within one output period";
+  EXPECT_LT(worst_deg, 0.01);
+  std::printf("DDS vs snapshot: %zu of %zu attitude samples matched within one output period, worst %.2e deg\n", matched,
+              dds.size(), worst_deg);
+
+  // The ROS 2 names on the wire: topic "rt/rotahrs/imu", type sensor_msgs::msg::dds_::Imu_.
+  char name[128] = {}, type[128] = {};
+  const dds_entity_t topic = dds_get_topic(imu.reader());
+  ASSERT_EQ(dds_get_name(topic, name, sizeof name), static_cast<dds_return_t>(std::strlen("rt/rotahrs/imu")));
+  EXPECT_STREQ(name, "rt/rotahrs/imu");
+  ASSERT_GT(dds_get_type_name(topic, type, sizeof type), 0);
+  EXPECT_STREQ(type, "sensor_msgs::msg::dds_::Imu_");
+  EXPECT_EQ(ros.front().frame_id, "rotahrs_base");  // outputs.imu_frame_id default
+  d.stop();
+}
+
+TEST(DaemonOutputs, InvalidCommandsAreRejectedWithAReasonValidOnesApplied) {
+  RunningDaemon d("cmd", 42);
+  ipc::SnapshotReader reader({.name = d.shm_name});
+  ipc::Snapshot snap{};
+  ASSERT_TRUE(wait_snapshot(reader, snap, is_running, 30s)) << "state " << snap.state;  // levelled, navigating
+
+  ipc::DdsNode node(d.dds());
+  ipc::DdsCommandClient client(node, "test-daemon-outputs");
+  const auto ask = [&](ipc::CommandKind kind, double heading) {
+    const std::uint64_t id = client.send(kind, heading, DDS_SECS(10));
+    return client.wait_reply(id, DDS_SECS(10));
+  };
+
+  // Out of range, wrong state, malformed (request id 0, through a raw writer).
+  const auto out_of_range = ask(ipc::CommandKind::kSetHeading, 400.0);
+  const auto wrong_state = ask(ipc::CommandKind::kResume, 0.0);
+  const dds_entity_t raw = dds_create_writer(node.participant(), node.topic(ipc::Topic::kCommand), nullptr, nullptr);
+  ASSERT_GT(raw, 0);
+  ASSERT_TRUE(ipc::wait_for_readers(raw, 1, DDS_SECS(10)));
+  rotahrs_dds_Command bad{};
+  std::strcpy(bad.client_id, "test-daemon-outputs");
+  bad.kind = rotahrs_dds_CMD_PARK;
+  ASSERT_EQ(dds_write(raw, &bad), DDS_RETCODE_OK);
+  const auto malformed = client.wait_reply(0, DDS_SECS(10));
+  ASSERT_TRUE(out_of_range && wrong_state && malformed);
+  EXPECT_FALSE(out_of_range->accepted);
+  EXPECT_NE(out_of_range->reason.find("heading_deg"), std::string::npos) << out_of_range->reason;
+  EXPECT_FALSE(wrong_state->accepted);
+  EXPECT_NE(wrong_state->reason.find("parked"), std::string::npos) << wrong_state->reason;
+  EXPECT_FALSE(malformed->accepted);
+  EXPECT_NE(malformed->reason.find("malformed"), std::string::npos) << malformed->reason;
+
+  // Still running and producing, the rejections counted.
+  const std::uint64_t count_before = snap.output_count;
+  ASSERT_TRUE(wait_snapshot(reader, snap, [&](const ipc::Snapshot& s) {
+    return is_running(s) && s.output_count > count_before + 100 && s.commands_rejected == 3;
+  }, 10s)) << "state " << snap.state << " rejected " << snap.commands_rejected;
+
+  // Park: home and hold, outputs go on.
+  const auto park = ask(ipc::CommandKind::kPark, 0.0);
+  ASSERT_TRUE(park && park->accepted) << (park ? park->reason : "no reply");
+  ASSERT_TRUE(wait_snapshot(reader, snap, [](const ipc::Snapshot& s) { return s.state == ROTAHRS_STATE_PARKED; }, 10s));
+  ASSERT_TRUE(wait_snapshot(reader, snap, [](const ipc::Snapshot& s) {
+    return std::abs(s.table_az_rad) * kRadToDeg < 0.3 && std::abs(s.table_ay_rad) * kRadToDeg < 0.3;
+  }, 15s)) << "table " << snap.table_az_rad * kRadToDeg << " " << snap.table_ay_rad * kRadToDeg;
+  std::this_thread::sleep_for(1s);
+  const std::uint64_t parked_count = snap.output_count;
+  ASSERT_TRUE(wait_snapshot(reader, snap, [&](const ipc::Snapshot& s) { return s.output_count > parked_count + 100; }, 10s));
+  EXPECT_EQ(snap.state, std::uint64_t{ROTAHRS_STATE_PARKED});
+  EXPECT_LT(std::abs(snap.table_az_rad) * kRadToDeg + std::abs(snap.table_ay_rad) * kRadToDeg, 0.3) << "it holds at home";
+
+  // Resume: running again, the table turning.
+  const auto resume = ask(ipc::CommandKind::kResume, 0.0);
+  ASSERT_TRUE(resume && resume->accepted) << (resume ? resume->reason : "no reply");
+  ASSERT_TRUE(wait_snapshot(reader, snap, [](const ipc::Snapshot& s) {
+    return is_running(s) && std::abs(s.table_az_rad) * kRadToDeg + std::abs(s.table_ay_rad) * kRadToDeg > 5.0;
+  }, 15s));
+
+  // Set-heading: the attitude takes the value sent.
+  constexpr double kHeadingSentDeg = 123.4;
+  const auto heading = ask(ipc::CommandKind::kSetHeading, kHeadingSentDeg);
+  ASSERT_TRUE(heading && heading->accepted) << (heading ? heading->reason : "no reply");
+  ASSERT_TRUE(wait_snapshot(reader, snap, [&](const ipc::Snapshot& s) {
+    return (s.status_flags & ROTAHRS_FLAG_HEADING_SET) != 0 &&
+           std::abs(wrap_deg(s.heading_rad * kRadToDeg - kHeadingSentDeg)) < 0.05;
+  }, 10s)) << "heading " << snap.heading_rad * kRadToDeg;
+  EXPECT_EQ(snap.commands_accepted, 3u);
+  EXPECT_EQ(snap.commands_rejected, 3u);
+  EXPECT_EQ(snap.state, std::uint64_t{ROTAHRS_STATE_RUNNING});
+  d.stop();
+}
+
+TEST(DaemonOutputs, RotahrsGetJsonEqualsTheSnapshot) {
+  RunningDaemon d("get", 43);
+  ipc::SnapshotReader reader({.name = d.shm_name});
+  ipc::Snapshot before{}, after{};
+  ASSERT_TRUE(wait_snapshot(reader, before, is_running, 30s));
+  ChildProcess get({ROTAHRS_CLI, "get", "--json", "--name", d.shm_name});
+  std::string text;
+  while (auto line = get.read_line(10s)) text += *line + "\n";
+  ASSERT_EQ(get.wait_exit(), 0) << text;
+  ASSERT_EQ(reader.read(after), ipc::ReadResult::kOk);
+
+  const nlohmann::json j = nlohmann::json::parse(text);
+  EXPECT_EQ(j["result"], "ok");
+  EXPECT_EQ(j["state"], "running");
+  EXPECT_EQ(j["mode"], "rotating");
+  EXPECT_EQ(j["writer"]["pid"].get<std::uint64_t>(), static_cast<std::uint64_t>(d.child->pid()));
+  const std::uint64_t outputs = j["counters"]["outputs"];
+  EXPECT_GE(outputs, before.output_count);
+  EXPECT_LE(outputs, after.output_count);
+  const std::int64_t t_ns = j["t_ns"];
+  EXPECT_GE(t_ns, before.t_ns);
+  EXPECT_LE(t_ns, after.t_ns);
+  // Static vehicle: the attitude read by the CLI equals ours and the simulator's.
+  EXPECT_NEAR(j["pitch_deg"].get<double>(), after.pitch_rad * kRadToDeg, 1e-3);
+  EXPECT_NEAR(j["roll_deg"].get<double>(), after.roll_rad * kRadToDeg, 1e-3);
+  EXPECT_NEAR(j["heading_deg"].get<double>(), after.heading_rad * kRadToDeg, 1e-3);
+  EXPECT_NEAR(j["pitch_deg"].get<double>(), 2.0, 0.1);
+  EXPECT_NEAR(j["roll_deg"].get<double>(), -1.0, 0.1);
+  EXPECT_NEAR(wrap_deg(j["heading_deg"].get<double>() - kTruthHeadingDeg), 0.0, 0.5);
+  d.stop();
+}
+
+TEST(DaemonOutputs, CalibrateAgainstTheRunningDaemonRecoversTheInstallationAndWritesALoadableFile) {
+  // 3-1-2 installation error of about 1 deg, vehicle level on a stand; short dwells.
+  constexpr double kPitchDeg = 0.8, kRollDeg = -0.5, kYawDeg = 0.3;
+  const std::string sim = "pitch_deg = 0.0\nroll_deg = 0.0\ninstall_pitch_deg = " + std::to_string(kPitchDeg) +
+                          "\ninstall_roll_deg = " + std::to_string(kRollDeg) + "\ninstall_yaw_deg = " + std::to_string(kYawDeg) + "\n";
+  RunningDaemon d("cal", 44, sim, "[calibration]\nsettle_s = 0.5\ndwell_s = 2.0\npeak_rate_deg_s = 90.0\n");
+  ipc::SnapshotReader reader({.name = d.shm_name});
+  ipc::Snapshot snap{};
+  ASSERT_TRUE(wait_snapshot(reader, snap, is_running, 30s));
+
+  ipc::DdsNode node(d.dds());
+  ipc::DdsCommandClient client(node, "test-calibrate");
+  const auto reply = client.wait_reply(client.send(ipc::CommandKind::kStartCalibration, 0.0, DDS_SECS(10)), DDS_SECS(10));
+  ASSERT_TRUE(reply && reply->accepted) << (reply ? reply->reason : "no reply");
+  ASSERT_TRUE(wait_snapshot(reader, snap, [](const ipc::Snapshot& s) { return s.state == ROTAHRS_STATE_CALIBRATING; }, 5s));
+  ASSERT_TRUE(wait_snapshot(reader, snap, [](const ipc::Snapshot& s) {
+    return s.calibration_state == ROTAHRS_CAL_DONE || s.calibration_state == ROTAHRS_CAL_FAILED;
+  }, 60s)) << "calibration state " << snap.calibration_state;
+  ASSERT_EQ(snap.calibration_state, std::uint64_t{ROTAHRS_CAL_DONE});
+  ASSERT_TRUE(wait_snapshot(reader, snap, is_running, 10s)) << "back to navigating";
+  // The new C_b_r is applied: the level stand reads level (it read the installation error before).
+  EXPECT_NEAR(snap.pitch_rad * kRadToDeg, 0.0, 0.05);
+  EXPECT_NEAR(snap.roll_rad * kRadToDeg, 0.0, 0.05);
+
+  const rotahrs::storage::CalibrationRecord rec = rotahrs::storage::load_calibration(d.dir / "state" / "calibration.toml");
+  const double k = 3.14159265358979323846 / 180.0;
+  const Eigen::Matrix3d truth = (Eigen::AngleAxisd(kYawDeg * k, Eigen::Vector3d::UnitZ()) *
+                                 Eigen::AngleAxisd(kPitchDeg * k, Eigen::Vector3d::UnitX()) *
+                                 Eigen::AngleAxisd(kRollDeg * k, Eigen::Vector3d::UnitY()))
+                                    .toRotationMatrix();
+  const double error_deg = Eigen::AngleAxisd(Eigen::Matrix3d(rec.result.C_b_r.transpose() * truth)).angle() / k;
+  std::printf("calibration against the running daemon: C_b_r error %.4f deg (installation error %.3f deg)\n", error_deg,
+              Eigen::AngleAxisd(truth).angle() / k);
+  EXPECT_LT(error_deg, 0.05);
+  d.stop();
+}
