@@ -15,8 +15,9 @@ add_library(rotahrs_daemon
   recorder.cpp
   backend_factory.cpp
   iio_backend.cpp
-  replay_backends.cpp)
-target_link_libraries(rotahrs_daemon PUBLIC rotahrs_record rotahrs_sensors_hw rotahrs_storage)
+  replay_backends.cpp
+  gpiod_backend.cpp)
+target_link_libraries(rotahrs_daemon PUBLIC rotahrs_record rotahrs_sensors_hw rotahrs_storage rotahrs_gpiod)
 target_link_libraries(rotahrs_daemon PUBLIC rotahrs_flags rotahrs_estimator rotahrs_sensors rotahrs_motor rotahrs_storage
   PkgConfig::TOMLPP PkgConfig::SYSTEMD spdlog::spdlog nlohmann_json::nlohmann_json Threads::Threads Boost::boost)
 

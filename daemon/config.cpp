@@ -161,7 +161,7 @@ const KeyTable& table() {
     k.integer("imu.iio.expected_record_bytes", "bytes", 0, 4096, "refuse to start unless the scan record has this size; 0 = any", FIELD(imu.iio.expected_record_bytes));
     k.integer("imu.iio.read_chunk_records", "records", 1, 4096, "user-space read buffer per device", FIELD(imu.iio.read_chunk_records));
     // [motor]
-    k.string("motor.backend", {"sim", "replay"}, "table driver and encoders: simulator, or a record log (replay.log)", FIELD(motor.backend));
+    k.string("motor.backend", {"sim", "gpiod", "replay"}, "table driver and encoders: simulator, step/dir drivers on GPIO lines, or a record log (replay.log)", FIELD(motor.backend));
     k.number("motor.rate_hz", "Hz", 10.0, 20000.0, "motor/encoder loop rate", FIELD(motor.rate_hz));
     k.number("motor.step_duration_s", "s", 0.5, 600.0, "duration of one 180 deg scheme step", FIELD(motor.step_duration_s));
     k.number("motor.stall_threshold_deg", "deg", 0.01, 90.0, "encoder off the command by more than this ...", FIELD(motor.stall_threshold_deg));
@@ -172,6 +172,43 @@ const KeyTable& table() {
     k.number("motor.encoder_resolution_deg", "deg", 0.0, 1.0, "encoder quantisation (simulated encoders)", FIELD(motor.encoder_resolution_deg));
     k.integer("motor.priority", "-", 0, 99, "SCHED_FIFO priority of the motor thread; 0 = ordinary", FIELD(motor.thread.priority));
     k.integer("motor.cpu", "-", -1, 1023, "CPU the motor thread is pinned to; -1 = any", FIELD(motor.thread.cpu));
+    // [motor.gpiod] (motor.backend = "gpiod"; docs/hardware.md). Lines: offset ("17") or name.
+    k.string("motor.gpiod.chip", {}, "GPIO chip of the driver lines: name, /dev path, number or label", FIELD(motor.gpiod.chip));
+    k.boolean("motor.gpiod.active_low", "step, dir and enable asserted = electrically low", FIELD(motor.gpiod.active_low));
+    k.boolean("motor.gpiod.home_active_low", "home switches asserted = electrically low", FIELD(motor.gpiod.home_active_low));
+    k.number("motor.gpiod.steps_per_rev", "steps", 1.0, 100000.0, "motor full steps per motor revolution", FIELD(motor.gpiod.steps_per_rev));
+    k.integer("motor.gpiod.microstepping", "-", 1, 256, "driver microsteps per full step", FIELD(motor.gpiod.microstepping));
+    k.number("motor.gpiod.pulse_width_us", "us", 1.0, 10000.0, "step pulse high time, and the minimum low time after it", FIELD(motor.gpiod.pulse_width_us));
+    k.number("motor.gpiod.dir_setup_us", "us", 0.0, 10000.0, "dir line stable before a step edge", FIELD(motor.gpiod.dir_setup_us));
+    k.number("motor.gpiod.max_rate_deg_s", "deg/s", 1.0, 3600.0, "fastest table rate followed (pulse budget per motor period)", FIELD(motor.gpiod.max_rate_deg_s));
+    k.string("motor.gpiod.outer.step", {}, "outer (z) axis step line; required", FIELD(motor.gpiod.outer.step));
+    k.string("motor.gpiod.outer.dir", {}, "outer (z) axis direction line; required", FIELD(motor.gpiod.outer.dir));
+    k.string("motor.gpiod.outer.enable", {}, "outer (z) axis enable line; \"\" = not wired", FIELD(motor.gpiod.outer.enable));
+    k.string("motor.gpiod.outer.home", {}, "outer (z) axis home switch input; \"\" = none", FIELD(motor.gpiod.outer.home));
+    k.number("motor.gpiod.outer.gear_ratio", "-", 0.001, 10000.0, "outer axis motor revolutions per table revolution", FIELD(motor.gpiod.outer.gear_ratio));
+    k.boolean("motor.gpiod.outer.invert_direction", "outer axis: dir asserted turns the table negatively", FIELD(motor.gpiod.outer.invert_direction));
+    k.string("motor.gpiod.inner.step", {}, "inner (y) axis step line; required", FIELD(motor.gpiod.inner.step));
+    k.string("motor.gpiod.inner.dir", {}, "inner (y) axis direction line; required", FIELD(motor.gpiod.inner.dir));
+    k.string("motor.gpiod.inner.enable", {}, "inner (y) axis enable line; \"\" = not wired", FIELD(motor.gpiod.inner.enable));
+    k.string("motor.gpiod.inner.home", {}, "inner (y) axis home switch input; \"\" = none", FIELD(motor.gpiod.inner.home));
+    k.number("motor.gpiod.inner.gear_ratio", "-", 0.001, 10000.0, "inner axis motor revolutions per table revolution", FIELD(motor.gpiod.inner.gear_ratio));
+    k.boolean("motor.gpiod.inner.invert_direction", "inner axis: dir asserted turns the table negatively", FIELD(motor.gpiod.inner.invert_direction));
+    // [motor.encoder] (motor.backend = "gpiod")
+    k.string("motor.encoder.kind", {"open-loop", "counter", "quadrature"}, "table angles from: the step count, a Linux counter device, GPIO quadrature edges", FIELD(motor.encoder.kind));
+    k.number("motor.encoder.counts_per_rev", "counts", 1.0, 1e9, "counts per table revolution after x4 decoding and gearing (counter, quadrature)", FIELD(motor.encoder.counts_per_rev));
+    k.string("motor.encoder.chip", {}, "GPIO chip of the quadrature lines; \"\" = motor.gpiod.chip", FIELD(motor.encoder.chip));
+    k.path("motor.encoder.sysfs_root", "sysfs root; counters under <root>/bus/counter/devices", FIELD(motor.encoder.sysfs_root));
+    k.string("motor.encoder.function", {}, "written to countN/function (counter); \"\" = leave as is", FIELD(motor.encoder.function));
+    k.string("motor.encoder.outer.counter", {}, "outer axis counter device (counter0) or sysfs path (counter)", FIELD(motor.encoder.outer.counter));
+    k.string("motor.encoder.outer.a", {}, "outer axis encoder A line (quadrature)", FIELD(motor.encoder.outer.a));
+    k.string("motor.encoder.outer.b", {}, "outer axis encoder B line (quadrature)", FIELD(motor.encoder.outer.b));
+    k.number("motor.encoder.outer.offset_deg", "deg", -360.0, 360.0, "outer table angle at count 0 (counter, quadrature)", FIELD(motor.encoder.outer.offset_deg));
+    k.integer("motor.encoder.outer.direction", "-", -1, 1, "+1: counts grow with the right-handed angle; -1: reversed (0 refused)", FIELD(motor.encoder.outer.direction));
+    k.string("motor.encoder.inner.counter", {}, "inner axis counter device (counter1) or sysfs path (counter)", FIELD(motor.encoder.inner.counter));
+    k.string("motor.encoder.inner.a", {}, "inner axis encoder A line (quadrature)", FIELD(motor.encoder.inner.a));
+    k.string("motor.encoder.inner.b", {}, "inner axis encoder B line (quadrature)", FIELD(motor.encoder.inner.b));
+    k.number("motor.encoder.inner.offset_deg", "deg", -360.0, 360.0, "inner table angle at count 0 (counter, quadrature)", FIELD(motor.encoder.inner.offset_deg));
+    k.integer("motor.encoder.inner.direction", "-", -1, 1, "+1: counts grow with the right-handed angle; -1: reversed (0 refused)", FIELD(motor.encoder.inner.direction));
     // [estimator]
     k.number("estimator.poll_rate_hz", "Hz", 10.0, 20000.0, "estimator loop rate (drains the rings)", FIELD(estimator.poll_rate_hz));
     k.string("estimator.level_mode", {"cycle", "static"}, "levelling over one rotation cycle (bias cancels) or with the table held", FIELD(estimator.level_mode));

@@ -4,6 +4,7 @@
 // prints that table and docs/daemon.md reproduces it. The defaults are the
 // simulated rig, so the daemon runs anywhere without a file.
 #include <cstdint>
+#include <filesystem>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -48,6 +49,42 @@ struct ImuSettings {
   ThreadRtSettings thread{80, -1};
 };
 
+// Backend motor.backend = "gpiod" (docs/hardware.md): a step/dir driver per
+// axis on GPIO lines. A line is an offset on the chip ("17") or a line name.
+struct GpiodAxisSettings {
+  std::string step, dir;          // required
+  std::string enable, home;       // "" = not wired (driver always enabled; no home switch)
+  double gear_ratio = 1.0;        // motor revolutions per table revolution
+  bool invert_direction = false;  // dir asserted turns the table negatively
+};
+struct GpiodTableSettings {
+  std::string chip = "gpiochip0";  // chip name, /dev path, number or label
+  bool active_low = false;         // step, dir and enable asserted = electrically low
+  bool home_active_low = true;     // home switches asserted = low (switch to ground, pull-up)
+  double steps_per_rev = 200.0;    // motor full steps per revolution
+  int microstepping = 16;          // driver microsteps per full step
+  double pulse_width_us = 5.0;     // step high time, and the minimum low time after it, us
+  double dir_setup_us = 20.0;      // dir stable before a step edge, us
+  double max_rate_deg_s = 90.0;    // fastest table rate followed; sizes the pulse budget per motor period, deg/s
+  GpiodAxisSettings outer, inner;  // outer = z gimbal, inner = y gimbal
+};
+
+// Table angle measurement of the gpiod backend.
+struct EncoderAxisSettings {
+  std::string counter;        // kind "counter": counter device (counter0) or absolute sysfs path
+  std::string a, b;           // kind "quadrature": the A and B lines (offset or name)
+  double offset_deg = 0.0;    // table angle at count 0, deg
+  int direction = 1;          // +1: counts grow with the right-handed table angle; -1: reversed
+};
+struct EncoderSettings {
+  std::string kind = "open-loop";  // "open-loop" (step count), "counter" (Linux counter), "quadrature" (GPIO edges)
+  double counts_per_rev = 4096.0;  // counts per table revolution after x4 decoding and gearing
+  std::string chip;                // quadrature lines' chip; "" = motor.gpiod.chip
+  std::filesystem::path sysfs_root = "/sys";  // counters under <root>/bus/counter/devices
+  std::string function = "quadrature x4";      // written to countN/function; "" = leave as is
+  EncoderAxisSettings outer, inner;
+};
+
 struct MotorSettings {
   std::string backend = "sim";
   double rate_hz = 200.0;              // step/encoder loop rate, Hz (sim: one encoder sample per IMU sample)
@@ -58,6 +95,8 @@ struct MotorSettings {
   double home_rate_deg_s = 45.0;       // peak rate when homing and parking, deg/s
   double home_tolerance_deg = 0.2;     // parked when both encoders are this close to zero, deg
   double encoder_resolution_deg = 0.03;  // simulated encoder quantisation, deg
+  GpiodTableSettings gpiod;            // backend "gpiod"
+  EncoderSettings encoder;             // backend "gpiod": how the table angles are measured
   ThreadRtSettings thread{70, -1};
 };
 
