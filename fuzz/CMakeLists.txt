@@ -13,5 +13,8 @@ if(ROTAHRS_FUZZ OR CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
   add_executable(fuzz_log_reader fuzz_log_reader.cpp ${record_sources})
   target_compile_options(fuzz_log_reader PRIVATE -fsanitize=fuzzer,address,undefined)
   target_link_options(fuzz_log_reader PRIVATE -fsanitize=fuzzer,address,undefined)
-  target_link_libraries(fuzz_log_reader PRIVATE rotahrs_flags Eigen3::Eigen Boost::boost)
+  # Whatever the record library links (the estimator, for replay), minus the
+  # library itself, whose sources are compiled in above.
+  get_target_property(record_libs rotahrs_record LINK_LIBRARIES)
+  target_link_libraries(fuzz_log_reader PRIVATE ${record_libs})
 endif()
