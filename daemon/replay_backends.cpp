@@ -78,13 +78,17 @@ bool ReplayTable::read_encoders(EncoderSample& out) {
     out = {now, commanded_};
     return true;
   }
-  bool fresh = false;
-  while (next_ < log_->encoder.size() && log_->encoder[next_].t_ns <= now) {
-    last_recorded_ = log_->encoder[next_++];
-    have_recorded_ = fresh = true;
-  }
-  if (fresh) out = last_recorded_;
-  return fresh;
+  // The oldest recorded sample that is due, not the newest: a motor tick
+  // that finds two due (its phase differs from the recording's) must not
+  // drop one, or the estimator interpolates the table angle over a gap the
+  // live run did not have. The backlog drains at ticks with none due (at
+  // most a period late; motor.rate_hz above the recorded rate drains it at
+  // once).
+  if (next_ >= log_->encoder.size() || log_->encoder[next_].t_ns > now) return false;
+  last_recorded_ = log_->encoder[next_++];
+  have_recorded_ = true;
+  out = last_recorded_;
+  return true;
 }
 
 }  // namespace rotahrs::daemon

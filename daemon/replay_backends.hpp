@@ -52,7 +52,8 @@ class ReplayTable : public TableDriver {
   ReplayTable(std::shared_ptr<const ReplayLog> log, double divergence_deg)
       : log_(std::move(log)), divergence_deg_(divergence_deg) {}
   void command(const motor::GimbalState& cmd, std::int64_t t_ns) override;
-  // The newest recorded encoder sample not after now; false when none is new.
+  // The oldest recorded encoder sample not after now that was not handed
+  // out yet (none is skipped); false when none is due.
   bool read_encoders(EncoderSample& out) override;
 
  private:

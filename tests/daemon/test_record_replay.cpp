@@ -3,9 +3,13 @@
 // the log and the daemon's own output counter.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <thread>
 
 #include "daemon/config.hpp"
@@ -25,13 +29,16 @@ struct RunResult {
   std::vector<std::filesystem::path> files;
 };
 
-// Runs the daemon for run_s (bounded: gives up after 60 s) with the recorder on.
-RunResult record_run(const TempTree& t, double run_s, const std::string& record_extra) {
+// Runs the daemon for run_s (bounded: gives up after 60 s) with the recorder
+// on, logging to <root>/<name>-...; backends() may change the backends.
+RunResult record_run(const TempTree& t, double run_s, const std::string& record_extra, const std::string& name = "run",
+                     const std::function<void(daemon::DaemonConfig&)>& backends = {}) {
   const std::string cfg_text = short_daemon_config((t.root() / "state").string(),
-                                                   "[record]\nenabled = true\nprefix = \"" + (t.root() / "run").string() +
+                                                   "[record]\nenabled = true\nprefix = \"" + (t.root() / name).string() +
                                                        "\"\nmax_file_bytes = 262144\n" + record_extra);
   daemon::DaemonConfig cfg = daemon::parse_config(cfg_text + "", "test");
   cfg.daemon.run_for_s = run_s;
+  if (backends) backends(cfg);
   daemon::Daemon d(cfg);
   EXPECT_EQ(d.start(), "");
   const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(60);
@@ -43,9 +50,24 @@ RunResult record_run(const TempTree& t, double run_s, const std::string& record_
   r.outputs = d.status().counters.outputs;
   r.imu_samples = d.status().counters.imu_samples;
   for (const auto& e : std::filesystem::directory_iterator(t.root()))
-    if (e.path().extension() == ".rlog" && e.path().string().ends_with(".000000.rlog"))
+    if (e.path().filename().string().starts_with(name + "-") && e.path().string().ends_with(".000000.rlog"))
       r.files = record::log_files(e.path().string().substr(0, e.path().string().size() - 12));
   return r;
+}
+
+// What the daemon estimated live, as its recorder logged it.
+std::vector<NavOutput> live_outputs(const std::vector<std::filesystem::path>& files) {
+  std::vector<NavOutput> out;
+  record::LogReader reader(files);
+  record::replay_log(reader, std::nullopt, [&](const NavOutput&, const NavOutput* live) {
+    if (live != nullptr) out.push_back(*live);
+  });
+  return out;
+}
+
+std::string log_prefix(const std::filesystem::path& first_file) {
+  const std::string s = first_file.string();
+  return s.substr(0, s.size() - std::string(".000000.rlog").size());
 }
 
 }  // namespace
@@ -108,4 +130,57 @@ TEST(RecordReplay, TinyRingDropsAndCountsButNeverBlocksTheEstimator) {
   const record::ReplayResult r = record::replay_log(reader, std::nullopt);
   EXPECT_GT(r.recorder_losses, 0u) << "the losses are marked in the log";
   EXPECT_FALSE(r.clean());
+}
+
+// imu.backend = motor.backend = "replay" on a log of a short live run: the
+// replaying daemon (itself recording) estimates what the live one did, from
+// the same IMU samples (the runs' time offset is one constant, the replay's
+// t0 shift). Compared up to the live run's stop: after it the two daemons
+// park on their own housekeeping ticks, and the replay table then follows
+// its own commands (ReplayTable), so the parking estimates differ by design.
+// Before it, equality is exact unless a scheduling outlier (15-30 ms, sec. 9)
+// delays a replayed encoder sample past max_encoder_wait_s in one run and not
+// the other: the estimator then extrapolates the table angle. Hence exact
+// equality is asserted for the first 2 s (levelling and the first scheme
+// step) and the rest only reported.
+TEST(RecordReplay, ReplayBackendsReproduceTheRecordedEstimates) {
+  TempTree t;
+  constexpr double kLiveRunS = 4.0;
+  const RunResult live = record_run(t, kLiveRunS, "");
+  ASSERT_FALSE(live.files.empty());
+  const std::vector<NavOutput> recorded = live_outputs(live.files);
+
+  const RunResult again = record_run(t, kLiveRunS + 0.5, "", "again", [&](daemon::DaemonConfig& c) {
+    c.imu.backend = "replay";
+    c.motor.backend = "replay";
+    c.replay.log = log_prefix(live.files.front());
+    c.motor.rate_hz = 2.0 * c.imu.rate_hz;  // two ticks per recorded encoder sample: a due one never waits long
+  });
+  ASSERT_FALSE(again.files.empty());
+  const std::vector<NavOutput> replayed = live_outputs(again.files);
+  ASSERT_GE(replayed.size(), recorded.size());
+  ASSERT_FALSE(recorded.empty());
+
+  // The outputs before the live stop (first output ~ t0; 0.1 s margin for the housekeeping tick).
+  std::size_t before_stop = 0;
+  while (before_stop < recorded.size() &&
+         static_cast<double>(recorded[before_stop].t_ns - recorded.front().t_ns) * 1e-9 < kLiveRunS - 0.1)
+    ++before_stop;
+  ASSERT_GT(before_stop, 700u);  // 200 Hz for 3.9 s
+
+  const std::int64_t shift_ns = replayed.front().t_ns - recorded.front().t_ns;
+  std::size_t identical = 0, first_difference = before_stop;
+  for (std::size_t k = 0; k < before_stop; ++k) {
+    const NavOutput &a = recorded[k], &b = replayed[k];
+    ASSERT_EQ(b.t_ns - a.t_ns, shift_ns) << "output " << k << " comes from another IMU sample";
+    const double d_deg = std::max({std::abs(a.pitch_deg - b.pitch_deg), std::abs(a.roll_deg - b.roll_deg),
+                                   std::abs(std::remainder(a.heading_deg - b.heading_deg, 360.0))});
+    const bool same = std::memcmp(&a.q_d_n, &b.q_d_n, sizeof a.q_d_n) == 0 && a.state == b.state &&
+                      std::memcmp(&a.table, &b.table, sizeof a.table) == 0;
+    if (same) ++identical;
+    if ((!same || d_deg > 1e-12) && first_difference == before_stop) first_difference = k;
+  }
+  std::cout << "[ replay backends ] " << before_stop << " estimates before the live stop: " << identical
+            << " bit-identical, first difference at " << first_difference << "\n";
+  EXPECT_GE(first_difference, 400u) << "levelling and the first scheme step must replay exactly";
 }
