@@ -15,6 +15,7 @@
 #include "motor/gpiod_lines.hpp"
 #include "motor/stepper_fake.hpp"
 #include "tests/daemon/daemon_test_config.hpp"
+#include "tests/hardware/gpio_sim.hpp"
 #include "tests/hardware/temp_tree.hpp"
 
 using namespace rotahrs;
@@ -214,16 +215,9 @@ TEST(GpiodBackend, AChipThatDoesNotExistFailsTheDaemonStartNamingTheChip) {
 }
 
 TEST(GpiodBackend, GpioSimChipRunsTheTable) {
-  std::string chip;
-  try {
-    for (auto& c : gpiod::make_chip_iter())
-      if (c.label().rfind("gpio-sim", 0) == 0 && c.num_lines() >= 4) chip = c.name();
-  } catch (const std::exception&) {
-    // No /dev/gpiochip* at all.
-  }
-  if (chip.empty()) GTEST_SKIP() << "no gpio-sim chip with 4 lines present (modprobe gpio-sim and create a bank in "
-                                    "/sys/kernel/config/gpio-sim to run this test)";
-  DaemonConfig cfg = parse_config("[motor.gpiod]\nchip = \"" + chip +
+  const std::optional<std::string> chip = rotahrs::testing::find_gpio_sim_chip();
+  if (!chip) GTEST_SKIP() << rotahrs::testing::kNoGpioSimMessage;
+  DaemonConfig cfg = parse_config("[motor.gpiod]\nchip = \"" + *chip +
                                       "\"\n[motor.gpiod.outer]\nstep = \"0\"\ndir = \"1\"\n[motor.gpiod.inner]\nstep = \"2\"\ndir = \"3\"\n",
                                   "test");
   std::unique_ptr<TableDriver> table = make_gpiod_table(cfg.motor);

@@ -7,26 +7,15 @@
 
 #include "motor/gpiod_lines.hpp"
 #include "motor/stepper_axis.hpp"
+#include "tests/hardware/gpio_sim.hpp"
 
 using namespace rotahrs::motor;
 
-namespace {
-std::optional<std::string> find_gpio_sim_chip() {
-  try {
-    for (auto& chip : gpiod::make_chip_iter()) {
-      if (chip.label().rfind("gpio-sim", 0) == 0 && chip.num_lines() >= 4) return chip.name();
-    }
-  } catch (const std::exception&) {
-    // No /dev/gpiochip* at all.
-  }
-  return std::nullopt;
-}
-}  // namespace
+using rotahrs::testing::find_gpio_sim_chip;
 
 TEST(GpioSim, StepLinesDriveAndReleaseARealChip) {
   const std::optional<std::string> chip = find_gpio_sim_chip();
-  if (!chip) GTEST_SKIP() << "no gpio-sim chip with 4 lines present (modprobe gpio-sim and create a bank in "
-                             "/sys/kernel/config/gpio-sim to run this test)";
+  if (!chip) GTEST_SKIP() << rotahrs::testing::kNoGpioSimMessage;
   GpiodStepLinesSettings s;
   s.chip = *chip;
   s.step.offset = 0;
