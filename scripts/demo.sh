@@ -10,8 +10,13 @@ scripts/build.sh release
 export CYCLONEDDS_URI="file://$PWD/config/cyclonedds-loopback.xml"
 build/release/tools/rotahrs scheme-check paper-constant
 build/release/tools/rotahrs sim error-free paper-constant paper-constant-worst \
-  paper-sources-bias paper-sources-scale paper-sources-misalign paper-drift paper-noise paper-swing \
-  --out rotahrs-out
+  paper-sources-bias paper-sources-scale paper-sources-misalign paper-drift paper-noise paper-noise-only \
+  paper-swing paper-install --out rotahrs-out
+# Beyond the paper: online gyro calibration against the table, side by side.
+build/release/tools/rotahrs sim paper-constant paper-constant-worst --set 'run.modes=["rotating"]' \
+  --set 'estimator.gyro_cal=["off","on"]' --out rotahrs-out/gyro-cal
+# Installation calibration on the simulated rig; writes rotahrs-out/calibration.toml.
+build/release/tools/rotahrs calibrate paper-install --out rotahrs-out/calibration.toml
 
 # The live daemon on the simulated rig: levels over one rotation cycle (64 s
 # with config/sim.toml), then navigates, one attitude line per second with
