@@ -138,11 +138,15 @@ TEST(RecordReplay, TinyRingDropsAndCountsButNeverBlocksTheEstimator) {
 // t0 shift). Compared up to the live run's stop: after it the two daemons
 // park on their own housekeeping ticks, and the replay table then follows
 // its own commands (ReplayTable), so the parking estimates differ by design.
-// Before it, equality is exact unless a scheduling outlier (15-30 ms, sec. 9)
-// delays a replayed encoder sample past max_encoder_wait_s in one run and not
-// the other: the estimator then extrapolates the table angle. Hence exact
-// equality is asserted for the first 2 s (levelling and the first scheme
-// step) and the rest only reported.
+// Before it, once the table turns, exact equality depends on the pacing: the
+// replaying daemon's own motor and estimator loops decide which encoder
+// samples each estimator pass finds (ReplayTable hands them out at its ticks,
+// never early), and a late one changes the table angle used (extrapolated,
+// or a switch of rotation_active on another pass). Measured: 780 of 780
+// bit-identical in the ordinary build (every run here), first difference
+// between output 209 and 780 under ASan. So the test asserts the same IMU
+// samples throughout and bit-identity through the levelling (table still),
+// and reports the rest.
 TEST(RecordReplay, ReplayBackendsReproduceTheRecordedEstimates) {
   TempTree t;
   constexpr double kLiveRunS = 4.0;
@@ -169,7 +173,7 @@ TEST(RecordReplay, ReplayBackendsReproduceTheRecordedEstimates) {
   ASSERT_GT(before_stop, 700u);  // 200 Hz for 3.9 s
 
   const std::int64_t shift_ns = replayed.front().t_ns - recorded.front().t_ns;
-  std::size_t identical = 0, first_difference = before_stop;
+  std::size_t identical = 0, first_difference = before_stop, extrapolated_live = 0, extrapolated_replay = 0;
   for (std::size_t k = 0; k < before_stop; ++k) {
     const NavOutput &a = recorded[k], &b = replayed[k];
     ASSERT_EQ(b.t_ns - a.t_ns, shift_ns) << "output " << k << " comes from another IMU sample";
@@ -178,9 +182,15 @@ TEST(RecordReplay, ReplayBackendsReproduceTheRecordedEstimates) {
     const bool same = std::memcmp(&a.q_d_n, &b.q_d_n, sizeof a.q_d_n) == 0 && a.state == b.state &&
                       std::memcmp(&a.table, &b.table, sizeof a.table) == 0;
     if (same) ++identical;
+    extrapolated_live += a.flags.encoder_extrapolated ? 1 : 0;
+    extrapolated_replay += b.flags.encoder_extrapolated ? 1 : 0;
     if ((!same || d_deg > 1e-12) && first_difference == before_stop) first_difference = k;
   }
   std::cout << "[ replay backends ] " << before_stop << " estimates before the live stop: " << identical
-            << " bit-identical, first difference at " << first_difference << "\n";
-  EXPECT_GE(first_difference, 400u) << "levelling and the first scheme step must replay exactly";
+            << " bit-identical, first difference at " << first_difference << "; table angles extrapolated (no encoder"
+            << " sample in time) live " << extrapolated_live << ", replay " << extrapolated_replay << "\n";
+  // Levelling (estimator.static_level_s = 1 s, the table still): the table
+  // angle does not depend on which encoder samples had arrived.
+  const auto levelling = static_cast<std::size_t>(1.0 * 200.0);
+  EXPECT_GE(first_difference, levelling) << "the levelling estimates must replay exactly";
 }
