@@ -338,8 +338,15 @@ void Daemon::estimator_thread() {
   while (!stop_threads_.load(std::memory_order_relaxed)) {
     const std::int64_t now_ns = loop.wait();
     for (EstimatorRequest r; m.estimator_requests.pop(r);) {
-      if (r.kind == EstimatorRequest::Kind::kSetHeading) nav.set_heading(r.heading_deg);
+      const bool heading = r.kind == EstimatorRequest::Kind::kSetHeading;
+      if (heading) nav.set_heading(r.heading_deg);
       else nav.set_installation(from_row_major(r.C_b_r));
+      // Recorded where it happened, between passes, so a replay applies it there too.
+      if (m.recorder)
+        m.recorder->push(record::NavRequestRecord{now_ns,
+                                                  heading ? record::NavRequestRecord::Kind::kSetHeading
+                                                          : record::NavRequestRecord::Kind::kSetInstallation,
+                                                  r.heading_deg, r.C_b_r});
     }
     dwells.follow(m.motor.calibration_start_s());
     // The Navigator calls go through estimator_step(), as in `rotahrs replay`;

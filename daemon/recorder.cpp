@@ -97,6 +97,7 @@ void Recorder::drain() {
       case record::RecordType::kEncoder: write(r.encoder); break;
       case record::RecordType::kNavOutput: write(r.output); break;
       case record::RecordType::kEstimatorStep: write(r.step); break;
+      case record::RecordType::kNavRequest: write(r.request); break;
       default: break;  // the real-time side pushes only these
     }
   }

@@ -71,6 +71,11 @@ class Recorder {
     slot_.step = st;
     rt_ring_.push(slot_);
   }
+  void push(const record::NavRequestRecord& q) {
+    slot_.type = record::RecordType::kNavRequest;
+    slot_.request = q;
+    rt_ring_.push(slot_);
+  }
   // Non-real-time threads (housekeeping): state changes, commands. Takes a lock.
   void push_event(record::Record r);
 
@@ -83,6 +88,7 @@ class Recorder {
   struct RtRecord {  // trivially copyable: what the real-time side hands over
     record::RecordType type = record::RecordType::kImu;
     record::EstimatorStepRecord step;
+    record::NavRequestRecord request;
     ImuSample imu;
     EncoderSample encoder;
     NavOutput output;

@@ -128,6 +128,7 @@ std::size_t payload_size(const Record& r) {
     std::size_t operator()(const EstimatorStepRecord&) const { return 1; }
     std::size_t operator()(const NavSettingsRecord&) const { return 2 + kNavSettingsFields * 8; }
     std::size_t operator()(const NavOutput&) const { return kNavOutputDoubles * 8 + 2 + kNavOutputCounters * 8; }
+    std::size_t operator()(const NavRequestRecord&) const { return 1 + 10 * 8; }
   };
   return std::visit(V{}, r);
 }
@@ -178,6 +179,11 @@ void encode_payload(const Record& r, Out& o) {
       o.u8(bits);
       for_each_counter(n.counters, [this](std::uint64_t v) { o.u64(v); });
     }
+    void operator()(const NavRequestRecord& q) const {
+      o.u8(static_cast<std::uint8_t>(q.kind));
+      o.f64(q.heading_deg);
+      for (double v : q.C_b_r) o.f64(v);
+    }
   };
   std::visit(V{o}, r);
 }
@@ -192,7 +198,8 @@ RecordType record_type(const Record& r) {
   constexpr RecordType kByIndex[] = {RecordType::kImu,           RecordType::kEncoder,
                                      RecordType::kCommand,       RecordType::kStateChange,
                                      RecordType::kEstimate,      RecordType::kEstimatorStep,
-                                     RecordType::kNavSettings,   RecordType::kNavOutput};
+                                     RecordType::kNavSettings,   RecordType::kNavOutput,
+                                     RecordType::kNavRequest};
   static_assert(std::size(kByIndex) == std::variant_size_v<Record>);
   return kByIndex[r.index()];
 }
@@ -207,6 +214,7 @@ const char* record_type_name(std::uint16_t type) {
     case RecordType::kEstimatorStep: return "estimator-step";
     case RecordType::kNavSettings: return "nav-settings";
     case RecordType::kNavOutput: return "nav-output";
+    case RecordType::kNavRequest: return "nav-request";
   }
   return "unknown";
 }
@@ -374,6 +382,20 @@ std::optional<Record> decode_payload(std::uint16_t type, std::int64_t t_ns, std:
       for_each_flag(n.flags, [&](bool& v) { v = ((bits >> bit++) & 1u) != 0; });
       for_each_counter(n.counters, [&in](std::uint64_t& v) { v = static_cast<std::uint64_t>(in.le(8)); });
       out = n;
+      break;
+    }
+    case RecordType::kNavRequest: {
+      NavRequestRecord q;
+      q.t_ns = t_ns;
+      const std::uint8_t kind = in.u8();
+      if (kind > static_cast<std::uint8_t>(NavRequestRecord::Kind::kSetInstallation)) {
+        why = "nav-request record: kind " + std::to_string(kind) + " unknown";
+        return std::nullopt;
+      }
+      q.kind = static_cast<NavRequestRecord::Kind>(kind);
+      q.heading_deg = in.f64();
+      for (double& v : q.C_b_r) v = in.f64();
+      out = q;
       break;
     }
     default:

@@ -46,6 +46,7 @@ enum class RecordType : std::uint16_t {
   kEstimatorStep = 6,  // one pass of the estimator loop begins (estimator/estimator_step.hpp)
   kNavSettings = 7,    // the NavigatorSettings the estimator runs with
   kNavOutput = 8,      // a complete Navigator output record
+  kNavRequest = 9,     // a command applied to the Navigator between passes (heading, installation)
 };
 
 struct FileHeader {
@@ -85,6 +86,16 @@ struct EstimatorStepRecord {
 };
 
 // The Navigator's settings, field by field: a replay needs no config file.
+// A command that changed the Navigator between two passes: replay applies
+// it at the same place, so a run with commands still replays bit for bit.
+struct NavRequestRecord {
+  enum class Kind : std::uint8_t { kSetHeading = 0, kSetInstallation = 1 };
+  std::int64_t t_ns = 0;
+  Kind kind = Kind::kSetHeading;
+  double heading_deg = 0.0;       // kSetHeading: compass, deg
+  std::array<double, 9> C_b_r{};  // kSetInstallation: row-major
+};
+
 struct NavSettingsRecord {
   std::int64_t t_ns = 0;
   NavigatorSettings settings;
@@ -94,7 +105,7 @@ struct NavSettingsRecord {
 inline constexpr std::uint16_t kNavSettingsFields = 28;
 
 using Record = std::variant<ImuSample, EncoderSample, CommandRecord, StateChangeRecord, EstimateRecord,
-                            EstimatorStepRecord, NavSettingsRecord, NavOutput>;
+                            EstimatorStepRecord, NavSettingsRecord, NavOutput, NavRequestRecord>;
 
 std::int64_t record_time_ns(const Record& r);
 RecordType record_type(const Record& r);

@@ -43,6 +43,20 @@ class Replayer {
     } else if (const auto* sc = std::get_if<StateChangeRecord>(&rec)) {
       ++r_.state_changes;
       if (sc->from_state == kRecorderLossCode && sc->to_state == kRecorderLossCode) ++r_.recorder_losses;
+    } else if (const auto* q = std::get_if<NavRequestRecord>(&rec)) {
+      // The daemon applied it after the previous pass, before the next.
+      flush();
+      in_step_ = false;
+      if (!nav_) throw LogError("nav-request before any nav-settings record: replay with --config FILE");
+      if (q->kind == NavRequestRecord::Kind::kSetHeading) {
+        nav_->set_heading(q->heading_deg);
+      } else {
+        Mat3 C_b_r;
+        for (int i = 0; i < 3; ++i)
+          for (int j = 0; j < 3; ++j) C_b_r(i, j) = q->C_b_r[static_cast<std::size_t>(3 * i + j)];
+        nav_->set_installation(C_b_r);
+      }
+      ++r_.nav_requests;
     } else if (std::holds_alternative<CommandRecord>(rec)) {
       ++r_.commands;
     }

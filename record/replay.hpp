@@ -25,6 +25,7 @@ struct ReplayMismatch {
 
 struct ReplayResult {
   std::uint64_t records = 0, imu_samples = 0, encoder_samples = 0, steps = 0, commands = 0, state_changes = 0;
+  std::uint64_t nav_requests = 0;  // heading/installation changes applied between passes
   std::uint64_t live_outputs = 0, replayed_outputs = 0;
   std::uint64_t compared = 0, identical = 0, mismatches = 0;  // compared = identical + mismatches
   std::optional<ReplayMismatch> first_mismatch;

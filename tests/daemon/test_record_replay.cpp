@@ -30,9 +30,11 @@ struct RunResult {
 };
 
 // Runs the daemon for run_s (bounded: gives up after 60 s) with the recorder
-// on, logging to <root>/<name>-...; backends() may change the backends.
+// on, logging to <root>/<name>-...; backends() may change the backends;
+// midway() runs once, half-way through (commands).
 RunResult record_run(const TempTree& t, double run_s, const std::string& record_extra, const std::string& name = "run",
-                     const std::function<void(daemon::DaemonConfig&)>& backends = {}) {
+                     const std::function<void(daemon::DaemonConfig&)>& backends = {},
+                     const std::function<void(daemon::Daemon&)>& midway = {}) {
   const std::string cfg_text = short_daemon_config((t.root() / "state").string(),
                                                    "[record]\nenabled = true\nprefix = \"" + (t.root() / name).string() +
                                                        "\"\nmax_file_bytes = 262144\n" + record_extra);
@@ -41,8 +43,17 @@ RunResult record_run(const TempTree& t, double run_s, const std::string& record_
   if (backends) backends(cfg);
   daemon::Daemon d(cfg);
   EXPECT_EQ(d.start(), "");
-  const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-  while (!d.finished() && std::chrono::steady_clock::now() < give_up) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  const auto started = std::chrono::steady_clock::now();
+  const auto give_up = started + std::chrono::seconds(60);
+  const auto half = started + std::chrono::milliseconds(static_cast<long>(run_s * 500.0));
+  bool midway_done = !midway;
+  while (!d.finished() && std::chrono::steady_clock::now() < give_up) {
+    if (!midway_done && std::chrono::steady_clock::now() >= half) {
+      midway(d);
+      midway_done = true;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
   EXPECT_TRUE(d.finished());
   d.request_stop("test");
   d.join();
@@ -118,6 +129,26 @@ TEST(RecordReplay, DaemonRunReplaysBitIdenticallyAndCorruptionIsReportedAndSkipp
   // At most a couple of records were lost: the rest of the run is still there.
   EXPECT_GE(rb.records + 4, r.records);
   EXPECT_LT(rb.records, r.records);
+}
+
+TEST(RecordReplay, ARunWithHeadingCommandsStillReplaysBitIdentically) {
+  // set-heading changes the Navigator between two passes; the recorder logs
+  // it there and the replay applies it there.
+  TempTree t;
+  const RunResult run = record_run(t, 8.0, "", "cmd", {}, [](daemon::Daemon& d) {
+    d.post_command({daemon::DaemonCommand::Kind::kSetHeading, 123.5});
+  });
+  record::LogReader reader(run.files);
+  const record::ReplayResult r = record::replay_log(reader, std::nullopt);
+  EXPECT_GE(r.nav_requests, 1u) << "the heading command is in the log";
+  EXPECT_GT(r.live_outputs, 600u);
+  EXPECT_EQ(r.identical, r.live_outputs);
+  EXPECT_EQ(r.mismatches, 0u);
+  // The command took effect: the last live heading is the commanded one
+  // (a static vehicle; levelling error aside).
+  const std::vector<NavOutput> live = live_outputs(run.files);
+  ASSERT_FALSE(live.empty());
+  EXPECT_NEAR(wrap_deg_180(live.back().heading_deg - 123.5), 0.0, 0.5);
 }
 
 TEST(RecordReplay, TinyRingDropsAndCountsButNeverBlocksTheEstimator) {
