@@ -440,10 +440,13 @@ void Daemon::housekeeping_thread() {
     c.outputs = m.outputs.load();
     c.encoder_samples = m.encoder_samples.load();
 
-    // Records to the sinks; error against the simulator's truth.
+    // Records to the sinks; error against the simulator's truth while the
+    // daemon navigates with rotation (parking and calibration moves are one
+    // way and leave an uncancelled error by design: not counted here).
     for (NavOutput out; m.output_ring.pop(out);) {
       st.last = out;
-      if (out.state == NavState::kNavigating && m.truth() != nullptr) {
+      const bool navigating_with_rotation = state == DaemonState::kNavigating && out.state == NavState::kNavigating;
+      if (navigating_with_rotation && m.truth() != nullptr) {
         const Attitude t = m.truth()->vehicle_attitude(out.t_ns);
         const double e[3] = {out.pitch_deg - t.pitch_deg, out.roll_deg - t.roll_deg, wrap_deg_180(out.heading_deg - t.heading_deg)};
         for (int i = 0; i < 3; ++i) {
