@@ -104,8 +104,7 @@ void SimTable::command(const motor::GimbalState&, std::int64_t t_ns) {
 bool SimTable::read_encoders(EncoderSample& out) {
   out.t_ns = monotonic_ns();
   const TableAngles a = world_.table_at(world_.t_s(out.t_ns) - delay_s_).angles;
-  out.angles = {sensors::quantise_angle_rad(a.outer_z_rad, resolution_deg_),
-                sensors::quantise_angle_rad(a.inner_y_rad, resolution_deg_)};
+  out.angles = sensors::quantise_table(a, resolution_deg_);
   return true;
 }
 

@@ -41,6 +41,10 @@ double quantise_angle_rad(double angle_rad, double resolution_deg) {
   return std::round(angle_rad / q) * q;
 }
 
+TableAngles quantise_table(const TableAngles& a, double resolution_deg) {
+  return {quantise_angle_rad(a.outer_z_rad, resolution_deg), quantise_angle_rad(a.inner_y_rad, resolution_deg)};
+}
+
 std::uint64_t derive_seed(std::uint64_t seed, std::uint64_t stream) {
   std::uint64_t z = seed + 0x9e3779b97f4a7c15ULL * (stream + 1);
   z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;

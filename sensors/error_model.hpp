@@ -47,6 +47,8 @@ struct EncoderSettings {
   double delay_s = 0.0;          // the reported angle is the one at t - delay_s
 };
 double quantise_angle_rad(double angle_rad, double resolution_deg);
+// Both gimbals as the encoders report them.
+TableAngles quantise_table(const TableAngles& angles, double resolution_deg);
 
 // Independent streams for one run from one seed (SplitMix64 finaliser).
 std::uint64_t derive_seed(std::uint64_t seed, std::uint64_t stream);

@@ -7,6 +7,7 @@
 
 #include "estimator/frames.hpp"
 #include "motor/scheme.hpp"
+#include "sensors/error_model.hpp"
 #include "sensors/vehicle_motion.hpp"
 
 namespace rotahrs::sensors {
@@ -42,6 +43,10 @@ class SimRig {
   // Interval means by 3-point Gauss-Legendre: exact for rates polynomial to
   // degree 5 within the interval, which the smooth profiles are to ~1e-12.
   IdealImu ideal_imu(double t0_s, double t1_s) const;
+  // What the encoders report at t: the angles at t - delay, quantised.
+  TableAngles encoder_angles(double t_s, const EncoderSettings& encoder) const {
+    return quantise_table(at(t_s - encoder.delay_s).table.angles, encoder.resolution_deg);
+  }
   double gravity_m_s2() const { return g_m_s2_; }
 
  private:

@@ -9,8 +9,9 @@ namespace rotahrs::sim {
 
 SimCalibration simulate_installation_calibration(const Scenario& sc, std::uint64_t seed) {
   const auto dirs = calibration_directions();
-  const motor::CalibrationPlan cp = motor::make_calibration_plan(
-      {dirs.begin(), dirs.end()}, sc.calibration.settle_s, sc.calibration.dwell_s, sc.calibration.peak_rate_deg_s * kDegToRad);
+  const motor::CalibrationPlan cp =
+      motor::make_calibration_plan({dirs.begin(), dirs.end()}, sc.calibration.settle_s, sc.calibration.dwell_s,
+                                   sc.calibration.peak_rate_deg_s * kDegToRad);
 
   sensors::VehicleMotionSettings stand;  // level and still
   stand.initial.heading_deg = sc.motion.initial.heading_deg;
@@ -29,9 +30,7 @@ SimCalibration simulate_installation_calibration(const Scenario& sc, std::uint64
     const Vec3 f = accel.apply(ideal.accel_m_s2, dt);
     for (std::size_t i = 0; i < cp.windows.size(); ++i) {
       if (t0 >= cp.windows[i].start_s - 1e-9 && t1 <= cp.windows[i].end_s + 1e-9) {
-        const TableAngles a = rig.at(t1 - sc.encoder.delay_s).table.angles;
-        avg[i].add(f, w, {sensors::quantise_angle_rad(a.outer_z_rad, sc.encoder.resolution_deg),
-                          sensors::quantise_angle_rad(a.inner_y_rad, sc.encoder.resolution_deg)}, dt);
+        avg[i].add(f, w, rig.encoder_angles(t1, sc.encoder), dt);
       }
     }
   }

@@ -19,11 +19,7 @@ SimLevelling simulate_levelling(const Scenario& sc, const Mat3& C_b_r_assumed, s
   const long n = std::lround(cycles * sc.scheme.cycle_s() / dt);
   for (long k = 0; k < n; ++k) {
     const double t0 = static_cast<double>(k) * dt;
-    const TableAngles a = rig.at(t0 + dt - sc.encoder.delay_s).table.angles;
-    lv.add(accel.apply(rig.ideal_imu(t0, t0 + dt).accel_m_s2, dt),
-           {sensors::quantise_angle_rad(a.outer_z_rad, sc.encoder.resolution_deg),
-            sensors::quantise_angle_rad(a.inner_y_rad, sc.encoder.resolution_deg)},
-           dt);
+    lv.add(accel.apply(rig.ideal_imu(t0, t0 + dt).accel_m_s2, dt), rig.encoder_angles(t0 + dt, sc.encoder), dt);
   }
   SimLevelling out;
   out.estimate = lv.estimate();

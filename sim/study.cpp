@@ -44,11 +44,7 @@ Truth make_truth(const Scenario& sc, TableMode mode) {
     tr.gyro_rad_s[static_cast<std::size_t>(k)] =
         rig.ideal_imu(static_cast<double>(k) * dt, static_cast<double>(k + 1) * dt).gyro_rad_s;
 
-  auto measured = [&](double t) {
-    const TableAngles a = rig.at(t - sc.encoder.delay_s).table.angles;
-    return TableAngles{sensors::quantise_angle_rad(a.outer_z_rad, sc.encoder.resolution_deg),
-                       sensors::quantise_angle_rad(a.inner_y_rad, sc.encoder.resolution_deg)};
-  };
+  auto measured = [&](double t) { return rig.encoder_angles(t, sc.encoder); };
   if (sc.gyro_cal.size() > 1 || sc.gyro_cal.front()) {
     tr.encoder_at_sample.resize(static_cast<std::size_t>(n));
     for (long k = 0; k < n; ++k)
