@@ -67,6 +67,17 @@ struct DaemonFlags {
 // The installation calibration against the running daemon (issue 3).
 enum class CalibrationState : std::uint8_t { kNone, kRunning, kDone, kFailed };
 
+// What the table is commanded to do, from the motor thread's latest period:
+// the scheme's step and phase for the outputs (snapshot, `rotahrs watch`).
+struct TableActivity {
+  enum class Kind : std::uint8_t { kHolding, kScheme, kMoving };  // values as rotahrs_table_activity
+  Kind kind = Kind::kHolding;
+  std::uint32_t step_index = 0;  // scheme step being turned or dwelt after (kScheme)
+  std::uint32_t step_count = 0;  // steps in one scheme cycle
+  std::uint32_t cycles = 0;      // cycles completed since the scheme last started from home
+  double step_phase = 0.0;       // 0..1 through the turn (kScheme) or move (kMoving); 1 while dwelling
+};
+
 struct DaemonCounters {
   std::uint64_t imu_ring_overflows = 0, encoder_ring_overflows = 0, output_ring_overflows = 0, event_ring_overflows = 0;
   std::uint64_t imu_deadline_misses = 0, motor_deadline_misses = 0, estimator_deadline_misses = 0;
@@ -74,6 +85,8 @@ struct DaemonCounters {
   std::uint64_t imu_samples = 0, outputs = 0;
   std::uint64_t encoder_samples = 0;
   std::uint64_t commands_accepted = 0, commands_rejected = 0;
+  // Samples written per DDS topic (OutputSink::add_counters), and failed DDS actions.
+  std::uint64_t dds_attitude = 0, dds_ros_imu = 0, dds_status = 0, dds_imu_raw = 0, dds_errors = 0;
 };
 
 struct DaemonStatus {
@@ -81,6 +94,7 @@ struct DaemonStatus {
   DaemonFlags flags;
   DaemonCounters counters;
   NavOutput last;        // latest navigator record
+  TableActivity table;   // as of this housekeeping period
   double uptime_s = 0.0;
   CalibrationState calibration = CalibrationState::kNone;
   double calibration_progress = 0.0;  // 0..1 through the table procedure
@@ -96,6 +110,8 @@ class OutputSink {
   virtual void on_state(const DaemonStatus& status) { (void)status; }
   // Once per housekeeping period (20 Hz), records or not: commands, timed outputs.
   virtual void on_tick(const DaemonStatus& status) { (void)status; }
+  // Adds what the sink counts (samples written per topic) to the daemon's counters.
+  virtual void add_counters(DaemonCounters& counters) const { (void)counters; }
 };
 
 // Sinks that are real-time safe (no allocation, no blocking: a seqlocked
@@ -104,7 +120,8 @@ class OutputSink {
 class RealtimeSink {
  public:
   virtual ~RealtimeSink() = default;
-  virtual void on_output(const NavOutput& out) = 0;
+  // table: the motor thread's latest activity, read as the record left the navigator.
+  virtual void on_output(const NavOutput& out, const TableActivity& table) = 0;
   // On the housekeeping thread once per period (20 Hz): the daemon's status
   // for the next records, and liveness while no record comes (heartbeat).
   virtual void on_tick(const DaemonStatus& status) { (void)status; }

@@ -374,7 +374,8 @@ void Daemon::estimator_thread() {
         },
         [&](const NavOutput& out) {
           m.latency.add(monotonic_ns() - out.t_ns);
-          for (auto& sink : rt_sinks_) sink->on_output(out);
+          const TableActivity table = m.motor.activity();
+          for (auto& sink : rt_sinks_) sink->on_output(out, table);
           m.output_ring.push(out);
           m.outputs.fetch_add(1, std::memory_order_relaxed);
           rec.produced(out);
@@ -426,6 +427,7 @@ void Daemon::housekeeping_thread() {
     st.flags.parked = m.motor.parked();
     st.flags.realtime = m.realtime_ok.load();
     st.flags.memory_locked = m.memory_locked.load();
+    st.table = m.motor.activity();
     DaemonCounters& c = st.counters;
     c.imu_ring_overflows = m.imu_ring.overflows();
     c.encoder_ring_overflows = m.encoder_ring.overflows();
@@ -456,6 +458,7 @@ void Daemon::housekeeping_thread() {
       }
       for (auto& sink : sinks_) sink->on_output(out, st);
     }
+    for (const auto& sink : sinks_) sink->add_counters(st.counters);
 
     // Lifecycle.
     if (cfg_.daemon.run_for_s > 0.0 && st.uptime_s >= cfg_.daemon.run_for_s) request_stop("run_for_s elapsed");

@@ -69,37 +69,54 @@ DdsSink::DdsSink(const OutputSettings& outputs, Daemon& daemon, std::uint64_t wr
       status_period_ns_(period_ns(outputs.status_rate_hz)) {}
 
 template <class F>
-void DdsSink::guarded(const char* what, F&& action) {
+bool DdsSink::guarded(const char* what, F&& action) {
   try {
     action();
+    return true;
   } catch (const std::exception& e) {
     if (errors_++ % 100 == 0) spdlog::error("DDS {} failed ({} failures so far): {}", what, errors_, e.what());
+    return false;
   }
+}
+
+void DdsSink::add_counters(DaemonCounters& c) const {
+  c.dds_attitude = attitude_written_;
+  c.dds_ros_imu = ros_imu_written_;
+  c.dds_status = status_written_;
+  c.dds_imu_raw = imu_raw_written_;
+  c.dds_errors = errors_;
+}
+
+SnapshotStatus DdsSink::published_status(const DaemonStatus& status, bool saturated) const {
+  SnapshotStatus s = snapshot_status(status);
+  if (saturated) s.status_flags |= ROTAHRS_FLAG_SENSOR_SATURATED;
+  return s;
 }
 
 void DdsSink::on_output(const NavOutput& out, const DaemonStatus& status) {
   ++records_;
   last_ = out;
   have_record_ = true;
+  saturated_ = saturation_.update(out);
   const bool attitude_due = out.t_ns >= next_attitude_ns_;
   const bool raw_due = raw_period_ns_ > 0 && out.t_ns >= next_raw_ns_;
   if (!attitude_due && !raw_due) return;
   if (attitude_due) {
     // On the record clock: the rate holds however the records arrive in bursts.
     next_attitude_ns_ = std::max(next_attitude_ns_ + attitude_period_ns_, out.t_ns);
-    const ipc::Snapshot s = make_snapshot(out, records_, snapshot_status(status));
-    guarded("attitude", [&] { publisher_.publish_attitude(s); });
-    guarded("ROS Imu", [&] { publisher_.publish_ros_imu(s); });
+    const ipc::Snapshot s = make_snapshot(out, records_, published_status(status, saturated_));
+    if (guarded("attitude", [&] { publisher_.publish_attitude(s); })) ++attitude_written_;
+    if (guarded("ROS Imu", [&] { publisher_.publish_ros_imu(s); })) ++ros_imu_written_;
   }
   if (raw_due) {
     next_raw_ns_ = std::max(next_raw_ns_ + raw_period_ns_, out.t_ns);
-    guarded("imu_raw", [&] { publisher_.publish_imu_raw(to_imu_raw(out)); });
+    if (guarded("imu_raw", [&] { publisher_.publish_imu_raw(to_imu_raw(out)); })) ++imu_raw_written_;
   }
 }
 
 void DdsSink::publish_status(const DaemonStatus& status) {
-  const ipc::Snapshot s = make_snapshot(have_record_ ? last_ : NavOutput{}, records_, snapshot_status(status));
-  guarded("status", [&] { publisher_.publish_status(s, writer_generation_, status.detail); });
+  const ipc::Snapshot s = make_snapshot(have_record_ ? last_ : NavOutput{}, records_, published_status(status, saturated_));
+  if (guarded("status", [&] { publisher_.publish_status(s, writer_generation_, status.detail); })) ++status_written_;
   next_status_ns_ = monotonic_ns() + status_period_ns_;
 }
 

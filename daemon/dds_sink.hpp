@@ -13,6 +13,7 @@
 
 #include "daemon/backends.hpp"
 #include "daemon/config.hpp"
+#include "daemon/snapshot_sink.hpp"
 #include "ipc/dds.hpp"
 
 namespace rotahrs::daemon {
@@ -30,16 +31,18 @@ class DdsSink : public OutputSink {
   void on_output(const NavOutput& out, const DaemonStatus& status) override;
   void on_state(const DaemonStatus& status) override;
   void on_tick(const DaemonStatus& status) override;
+  void add_counters(DaemonCounters& counters) const override;
 
   std::uint64_t errors() const { return errors_; }
 
  private:
   void handle_commands(const DaemonStatus& status);
   void publish_status(const DaemonStatus& status);
+  SnapshotStatus published_status(const DaemonStatus& status, bool saturated) const;
   // Runs one DDS action; a failure is logged (the first of a kind and then
-  // every 100th) and counted.
+  // every 100th) and counted. True when it succeeded.
   template <class F>
-  void guarded(const char* what, F&& action);
+  bool guarded(const char* what, F&& action);
 
   static constexpr int kMaxCommandsPerTick = 16;  // the rest wait a period: no command starves the outputs
 
@@ -53,7 +56,10 @@ class DdsSink : public OutputSink {
   std::uint64_t records_ = 0;
   NavOutput last_{};
   bool have_record_ = false;
+  SaturationLatch saturation_;
+  bool saturated_ = false;  // as of the latest record
   std::uint64_t errors_ = 0;
+  std::uint64_t attitude_written_ = 0, ros_imu_written_ = 0, status_written_ = 0, imu_raw_written_ = 0;
 };
 
 }  // namespace rotahrs::daemon

@@ -104,6 +104,28 @@ void MotorController::calibration_tick(double t, std::int64_t t_ns) {
   start_scheme(t, t_ns, "calibration procedure done: rotary scheme restarted from home");
 }
 
+void MotorController::publish_activity(double t, const motor::GimbalState& commanded) {
+  const TablePlan& plan = plan_.plan_at(t);
+  TableActivity::Kind kind = TableActivity::Kind::kHolding;
+  if (plan.kind == TablePlan::Kind::kScheme) kind = TableActivity::Kind::kScheme;
+  if (plan.kind == TablePlan::Kind::kMove && commanded.step_phase < 1.0) kind = TableActivity::Kind::kMoving;
+  const auto phase = static_cast<std::uint64_t>(std::lround(std::clamp(commanded.step_phase, 0.0, 1.0) * 65535.0));
+  const std::uint64_t step = std::min<std::uint64_t>(commanded.step_index, 0x3FFF);
+  const std::uint64_t cycles = std::min<std::uint64_t>(commanded.cycle, 0xFFFFFFFF);
+  activity_word_.store(static_cast<std::uint64_t>(kind) | step << 2 | phase << 16 | cycles << 32, std::memory_order_relaxed);
+}
+
+TableActivity MotorController::activity() const {
+  const std::uint64_t w = activity_word_.load(std::memory_order_relaxed);
+  TableActivity a;
+  a.kind = static_cast<TableActivity::Kind>(w & 0x3);
+  a.step_index = static_cast<std::uint32_t>((w >> 2) & 0x3FFF);
+  a.step_phase = static_cast<double>((w >> 16) & 0xFFFF) / 65535.0;
+  a.cycles = static_cast<std::uint32_t>(w >> 32);
+  a.step_count = static_cast<std::uint32_t>(seq_.scheme().steps.size());
+  return a;
+}
+
 bool MotorController::move_done(double t) const {
   const TablePlan& p = plan_.after;
   return t >= p.t0_s + p.duration_s;
@@ -135,7 +157,9 @@ void MotorController::tick(std::int64_t t_ns) {
   }
 
   // Command and read back.
-  driver_.command(plan_.at(seq_, t), t_ns);
+  const motor::GimbalState commanded = plan_.at(seq_, t);
+  driver_.command(commanded, t_ns);
+  publish_activity(t, commanded);
   EncoderSample e;
   if (!driver_.read_encoders(e)) return;
   encoders_.push(e);

@@ -48,11 +48,14 @@ class MotorController {
   double calibration_start_s() const { return calibration_start_s_.load(std::memory_order_relaxed); }
   // 0..1 through the calibration procedure.
   double calibration_progress() const { return calibration_progress_.load(std::memory_order_relaxed); }
+  // What the latest tick commanded; lock-free, for any thread.
+  TableActivity activity() const;
 
  private:
   double t_s(std::int64_t t_ns) const { return static_cast<double>(t_ns - t0_ns_) * 1e-9; }
   void switch_to(const TablePlan& after, double switch_s);
   void set_mode(Mode m, std::int64_t t_ns, const char* what, double a = 0.0, double b = 0.0);
+  void publish_activity(double t, const motor::GimbalState& commanded);
   void move_home(double t, const TableAngles& from, Mode then, std::int64_t t_ns);
   void start_scheme(double t, std::int64_t t_ns, const char* what);
   void calibration_tick(double t, std::int64_t t_ns);
@@ -75,6 +78,9 @@ class MotorController {
   double calibration_duration_s_ = 0.0;
   int calibration_segment_ = -1;  // -1: homing before the procedure
   std::atomic<std::uint64_t> stalls_{0};
+  // TableActivity in one word, so a reader never mixes two ticks: kind (bits 0-1),
+  // step index (2-15), phase x 65535 (16-31), cycles (32-63).
+  std::atomic<std::uint64_t> activity_word_{0};
   double off_since_s_ = -1.0;  // encoder off the command since, -1 = following
   double stalled_at_s_ = 0.0;
   bool parking_ = false;       // a stall while parking resumes parking

@@ -38,7 +38,21 @@ SnapshotStatus snapshot_status(const DaemonStatus& st) {
   s.encoder_samples = st.counters.encoder_samples;
   s.commands_accepted = st.counters.commands_accepted;
   s.commands_rejected = st.counters.commands_rejected;
+  s.calibration_progress = st.calibration_progress;
+  s.table = st.table;
+  s.dds_attitude = st.counters.dds_attitude;
+  s.dds_ros_imu = st.counters.dds_ros_imu;
+  s.dds_status = st.counters.dds_status;
+  s.dds_imu_raw = st.counters.dds_imu_raw;
   return s;
+}
+
+bool SaturationLatch::update(const NavOutput& out) {
+  if (out.counters.rejected_saturated != seen_) {
+    seen_ = out.counters.rejected_saturated;
+    last_saturated_ns_ = out.t_ns;
+  }
+  return last_saturated_ns_ >= 0 && out.t_ns - last_saturated_ns_ <= kHoldNs;
 }
 
 static_assert(static_cast<int>(CalibrationState::kNone) == ROTAHRS_CAL_NONE &&
@@ -46,6 +60,10 @@ static_assert(static_cast<int>(CalibrationState::kNone) == ROTAHRS_CAL_NONE &&
                   static_cast<int>(CalibrationState::kDone) == ROTAHRS_CAL_DONE &&
                   static_cast<int>(CalibrationState::kFailed) == ROTAHRS_CAL_FAILED,
               "CalibrationState mirrors rotahrs_calibration_state");
+static_assert(static_cast<int>(TableActivity::Kind::kHolding) == ROTAHRS_TABLE_HOLDING &&
+                  static_cast<int>(TableActivity::Kind::kScheme) == ROTAHRS_TABLE_SCHEME &&
+                  static_cast<int>(TableActivity::Kind::kMoving) == ROTAHRS_TABLE_MOVING,
+              "TableActivity::Kind mirrors rotahrs_table_activity");
 
 ipc::Snapshot make_snapshot(const NavOutput& out, std::uint64_t output_count, const SnapshotStatus& st) {
   ipc::Snapshot s{};
@@ -74,6 +92,16 @@ ipc::Snapshot make_snapshot(const NavOutput& out, std::uint64_t output_count, co
   s.encoder_samples = st.encoder_samples;
   s.commands_accepted = st.commands_accepted;
   s.commands_rejected = st.commands_rejected;
+  s.table_activity = static_cast<std::uint64_t>(st.table.kind);
+  s.scheme_step = st.table.step_index;
+  s.scheme_steps = st.table.step_count;
+  s.scheme_cycles = st.table.cycles;
+  s.step_phase = st.table.step_phase;
+  s.calibration_progress = st.calibration_progress;
+  s.dds_attitude_samples = st.dds_attitude;
+  s.dds_ros_imu_samples = st.dds_ros_imu;
+  s.dds_status_samples = st.dds_status;
+  s.dds_imu_raw_samples = st.dds_imu_raw;
   return s;
 }
 
@@ -87,20 +115,23 @@ ipc::WriterOptions snapshot_writer_options(const OutputSettings& o) {
 
 SnapshotSink::SnapshotSink(const ipc::WriterOptions& options) : writer_(options) {}
 
-void SnapshotSink::on_output(const NavOutput& out) {
+void SnapshotSink::on_output(const NavOutput& out, const TableActivity& table) {
   SnapshotStatus st;
   st.state = state_.load(std::memory_order_relaxed);
   st.mode = mode_.load(std::memory_order_relaxed);
   st.calibration_state = cal_.load(std::memory_order_relaxed);
   st.status_flags = flags_.load(std::memory_order_relaxed);
-  // Saturation is per record: a newly rejected saturated sample since the last one.
-  const bool saturated_now = out.counters.rejected_saturated != last_saturated_count_;
-  last_saturated_count_ = out.counters.rejected_saturated;
-  if (saturated_now) st.status_flags |= ROTAHRS_FLAG_SENSOR_SATURATED;
+  if (saturation_.update(out)) st.status_flags |= ROTAHRS_FLAG_SENSOR_SATURATED;
   st.imu_ring_overflows = imu_overflows_.load(std::memory_order_relaxed);
   st.encoder_samples = encoder_samples_.load(std::memory_order_relaxed);
   st.commands_accepted = accepted_.load(std::memory_order_relaxed);
   st.commands_rejected = rejected_.load(std::memory_order_relaxed);
+  st.calibration_progress = calibration_progress_.load(std::memory_order_relaxed);
+  st.table = table;  // fresher than the housekeeping period's copy
+  st.dds_attitude = dds_attitude_.load(std::memory_order_relaxed);
+  st.dds_ros_imu = dds_ros_imu_.load(std::memory_order_relaxed);
+  st.dds_status = dds_status_.load(std::memory_order_relaxed);
+  st.dds_imu_raw = dds_imu_raw_.load(std::memory_order_relaxed);
   writer_.publish(make_snapshot(out, ++output_count_, st));
   last_publish_ns_.store(out.t_ns, std::memory_order_relaxed);
 }
@@ -115,6 +146,11 @@ void SnapshotSink::on_tick(const DaemonStatus& status) {
   encoder_samples_.store(st.encoder_samples, std::memory_order_relaxed);
   accepted_.store(st.commands_accepted, std::memory_order_relaxed);
   rejected_.store(st.commands_rejected, std::memory_order_relaxed);
+  calibration_progress_.store(st.calibration_progress, std::memory_order_relaxed);
+  dds_attitude_.store(st.dds_attitude, std::memory_order_relaxed);
+  dds_ros_imu_.store(st.dds_ros_imu, std::memory_order_relaxed);
+  dds_status_.store(st.dds_status, std::memory_order_relaxed);
+  dds_imu_raw_.store(st.dds_imu_raw, std::memory_order_relaxed);
   // Only the heartbeat word is shared with publish(), and it is one atomic store.
   const bool no_recent_record = monotonic_ns() - last_publish_ns_.load(std::memory_order_relaxed) > kHeartbeatAfterNs;
   if (no_recent_record) writer_.heartbeat();

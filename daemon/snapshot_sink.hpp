@@ -26,6 +26,22 @@ struct SnapshotStatus {
   std::uint64_t calibration_state = ROTAHRS_CAL_NONE;
   std::uint64_t status_flags = 0;  // the daemon's ROTAHRS_FLAG_* bits; the record adds its own
   std::uint64_t imu_ring_overflows = 0, encoder_samples = 0, commands_accepted = 0, commands_rejected = 0;
+  double calibration_progress = 0.0;
+  TableActivity table;
+  std::uint64_t dds_attitude = 0, dds_ros_imu = 0, dds_status = 0, dds_imu_raw = 0;
+};
+
+// ROTAHRS_FLAG_SENSOR_SATURATED: set while a sample at full scale was seen
+// (and rejected) within the last kHoldNs of sample time, so that a reader at a
+// few hertz sees a single saturated sample too. One per output stream.
+class SaturationLatch {
+ public:
+  static constexpr std::int64_t kHoldNs = 1'000'000'000;
+  bool update(const NavOutput& out);
+
+ private:
+  std::uint64_t seen_ = 0;                // rejected_saturated at the last update
+  std::int64_t last_saturated_ns_ = -1;   // sample time of the latest one, -1 = none yet
 };
 
 rotahrs_state to_rotahrs_state(DaemonState state);
@@ -40,7 +56,7 @@ class SnapshotSink : public RealtimeSink {
   // Creates the segment (throws std::runtime_error / std::invalid_argument naming it).
   explicit SnapshotSink(const ipc::WriterOptions& options);
 
-  void on_output(const NavOutput& out) override;     // estimator thread
+  void on_output(const NavOutput& out, const TableActivity& table) override;  // estimator thread
   void on_tick(const DaemonStatus& status) override;  // housekeeping thread
 
   std::uint64_t generation() const { return writer_.generation(); }
@@ -50,10 +66,12 @@ class SnapshotSink : public RealtimeSink {
   ipc::SnapshotWriter writer_;
   // Housekeeping -> estimator, word by word; a record may see words one period apart.
   std::atomic<std::uint64_t> state_{ROTAHRS_STATE_STARTING}, mode_{ROTAHRS_MODE_ROTATING}, cal_{ROTAHRS_CAL_NONE},
-      flags_{0}, imu_overflows_{0}, encoder_samples_{0}, accepted_{0}, rejected_{0};
+      flags_{0}, imu_overflows_{0}, encoder_samples_{0}, accepted_{0}, rejected_{0}, dds_attitude_{0},
+      dds_ros_imu_{0}, dds_status_{0}, dds_imu_raw_{0};
+  std::atomic<double> calibration_progress_{0.0};
   std::atomic<std::int64_t> last_publish_ns_{0};
-  std::uint64_t output_count_ = 0;            // estimator thread only
-  std::uint64_t last_saturated_count_ = 0;    // estimator thread only
+  std::uint64_t output_count_ = 0;  // estimator thread only
+  SaturationLatch saturation_;      // estimator thread only
 };
 
 }  // namespace rotahrs::daemon

@@ -147,6 +147,7 @@ rotahrs_dds_Status to_dds_status(const Snapshot& s, std::uint64_t writer_generat
   st.state = static_cast<rotahrs_dds_SystemState>(s.state);
   st.mode = static_cast<std::uint32_t>(s.mode);
   st.calibration_state = static_cast<rotahrs_dds_CalibrationState>(s.calibration_state);
+  st.calibration_progress = s.calibration_progress;
   st.status_flags = s.status_flags;
   st.imu_samples = s.imu_samples;
   st.imu_dropped = s.imu_dropped;

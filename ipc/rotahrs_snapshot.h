@@ -24,7 +24,7 @@ extern "C" {
 
 /* ---- segment header: byte offsets from the start of the mapping ---- */
 #define ROTAHRS_SHM_MAGIC 0x3153524841544F52ull /* bytes "ROTAHRS1" */
-#define ROTAHRS_SHM_LAYOUT_VERSION 1u
+#define ROTAHRS_SHM_LAYOUT_VERSION 2u /* 2: table activity, calibration progress, topic counters */
 #define ROTAHRS_SHM_DEFAULT_NAME "rotahrs"
 
 enum {
@@ -59,13 +59,18 @@ enum rotahrs_calibration_state { /* same values as rotahrs::dds::CalibrationStat
   ROTAHRS_CAL_DONE = 2,
   ROTAHRS_CAL_FAILED = 3
 };
+enum rotahrs_table_activity { /* what the table is commanded to do */
+  ROTAHRS_TABLE_HOLDING = 0, /* standing still (before the scheme, parked, calibration dwell, stall) */
+  ROTAHRS_TABLE_SCHEME = 1,  /* running the rotary scheme: scheme_step and step_phase apply */
+  ROTAHRS_TABLE_MOVING = 2   /* a point-to-point move (homing, parking, calibration): step_phase applies */
+};
 /* status_flags bits; unassigned bits are zero and reserved */
 #define ROTAHRS_FLAG_ALIGNED (1ull << 0)          /* attitude initialised */
 #define ROTAHRS_FLAG_HEADING_SET (1ull << 1)      /* heading from an external reference */
 #define ROTAHRS_FLAG_IMU_TIMEOUT (1ull << 2)      /* no IMU sample within its period */
 #define ROTAHRS_FLAG_ENCODER_TIMEOUT (1ull << 3)  /* no table encoder reading */
 #define ROTAHRS_FLAG_TABLE_FAULT (1ull << 4)      /* commanded and measured angles disagree */
-#define ROTAHRS_FLAG_SENSOR_SATURATED (1ull << 5) /* a gyro or accelerometer at full scale */
+#define ROTAHRS_FLAG_SENSOR_SATURATED (1ull << 5) /* a gyro or accelerometer sample at full scale within the last second */
 
 /* ---- the snapshot: one estimator output; offsets from ROTAHRS_SHM_OFF_SNAPSHOT ----
  * Frames as in DESIGN-BRIEF.md sec. 2: n = ENU, d = vehicle (x right, y
@@ -93,20 +98,36 @@ typedef struct rotahrs_snapshot {
   uint64_t encoder_samples;   /* 208 */
   uint64_t commands_accepted; /* 216 */
   uint64_t commands_rejected; /* 224 */
-} rotahrs_snapshot;           /* 232 bytes = 29 words */
+  /* version 2: the table's operation, as of the latest motor period */
+  uint64_t table_activity;      /* 232 enum rotahrs_table_activity */
+  uint64_t scheme_step;         /* 240 index of the scheme step being turned or dwelt after, 0-based */
+  uint64_t scheme_steps;        /* 248 steps in one cycle of the scheme */
+  uint64_t scheme_cycles;       /* 256 cycles completed since the scheme last started from home */
+  double step_phase;            /* 264 0..1 through the current turn or move; 1 while dwelling after it */
+  double calibration_progress;  /* 272 0..1 through the installation calibration procedure */
+  /* version 2: samples written to each DDS topic since writer start (0 without DDS); rates by difference */
+  uint64_t dds_attitude_samples; /* 280 rotahrs/attitude */
+  uint64_t dds_ros_imu_samples;  /* 288 the ROS 2 Imu topic (outputs.ros_imu_topic) */
+  uint64_t dds_status_samples;   /* 296 rotahrs/status */
+  uint64_t dds_imu_raw_samples;  /* 304 rotahrs/imu_raw */
+} rotahrs_snapshot;              /* 312 bytes = 39 words */
 
-#define ROTAHRS_SNAPSHOT_WORDS 29u
+#define ROTAHRS_SNAPSHOT_WORDS 39u
 #define ROTAHRS_SHM_SEGMENT_SIZE (ROTAHRS_SHM_OFF_SNAPSHOT + 8u * ROTAHRS_SNAPSHOT_WORDS)
 
 /* The layout is a contract: any change must fail to compile here first. */
 ROTAHRS_STATIC_ASSERT(sizeof(double) == 8 && sizeof(rotahrs_snapshot) == 8 * ROTAHRS_SNAPSHOT_WORDS,
-                      "rotahrs_snapshot must be 29 packed 8-byte words");
+                      "rotahrs_snapshot must be 39 packed 8-byte words");
 ROTAHRS_STATIC_ASSERT(offsetof(rotahrs_snapshot, q_d_n) == 16, "layout");
 ROTAHRS_STATIC_ASSERT(offsetof(rotahrs_snapshot, gyro_d_rad_s) == 72, "layout");
 ROTAHRS_STATIC_ASSERT(offsetof(rotahrs_snapshot, accel_d_m_s2) == 96, "layout");
 ROTAHRS_STATIC_ASSERT(offsetof(rotahrs_snapshot, table_ay_rad) == 152, "layout");
 ROTAHRS_STATIC_ASSERT(offsetof(rotahrs_snapshot, state) == 160, "layout");
 ROTAHRS_STATIC_ASSERT(offsetof(rotahrs_snapshot, commands_rejected) == 224, "layout");
+ROTAHRS_STATIC_ASSERT(offsetof(rotahrs_snapshot, table_activity) == 232, "layout");
+ROTAHRS_STATIC_ASSERT(offsetof(rotahrs_snapshot, step_phase) == 264, "layout");
+ROTAHRS_STATIC_ASSERT(offsetof(rotahrs_snapshot, dds_attitude_samples) == 280, "layout");
+ROTAHRS_STATIC_ASSERT(offsetof(rotahrs_snapshot, dds_imu_raw_samples) == 304, "layout");
 
 /* ---- reader API ---- */
 typedef enum rotahrs_read_result {
@@ -123,6 +144,7 @@ typedef struct rotahrs_writer_info {
   uint64_t writer_pid;
   int64_t writer_start_realtime_ns;
   int64_t heartbeat_age_ns; /* now - heartbeat, CLOCK_MONOTONIC */
+  uint64_t layout_version;  /* the segment's; with VERSION_MISMATCH the one found (0: not a rotahrs segment) */
 } rotahrs_writer_info;
 
 typedef struct rotahrs_reader rotahrs_reader;
@@ -134,7 +156,8 @@ rotahrs_reader* rotahrs_reader_create(const char* name, int64_t stale_after_ns, 
 void rotahrs_reader_destroy(rotahrs_reader* reader);
 
 /* Copies the latest snapshot into *out when the result is OK or STALE (with
- * data); fills *info (may be NULL) whenever a segment is attached.
+ * data); fills *info (may be NULL) whenever a segment is attached, and its
+ * layout_version alone on VERSION_MISMATCH.
  * Re-attaches by itself after a writer restart. Not thread-safe per reader:
  * use one reader per thread. */
 rotahrs_read_result rotahrs_reader_read(rotahrs_reader* reader, rotahrs_snapshot* out,

@@ -236,6 +236,7 @@ ReadResult SnapshotReader::attach() {
   const std::uint64_t version = at(m->words, word(ROTAHRS_SHM_OFF_LAYOUT_VERSION)).load(std::memory_order_relaxed);
   const std::uint64_t segment_size = at(m->words, word(ROTAHRS_SHM_OFF_SEGMENT_SIZE)).load(std::memory_order_relaxed);
   const std::uint64_t snapshot_size = at(m->words, word(ROTAHRS_SHM_OFF_SNAPSHOT_SIZE)).load(std::memory_order_relaxed);
+  found_version_ = magic == ROTAHRS_SHM_MAGIC ? version : 0;
   if (magic != ROTAHRS_SHM_MAGIC || version != ROTAHRS_SHM_LAYOUT_VERSION || snapshot_size != sizeof(Snapshot) ||
       segment_size < ROTAHRS_SHM_SEGMENT_SIZE || m->region.get_size() < ROTAHRS_SHM_SEGMENT_SIZE) {
     return ReadResult::kVersionMismatch;
@@ -296,6 +297,10 @@ ReadResult SnapshotReader::read(Snapshot& out, WriterInfo* info) {
   }
   if (!mapping_) {
     const ReadResult attached = attach();
+    if (attached == ReadResult::kVersionMismatch && info != nullptr) {
+      *info = WriterInfo{};
+      info->layout_version = found_version_;
+    }
     if (attached != ReadResult::kOk) return attached;
   }
 
@@ -309,6 +314,7 @@ ReadResult SnapshotReader::read(Snapshot& out, WriterInfo* info) {
     info->writer_start_realtime_ns =
         static_cast<std::int64_t>(at(mapping_->words, word(ROTAHRS_SHM_OFF_WRITER_START)).load(std::memory_order_relaxed));
     info->heartbeat_age_ns = now_ns(CLOCK_MONOTONIC) - heartbeat_ns;
+    info->layout_version = found_version_;
   }
 
   // 3. Liveness: only an old heartbeat or a seq stuck odd costs a lock probe.

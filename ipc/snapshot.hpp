@@ -104,6 +104,7 @@ class SnapshotReader {
   std::unique_ptr<Mapping> mapping_;
   std::int64_t last_identity_check_ns_ = 0;
   std::uint64_t retries_ = 0;
+  std::uint64_t found_version_ = 0;  // layout version of the segment last attached (0: not ours)
 };
 
 // Throws std::invalid_argument unless `name` is a usable segment name

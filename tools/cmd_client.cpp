@@ -9,6 +9,7 @@
 #include <iomanip>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -49,6 +50,24 @@ std::string flag_names(std::uint64_t f) {
   return s.empty() ? "-" : s;
 }
 
+const char* activity_name(std::uint64_t a) {
+  return a == ROTAHRS_TABLE_HOLDING ? "holding" : a == ROTAHRS_TABLE_SCHEME ? "scheme" : a == ROTAHRS_TABLE_MOVING ? "moving" : "unknown";
+}
+
+// "scheme step 5/16, turning 42 %, cycle 3" or "moving 42 %" or "holding".
+std::string table_activity(const ipc::Snapshot& s) {
+  std::ostringstream o;
+  o << activity_name(s.table_activity);
+  if (s.table_activity == ROTAHRS_TABLE_SCHEME) {
+    o << " step " << s.scheme_step + 1 << "/" << s.scheme_steps << ", "
+      << (s.step_phase < 1.0 ? "turning " + std::to_string(std::lround(s.step_phase * 100.0)) + " %" : std::string("dwelling"))
+      << ", cycle " << s.scheme_cycles + 1;
+  } else if (s.table_activity == ROTAHRS_TABLE_MOVING) {
+    o << " " << std::lround(s.step_phase * 100.0) << " %";
+  }
+  return o.str();
+}
+
 nlohmann::json to_json(const ipc::Snapshot& s, const ipc::WriterInfo& w, ipc::ReadResult r) {
   return {
       {"result", ipc::to_string(r)},
@@ -61,6 +80,13 @@ nlohmann::json to_json(const ipc::Snapshot& s, const ipc::WriterInfo& w, ipc::Re
       {"accel_d_m_s2", s.accel_d_m_s2},
       {"sigma_deg", {s.sigma_pitch_rad * kRadToDeg, s.sigma_roll_rad * kRadToDeg, s.sigma_heading_rad * kRadToDeg}},
       {"table_deg", {s.table_az_rad * kRadToDeg, s.table_ay_rad * kRadToDeg}},
+      {"table",
+       {{"activity", activity_name(s.table_activity)},
+        {"scheme_step", s.scheme_step},
+        {"scheme_steps", s.scheme_steps},
+        {"scheme_cycles", s.scheme_cycles},
+        {"step_phase", s.step_phase}}},
+      {"calibration_progress", s.calibration_progress},
       {"state", ipc::state_name(s.state)},
       {"mode", mode_name(s.mode)},
       {"status_flags", flag_names(s.status_flags)},
@@ -70,7 +96,11 @@ nlohmann::json to_json(const ipc::Snapshot& s, const ipc::WriterInfo& w, ipc::Re
         {"imu_dropped", s.imu_dropped},
         {"encoder_samples", s.encoder_samples},
         {"commands_accepted", s.commands_accepted},
-        {"commands_rejected", s.commands_rejected}}},
+        {"commands_rejected", s.commands_rejected},
+        {"dds_attitude_samples", s.dds_attitude_samples},
+        {"dds_ros_imu_samples", s.dds_ros_imu_samples},
+        {"dds_status_samples", s.dds_status_samples},
+        {"dds_imu_raw_samples", s.dds_imu_raw_samples}}},
       {"writer",
        {{"pid", w.writer_pid},
         {"generation", w.generation},
@@ -86,11 +116,28 @@ std::string human(const ipc::Snapshot& s, const ipc::WriterInfo& w) {
   o << "rate   " << std::setw(7) << s.gyro_d_rad_s[0] * kRadToDeg << " " << std::setw(7)
     << s.gyro_d_rad_s[1] * kRadToDeg << " " << std::setw(7) << s.gyro_d_rad_s[2] * kRadToDeg << " deg/s    table az "
     << std::setw(8) << s.table_az_rad * kRadToDeg << "  ay " << std::setw(8) << s.table_ay_rad * kRadToDeg << " deg\n";
+  o << "table " << table_activity(s);
+  if (s.calibration_state == ROTAHRS_CAL_RUNNING) o << "   calibration " << std::lround(s.calibration_progress * 100.0) << " %";
+  o << "\n";
   o << "state " << ipc::state_name(s.state) << ", " << mode_name(s.mode) << ", flags " << flag_names(s.status_flags)
     << "   outputs " << s.output_count << ", imu " << s.imu_samples << " (dropped " << s.imu_dropped << "), commands "
     << s.commands_accepted << "/" << s.commands_rejected << " rejected\n";
   o << "writer pid " << w.writer_pid << ", generation " << w.generation << ", heartbeat "
     << static_cast<double>(w.heartbeat_age_ns) * 1e-6 << " ms ago\n";
+  return o.str();
+}
+
+// Per second between two copies: the snapshot itself, IMU samples and each DDS topic.
+std::string topic_rates(const ipc::Snapshot& a, const ipc::Snapshot& b, double dt_s) {
+  const auto rate = [&](std::uint64_t before, std::uint64_t after) {
+    return dt_s > 0.0 && after >= before ? static_cast<double>(after - before) / dt_s : 0.0;
+  };
+  std::ostringstream o;
+  o << std::fixed << std::setprecision(1) << "snapshot " << rate(a.output_count, b.output_count) << ", imu "
+    << rate(a.imu_samples, b.imu_samples) << ", dds attitude " << rate(a.dds_attitude_samples, b.dds_attitude_samples)
+    << ", ros imu " << rate(a.dds_ros_imu_samples, b.dds_ros_imu_samples) << ", status "
+    << rate(a.dds_status_samples, b.dds_status_samples) << ", imu_raw "
+    << rate(a.dds_imu_raw_samples, b.dds_imu_raw_samples);
   return o.str();
 }
 
@@ -104,14 +151,17 @@ ipc::ReadResult read_once(ipc::SnapshotReader& reader, ipc::Snapshot& s, ipc::Wr
   return r;
 }
 
-int explain(ipc::ReadResult r, const std::string& name) {
+int explain(ipc::ReadResult r, const std::string& name, const ipc::WriterInfo& w) {
   switch (r) {
     case ipc::ReadResult::kNoWriter:
       std::cerr << "rotahrs: rotahrsd is not running (no live writer on shared-memory segment '" << name << "')\n";
       return kExitNoWriter;
     case ipc::ReadResult::kVersionMismatch:
-      std::cerr << "rotahrs: segment '" << name << "' has another layout version (this rotahrs reads version "
-                << ROTAHRS_SHM_LAYOUT_VERSION << "): update rotahrs or rotahrsd\n";
+      if (w.layout_version == 0)
+        std::cerr << "rotahrs: segment '" << name << "' is not a rotahrs snapshot (wrong magic or size)\n";
+      else
+        std::cerr << "rotahrs: segment '" << name << "' has layout version " << w.layout_version
+                  << "; this rotahrs reads version " << ROTAHRS_SHM_LAYOUT_VERSION << ": update rotahrs or rotahrsd\n";
       return kExitVersion;
     case ipc::ReadResult::kBusy:
       std::cerr << "rotahrs: segment '" << name << "' kept changing during every read attempt\n";
@@ -128,7 +178,7 @@ int run_get(const ClientArgs& a) {
   ipc::Snapshot s{};
   ipc::WriterInfo w{};
   const ipc::ReadResult r = read_once(reader, s, w);
-  if (r != ipc::ReadResult::kOk && r != ipc::ReadResult::kStale) return explain(r, a.name);
+  if (r != ipc::ReadResult::kOk && r != ipc::ReadResult::kStale) return explain(r, a.name, w);
   if (a.json) {
     std::cout << to_json(s, w, r).dump(2) << "\n";
   } else {
@@ -152,7 +202,7 @@ int run_watch(const ClientArgs& a) {
   const bool tty = isatty(STDOUT_FILENO);
   const auto period = std::chrono::duration<double>(1.0 / a.rate_hz);
   const auto start = std::chrono::steady_clock::now();
-  std::uint64_t last_outputs = 0;
+  std::optional<std::pair<ipc::Snapshot, std::uint64_t>> last;  // previous copy and its writer generation
   auto last_t = start;
   int lines = 0;
   while (!g_stop) {
@@ -162,13 +212,17 @@ int run_watch(const ClientArgs& a) {
     const auto now = std::chrono::steady_clock::now();
     std::ostringstream frame;
     if (r == ipc::ReadResult::kOk || r == ipc::ReadResult::kStale) {
-      const double dt = std::chrono::duration<double>(now - last_t).count();
-      const double rate = last_outputs && dt > 0 ? static_cast<double>(s.output_count - last_outputs) / dt : 0.0;
-      last_outputs = s.output_count;
+      frame << human(s, w) << "snapshot " << ipc::to_string(r) << "; rates /s: ";
+      // Counters restart with a new writer: rates only between copies of one generation.
+      if (last && last->second == w.generation) {
+        frame << topic_rates(last->first, s, std::chrono::duration<double>(now - last_t).count()) << "\n";
+      } else {
+        frame << "(measuring)\n";
+      }
+      last.emplace(s, w.generation);
       last_t = now;
-      frame << human(s, w) << "snapshot " << ipc::to_string(r) << ", " << std::fixed << std::setprecision(1) << rate
-            << " outputs/s\n";
     } else {
+      if (r == ipc::ReadResult::kVersionMismatch) return explain(r, a.name, w);
       frame << "waiting for rotahrsd: " << ipc::to_string(r) << " (segment '" << a.name << "')\n";
     }
     const std::string text = frame.str();

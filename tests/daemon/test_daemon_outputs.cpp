@@ -16,6 +16,7 @@
 #include <fstream>
 #include <functional>
 #include <map>
+#include <set>
 #include <thread>
 
 #include <Eigen/Geometry>
@@ -45,14 +46,15 @@ struct RunningDaemon {
   std::unique_ptr<ChildProcess> child;
 
   // sim_extra: more [sim] keys; sections: whole extra sections.
-  RunningDaemon(const char* name, int dds_domain, const std::string& sim_extra = "", const std::string& sections = "")
+  RunningDaemon(const char* name, int dds_domain, const std::string& sim_extra = "", const std::string& sections = "",
+                const std::string& outputs_extra = "")
       : dir(fs::temp_directory_path() / (std::string("rotahrsd-out-") + name + "-" + std::to_string(::getpid()))),
         shm_name(std::string("rotahrs-test-") + name + "-" + std::to_string(::getpid())),
         domain(dds_domain) {
     fs::remove_all(dir);
     fs::create_directories(dir);
     const std::string outputs = "shm_name = \"" + shm_name + "\"\ndds_domain = " + std::to_string(domain) +
-                                "\nattitude_rate_hz = 20.0\nstatus_rate_hz = 2.0\n";
+                                "\nattitude_rate_hz = 20.0\nstatus_rate_hz = 2.0\n" + outputs_extra;
     std::ofstream(dir / "rotahrsd.toml")
         << short_daemon_config((dir / "state").string(), sim_extra + sections, outputs);
     // A bounded run: the daemon stops by itself even if this test dies.
@@ -141,6 +143,85 @@ TEST(DaemonOutputs, DdsAttitudeMatchesTheSnapshotAndImuHasTheRos2NameAndType) {
   ASSERT_GT(dds_get_type_name(topic, type, sizeof type), 0);
   EXPECT_STREQ(type, "sensor_msgs::msg::dds_::Imu_");
   EXPECT_EQ(ros.front().frame_id, "rotahrs_base");  // outputs.imu_frame_id default
+  d.stop();
+}
+
+// The table angles (az, ay) in deg that DESIGN-BRIEF.md sec. 4 gives for step
+// `step` (0-based) of the 16-step scheme at phase u: the brief's table of
+// angles after each step and its profile angle(u) = pi u - 0.5 sin(2 pi u).
+std::pair<double, double> brief_scheme_angles_deg(std::uint64_t step, double u) {
+  constexpr double kAfter[8][2] = {{180, 0}, {180, 180}, {0, 180}, {0, 0}, {0, 180}, {180, 180}, {180, 0}, {0, 0}};
+  // Steps 9-16 reverse every sense of 1-8: the same angles negated.
+  const auto after = [&](std::uint64_t i) {
+    const double sign = i < 8 ? 1.0 : -1.0;
+    return std::pair<double, double>{sign * kAfter[i % 8][0], sign * kAfter[i % 8][1]};
+  };
+  const auto [az0, ay0] = step == 0 ? std::pair<double, double>{0, 0} : after(step - 1);
+  const auto [az1, ay1] = after(step);
+  const double fraction = u - std::sin(2.0 * 3.14159265358979323846 * u) / (2.0 * 3.14159265358979323846);
+  return {az0 + fraction * (az1 - az0), ay0 + fraction * (ay1 - ay0)};
+}
+
+TEST(DaemonOutputs, SnapshotCarriesTheSchemeStepPhaseAndTheRateOfEachTopic) {
+  RunningDaemon d("activity", 45, "", "", "imu_raw_rate_hz = 10.0\n");
+  ipc::SnapshotReader reader({.name = d.shm_name});
+  ipc::Snapshot snap{};
+  ASSERT_TRUE(wait_snapshot(reader, snap, [](const ipc::Snapshot& s) { return is_running(s) && s.table_activity == ROTAHRS_TABLE_SCHEME; }, 30s));
+
+  ipc::DdsNode node(d.dds());
+  ipc::DdsSubscriber attitude(node, ipc::Topic::kAttitude);
+  ASSERT_TRUE(attitude.wait(DDS_SECS(10)));
+  attitude.take<rotahrs_dds_Attitude>();  // count from here
+
+  // Step and phase against the brief's scheme, for every snapshot over 5 s (2 s steps: 2.5 steps).
+  ipc::Snapshot first{}, last{};
+  ASSERT_EQ(reader.read(first), ipc::ReadResult::kOk);
+  std::size_t received = 0, compared = 0;
+  double worst_deg = 0.0;
+  std::set<std::uint64_t> steps_seen;
+  const auto until = std::chrono::steady_clock::now() + 5s;
+  while (std::chrono::steady_clock::now() < until) {
+    received += attitude.take<rotahrs_dds_Attitude>().size();
+    if (reader.read(snap) != ipc::ReadResult::kOk || snap.table_activity != ROTAHRS_TABLE_SCHEME) continue;
+    last = snap;
+    EXPECT_EQ(snap.scheme_steps, 16U);
+    ASSERT_LT(snap.scheme_step, 16U);
+    EXPECT_GE(snap.step_phase, 0.0);
+    EXPECT_LE(snap.step_phase, 1.0);
+    steps_seen.insert(snap.scheme_step);
+    const auto [az, ay] = brief_scheme_angles_deg(snap.scheme_step, snap.step_phase);
+    const double e = std::max(std::abs(wrap_deg(snap.table_az_rad * kRadToDeg - az)), std::abs(wrap_deg(snap.table_ay_rad * kRadToDeg - ay)));
+    worst_deg = std::max(worst_deg, e);
+    ++compared;
+    std::this_thread::sleep_for(3ms);
+  }
+  received += attitude.take<rotahrs_dds_Attitude>().size();
+  ASSERT_GT(compared, 100U);
+  EXPECT_GE(steps_seen.size(), 2U) << "the step index advances";
+  // The encoder angles are at the record's IMU time, step and phase at the
+  // latest motor tick: a few ms apart at up to 180 deg/s (2 s steps).
+  EXPECT_LT(worst_deg, 3.0) << "a wrong step or phase is off by tens of degrees";
+
+  // Rates of each topic from the snapshot's counters, over the snapshots' own time span.
+  const double span_s = static_cast<double>(last.t_ns - first.t_ns) * 1e-9;
+  ASSERT_GT(span_s, 4.0);
+  const auto rate = [&](std::uint64_t a, std::uint64_t b) { return static_cast<double>(b - a) / span_s; };
+  const double attitude_hz = rate(first.dds_attitude_samples, last.dds_attitude_samples);
+  const double ros_hz = rate(first.dds_ros_imu_samples, last.dds_ros_imu_samples);
+  const double status_hz = rate(first.dds_status_samples, last.dds_status_samples);
+  const double raw_hz = rate(first.dds_imu_raw_samples, last.dds_imu_raw_samples);
+  const double imu_hz = rate(first.imu_samples, last.imu_samples);
+  std::printf("topic rates from the snapshot: attitude %.2f, ros imu %.2f, status %.2f, imu_raw %.2f, imu %.1f Hz; "
+              "%zu attitude samples received here vs %llu counted; step/phase vs the brief's scheme: worst %.2f deg over %zu snapshots\n",
+              attitude_hz, ros_hz, status_hz, raw_hz, imu_hz, received,
+              static_cast<unsigned long long>(last.dds_attitude_samples - first.dds_attitude_samples), worst_deg, compared);
+  EXPECT_NEAR(attitude_hz, 20.0, 2.0) << "outputs.attitude_rate_hz";
+  EXPECT_NEAR(ros_hz, 20.0, 2.0);
+  EXPECT_NEAR(status_hz, 2.0, 0.5) << "outputs.status_rate_hz (no state change here)";
+  EXPECT_NEAR(raw_hz, 10.0, 1.5) << "outputs.imu_raw_rate_hz";
+  EXPECT_NEAR(imu_hz, 200.0, 20.0) << "imu.rate_hz";
+  // What the counters say was written is what a subscriber received (reliable, on loopback).
+  EXPECT_NEAR(static_cast<double>(received), static_cast<double>(last.dds_attitude_samples - first.dds_attitude_samples), 3.0);
   d.stop();
 }
 
@@ -263,10 +344,27 @@ TEST(DaemonOutputs, CalibrateAgainstTheRunningDaemonRecoversTheInstallationAndWr
   const auto reply = client.wait_reply(client.send(ipc::CommandKind::kStartCalibration, 0.0, DDS_SECS(10)), DDS_SECS(10));
   ASSERT_TRUE(reply && reply->accepted) << (reply ? reply->reason : "no reply");
   ASSERT_TRUE(wait_snapshot(reader, snap, [](const ipc::Snapshot& s) { return s.state == ROTAHRS_STATE_CALIBRATING; }, 5s));
-  ASSERT_TRUE(wait_snapshot(reader, snap, [](const ipc::Snapshot& s) {
+  // Progress while it runs: rising from 0 to 1, in the snapshot and on rotahrs/status.
+  ipc::DdsSubscriber status(node, ipc::Topic::kStatus);
+  double progress = 0.0, status_progress_max = 0.0;
+  bool progress_monotonic = true, moves_seen = false;
+  ASSERT_TRUE(wait_snapshot(reader, snap, [&](const ipc::Snapshot& s) {
+    if (s.calibration_state == ROTAHRS_CAL_RUNNING) {
+      progress_monotonic = progress_monotonic && s.calibration_progress >= progress - 1e-9;
+      progress = s.calibration_progress;
+      moves_seen = moves_seen || s.table_activity == ROTAHRS_TABLE_MOVING;
+    }
+    for (const auto& st : status.take<rotahrs_dds_Status>())
+      if (st.calibration_state == rotahrs_dds_CAL_RUNNING) status_progress_max = std::max(status_progress_max, st.calibration_progress);
     return s.calibration_state == ROTAHRS_CAL_DONE || s.calibration_state == ROTAHRS_CAL_FAILED;
   }, 60s)) << "calibration state " << snap.calibration_state;
   ASSERT_EQ(snap.calibration_state, std::uint64_t{ROTAHRS_CAL_DONE});
+  EXPECT_TRUE(progress_monotonic);
+  EXPECT_GT(progress, 0.9) << "the last progress seen while running";
+  EXPECT_GT(status_progress_max, 0.3) << "rotahrs/status carries the progress";
+  EXPECT_LE(status_progress_max, 1.0);
+  EXPECT_TRUE(moves_seen) << "the table moves between calibration directions";
+  EXPECT_DOUBLE_EQ(snap.calibration_progress, 1.0);
   ASSERT_TRUE(wait_snapshot(reader, snap, is_running, 10s)) << "back to navigating";
   // The new C_b_r is applied: the level stand reads level (it read the installation error before).
   EXPECT_NEAR(snap.pitch_rad * kRadToDeg, 0.0, 0.05);

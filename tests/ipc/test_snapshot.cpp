@@ -91,6 +91,9 @@ TEST(Snapshot, LayoutOnDiskMatchesTheDocumentedOffsets) {
   sent.heading_rad = 2.5;
   sent.state = ROTAHRS_STATE_PARKED;
   sent.commands_rejected = 7;
+  sent.table_activity = ROTAHRS_TABLE_SCHEME;
+  sent.step_phase = 0.75;
+  sent.dds_imu_raw_samples = 11;
   writer.publish(sent);
 
   const int fd = shm_open(("/" + name.str()).c_str(), O_RDONLY, 0);
@@ -104,15 +107,18 @@ TEST(Snapshot, LayoutOnDiskMatchesTheDocumentedOffsets) {
     return v;
   };
   EXPECT_EQ(std::string(reinterpret_cast<const char*>(bytes), 8), "ROTAHRS1");
-  EXPECT_EQ(u64(8), 1U);
-  EXPECT_EQ(u64(16), 360U);
-  EXPECT_EQ(u64(24), 232U);
+  EXPECT_EQ(u64(8), 2U);
+  EXPECT_EQ(u64(16), 440U);
+  EXPECT_EQ(u64(24), 312U);
   EXPECT_EQ(u64(64), 2U) << "one publish: seq 0 -> 1 -> 2";
   EXPECT_EQ(u64(128 + 0), 123456789U);
   EXPECT_EQ(u64(128 + 16), std::bit_cast<std::uint64_t>(1.0));
   EXPECT_EQ(u64(128 + 64), std::bit_cast<std::uint64_t>(2.5));
   EXPECT_EQ(u64(128 + 160), std::uint64_t{ROTAHRS_STATE_PARKED});
   EXPECT_EQ(u64(128 + 224), 7U);
+  EXPECT_EQ(u64(128 + 232), std::uint64_t{ROTAHRS_TABLE_SCHEME});
+  EXPECT_EQ(u64(128 + 264), std::bit_cast<std::uint64_t>(0.75));
+  EXPECT_EQ(u64(128 + 304), 11U);
 }
 
 TEST(Snapshot, PermissionsAreExactlyWhatWasAskedWhateverTheUmask) {
@@ -176,20 +182,30 @@ TEST(Snapshot, NoSegmentMeansNoWriter) {
 TEST(Snapshot, AnotherLayoutVersionIsReportedAsSuch) {
   namespace bip = boost::interprocess;
   SegmentName name;
-  using Pair = std::pair<std::uint64_t, std::uint64_t>;
-  for (const auto& [magic, version] : {Pair{ROTAHRS_SHM_MAGIC, 99}, Pair{0x1234, ROTAHRS_SHM_LAYOUT_VERSION}}) {
+  struct Case {
+    std::uint64_t magic, version, segment_size, snapshot_size, reported_version;
+  };
+  const Case cases[] = {
+      {ROTAHRS_SHM_MAGIC, 99, ROTAHRS_SHM_SEGMENT_SIZE, sizeof(Snapshot), 99},
+      {ROTAHRS_SHM_MAGIC, 1, 360, 232, 1},  // what a version-1 rotahrsd writes
+      {0x1234, ROTAHRS_SHM_LAYOUT_VERSION, ROTAHRS_SHM_SEGMENT_SIZE, sizeof(Snapshot), 0},  // not ours
+  };
+  for (const Case& c : cases) {
     bip::shared_memory_object::remove(name.str().c_str());
     bip::shared_memory_object shm(bip::create_only, name.str().c_str(), bip::read_write, bip::permissions(0600));
-    shm.truncate(ROTAHRS_SHM_SEGMENT_SIZE);
+    shm.truncate(static_cast<bip::offset_t>(c.segment_size));
     bip::mapped_region region(shm, bip::read_write);
     auto* w = static_cast<std::uint64_t*>(region.get_address());
-    w[0] = magic;
-    w[1] = version;
-    w[2] = ROTAHRS_SHM_SEGMENT_SIZE;
-    w[3] = sizeof(Snapshot);
+    w[0] = c.magic;
+    w[1] = c.version;
+    w[2] = c.segment_size;
+    w[3] = c.snapshot_size;
     SnapshotReader reader({.name = name});
     Snapshot s{};
-    EXPECT_EQ(reader.read(s), ReadResult::kVersionMismatch) << "magic " << magic << " version " << version;
+    WriterInfo info{};
+    info.layout_version = 12345;
+    EXPECT_EQ(reader.read(s, &info), ReadResult::kVersionMismatch) << "magic " << c.magic << " version " << c.version;
+    EXPECT_EQ(info.layout_version, c.reported_version) << "the version found, for the message";
   }
 }
 

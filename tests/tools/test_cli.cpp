@@ -6,7 +6,14 @@
 #include <array>
 #include <cstdio>
 #include <filesystem>
+#include <atomic>
+#include <chrono>
+#include <regex>
 #include <string>
+#include <thread>
+
+#include <boost/interprocess/mapped_region.hpp>
+#include <boost/interprocess/shared_memory_object.hpp>
 
 #include <nlohmann/json.hpp>
 
@@ -112,4 +119,71 @@ TEST(Cli, GetReportsNoWriterThenReadsTheSnapshot) {
   r = run("get --name " + name);
   EXPECT_EQ(r.exit_code, 3) << r.out;
   rotahrs::ipc::SnapshotWriter::remove(name);
+}
+
+TEST(Cli, GetAndWatchNameTheLayoutVersionTheyFound) {
+  namespace bip = boost::interprocess;
+  const std::string name = "rotahrs-cli-v1-" + std::to_string(::getpid());
+  {
+    // The header a version-1 rotahrsd wrote (docs/snapshot-layout.md history): 360 bytes.
+    bip::shared_memory_object shm(bip::create_only, name.c_str(), bip::read_write, bip::permissions(0600));
+    shm.truncate(360);
+    bip::mapped_region region(shm, bip::read_write);
+    auto* w = static_cast<std::uint64_t*>(region.get_address());
+    w[0] = ROTAHRS_SHM_MAGIC;
+    w[1] = 1;
+    w[2] = 360;
+    w[3] = 232;
+  }
+  for (const char* cmd : {"get", "watch --seconds 1"}) {
+    const CliRun r = run(std::string(cmd) + " --name " + name);
+    EXPECT_EQ(r.exit_code, 5) << cmd << ": " << r.out;
+    EXPECT_NE(r.out.find("layout version 1; this rotahrs reads version 2"), std::string::npos) << r.out;
+  }
+  bip::shared_memory_object::remove(name.c_str());
+}
+
+TEST(Cli, WatchShowsTheSchemeStepPhaseAndTheRateOfEachTopic) {
+  const std::string name = "rotahrs-cli-watch-" + std::to_string(::getpid());
+  rotahrs::ipc::WriterOptions wo;
+  wo.name = name;
+  rotahrs::ipc::SnapshotWriter writer(wo);
+  // A writer at 100 Hz whose counters grow at known rates: attitude and ROS
+  // Imu 20 Hz, status 2 Hz, no raw IMU; step 5 of 16 at 40 %.
+  std::atomic<bool> stop{false};
+  std::thread publisher([&] {
+    const auto t0 = std::chrono::steady_clock::now();
+    for (std::uint64_t i = 0; !stop.load(); ++i) {
+      std::this_thread::sleep_until(t0 + std::chrono::milliseconds(10 * i));
+      rotahrs::ipc::Snapshot s{};
+      s.t_ns = static_cast<std::int64_t>(i) * 10'000'000;
+      s.output_count = i;
+      s.imu_samples = i;
+      s.state = ROTAHRS_STATE_RUNNING;
+      s.table_activity = ROTAHRS_TABLE_SCHEME;
+      s.scheme_step = 4;
+      s.scheme_steps = 16;
+      s.scheme_cycles = 2;
+      s.step_phase = 0.4;
+      s.dds_attitude_samples = s.dds_ros_imu_samples = i / 5;
+      s.dds_status_samples = i / 50;
+      writer.publish(s);
+    }
+  });
+  const CliRun r = run("watch --seconds 2.5 --rate 2 --name " + name);
+  stop.store(true);
+  publisher.join();
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find("table scheme step 5/16, turning 40 %, cycle 3"), std::string::npos) << r.out;
+  // The last frame's rates (the first frame is still measuring).
+  const std::regex rates(R"(rates /s: snapshot ([0-9.]+), imu ([0-9.]+), dds attitude ([0-9.]+), ros imu ([0-9.]+), status ([0-9.]+), imu_raw ([0-9.]+))");
+  std::smatch m, last;
+  for (auto it = r.out.cbegin(); std::regex_search(it, r.out.cend(), m, rates); it = m.suffix().first) last = m;
+  ASSERT_FALSE(last.empty()) << r.out;
+  EXPECT_NEAR(std::stod(last[1]), 100.0, 15.0) << r.out;
+  EXPECT_NEAR(std::stod(last[2]), 100.0, 15.0);
+  EXPECT_NEAR(std::stod(last[3]), 20.0, 4.0);
+  EXPECT_NEAR(std::stod(last[4]), 20.0, 4.0);
+  EXPECT_NEAR(std::stod(last[5]), 2.0, 2.1);  // 1 or 2 status samples per half-second frame
+  EXPECT_EQ(std::stod(last[6]), 0.0);
 }
