@@ -9,7 +9,10 @@
 #include <cstring>
 #include <gtest/gtest.h>
 #include <map>
+#include <vector>
 #include <thread>
+
+#include <dds/ddsi/ddsi_serdata.h>
 
 #include "ipc/dds.hpp"
 #include "tests/ipc/child_process.hpp"
@@ -194,11 +197,83 @@ TEST(DdsQos, BestEffortSensorDataReaderMatchesTheImuWriter) {
   EXPECT_TRUE(wait_for_readers(publisher.writer(Topic::kRosImu), 1, DDS_SECS(10)));
 }
 
+// Classic CDR (XCDR1, little-endian) written by hand from the OMG CDR rules:
+// primitives aligned to their size relative to the body (after the 4-byte
+// encapsulation header), strings as uint32 length with the NUL, then bytes.
+// This is what ROS 2's rmw_cyclonedds reads and writes for sensor_msgs/Imu.
+class ClassicCdr {
+ public:
+  ClassicCdr() : bytes_{0x00, 0x01, 0x00, 0x00} {}  // CDR_LE, options 0
+  template <class T>
+  void put(T v) {
+    while ((bytes_.size() - 4) % sizeof(T) != 0) bytes_.push_back(0);
+    unsigned char b[sizeof(T)];
+    std::memcpy(b, &v, sizeof(T));  // the host is little-endian (x86-64, AArch64)
+    bytes_.insert(bytes_.end(), b, b + sizeof(T));
+  }
+  void put_string(const std::string& s) {
+    put(static_cast<std::uint32_t>(s.size() + 1));
+    bytes_.insert(bytes_.end(), s.begin(), s.end());
+    bytes_.push_back(0);
+  }
+  void put_vector3(const geometry_msgs_msg_dds__Vector3_& v) {
+    put(v.x);
+    put(v.y);
+    put(v.z);
+  }
+  const std::vector<unsigned char>& bytes() const { return bytes_; }
+
+ private:
+  std::vector<unsigned char> bytes_;
+};
+
+TEST(DdsLoopback, ImuOnTheWireIsTheClassicCdrRos2Reads) {
+  DdsNode node({.domain_id = DDS_DOMAIN_DEFAULT, .ros_imu_topic = "/" + unique("cdr") + "/imu", .imu_frame_id = "imu_link"});
+  DdsPublisher publisher(node, false);
+  DdsSubscriber imu(node, Topic::kRosImu);
+  ASSERT_TRUE(wait_for_readers(publisher.writer(Topic::kRosImu), 1, DDS_SECS(10)));
+  publisher.publish_ros_imu(make_dds_snapshot(5));
+  ASSERT_TRUE(imu.wait(DDS_SECS(10)));
+
+  // The serialized sample as it travelled, then the same sample deserialized.
+  ddsi_serdata* serdata = nullptr;
+  dds_sample_info_t info{};
+  ASSERT_EQ(dds_readcdr(imu.reader(), &serdata, 1, &info, DDS_ANY_STATE), 1);
+  std::vector<unsigned char> wire(ddsi_serdata_size(serdata));
+  ddsi_serdata_to_ser(serdata, 0, wire.size(), wire.data());
+  ddsi_serdata_unref(serdata);
+  const std::vector<RosImu> msgs = imu.take_ros_imu();
+  ASSERT_EQ(msgs.size(), 1U);
+  const sensor_msgs_msg_dds__Imu_& m = msgs[0].msg;
+
+  ClassicCdr cdr;  // sensor_msgs/msg/Imu field by field
+  cdr.put(m.header.stamp.sec);
+  cdr.put(m.header.stamp.nanosec);
+  cdr.put_string("imu_link");
+  cdr.put(m.orientation.x);
+  cdr.put(m.orientation.y);
+  cdr.put(m.orientation.z);
+  cdr.put(m.orientation.w);
+  for (double c : m.orientation_covariance) cdr.put(c);
+  cdr.put_vector3(m.angular_velocity);
+  for (double c : m.angular_velocity_covariance) cdr.put(c);
+  cdr.put_vector3(m.linear_acceleration);
+  for (double c : m.linear_acceleration_covariance) cdr.put(c);
+  const std::vector<unsigned char>& expected = cdr.bytes();
+  ASSERT_GE(wire.size(), expected.size());
+  // Cyclone may pad the serialized size to a multiple of 4 (the options field says how much).
+  EXPECT_LT(wire.size() - expected.size(), 4U);
+  EXPECT_EQ(std::vector<unsigned char>(wire.begin(), wire.begin() + static_cast<std::ptrdiff_t>(expected.size())), expected)
+      << "encapsulation " << int{wire[0]} << " " << int{wire[1]} << " (0 1 = CDR_LE, 0 7 = XCDR2 LE)";
+  EXPECT_NE(m.orientation.w, 0.0) << "a real sample, not zeros";
+}
+
 TEST(DdsStatus, LateSubscriberGetsTheLastStatus) {
   DdsNode node({.domain_id = DDS_DOMAIN_DEFAULT, .ros_imu_topic = "/" + unique("status") + "/imu", .imu_frame_id = "f"});
   DdsPublisher publisher(node, false);
   Snapshot s = make_dds_snapshot(3);
   s.calibration_state = ROTAHRS_CAL_RUNNING;
+  s.calibration_progress = 0.375;
   publisher.publish_status(s, 7, "calibrating step 2 of 16");
   DdsSubscriber late(node, Topic::kStatus);  // created after the write
   std::vector<rotahrs_dds_Status> got;
@@ -209,6 +284,7 @@ TEST(DdsStatus, LateSubscriberGetsTheLastStatus) {
   ASSERT_EQ(got.size(), 1U);
   EXPECT_EQ(got[0].writer_generation, 7U);
   EXPECT_EQ(got[0].calibration_state, rotahrs_dds_CAL_RUNNING);
+  EXPECT_EQ(got[0].calibration_progress, 0.375);
   EXPECT_EQ(got[0].imu_samples, s.imu_samples);
   EXPECT_STREQ(got[0].detail, "calibrating step 2 of 16");
 }
