@@ -12,3 +12,5 @@ rotahrs_test(test_iio_backend SOURCES test_iio_backend.cpp LIBS rotahrs_daemon L
 rotahrs_test(test_daemon_outputs SOURCES test_daemon_outputs.cpp LIBS rotahrs_dds rotahrs_snapshot rotahrs_storage nlohmann_json::nlohmann_json LABELS integration)
 target_compile_definitions(test_daemon_outputs PRIVATE ROTAHRSD_PATH="$<TARGET_FILE:rotahrsd>" ROTAHRS_CLI="$<TARGET_FILE:rotahrs>")
 add_dependencies(test_daemon_outputs rotahrsd rotahrs)
+# How the daemon's state maps onto the snapshot and DDS words (pure).
+rotahrs_test(test_output_mapping SOURCES test_output_mapping.cpp LIBS rotahrs_daemon_outputs LABELS unit)
