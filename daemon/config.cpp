@@ -304,9 +304,11 @@ void check_relations(const DaemonConfig& c) {
   if ((c.imu.backend == "replay" || c.motor.backend == "replay") && c.replay.log.empty())
     bad("replay.log", "must name a record log when imu.backend or motor.backend is \"replay\"");
   if (c.imu.stale_timeout_s <= 2.0 / c.imu.rate_hz) bad("imu.stale_timeout_s", "must exceed two IMU periods");
-  const double park_s = 2.0 * kPi / (c.motor.home_rate_deg_s * kDegToRad);  // 180 deg at the homing rate
+  // Parking: the turn in progress ends first (one step at most), then 180 deg at the homing rate.
+  const double park_s = c.motor.step_duration_s + 2.0 * kPi / (c.motor.home_rate_deg_s * kDegToRad);
   if (park_s > c.daemon.shutdown_bound_s - 1.0)
-    bad("daemon.shutdown_bound_s", "too short to park from 180 deg at motor.home_rate_deg_s (needs > " + number_text(park_s + 1.0) + " s)");
+    bad("daemon.shutdown_bound_s", "too short to finish a turn and park from 180 deg at motor.step_duration_s and motor.home_rate_deg_s (needs > " +
+                                       number_text(park_s + 1.0) + " s)");
 }
 
 }  // namespace

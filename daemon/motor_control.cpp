@@ -40,16 +40,20 @@ void MotorController::set_mode(Mode m, std::int64_t t_ns, const char* what, doub
   events_.push(Event{t_ns, m == Mode::kStalled ? Event::Level::kWarn : Event::Level::kInfo, what, a, b});
 }
 
-void MotorController::move_home(double t, const TableAngles& from, Mode then, std::int64_t t_ns) {
+void MotorController::move_home(double t, Mode then, std::int64_t t_ns, std::optional<TableAngles> from) {
+  // Never from mid-turn: a stepper cannot stop dead from 45 deg/s. The move
+  // starts where the turn (or move) in progress ends, at rest, at most one
+  // scheme step later; the raised cosine takes it home from there.
+  const double start = rest_time_s(plan_.plan_at(t + kSwitchLead_s), seq_, t + kSwitchLead_s);
+  const TableAngles at = from.value_or(plan_.at(seq_, start).angles);
   // Home is zero on both gimbals in the unwound sense: the scheme keeps each
   // within +-180 deg, so going straight to zero is the short way and unwinds the cables.
-  const double start = t + kSwitchLead_s;
-  switch_to(move_plan(from, kHome, start, s_.home_rate_deg_s * kDegToRad), start);
+  switch_to(move_plan(at, kHome, start, s_.home_rate_deg_s * kDegToRad), start);
   set_mode(then, t_ns,
-           then == Mode::kParking       ? "table parking: homing"
-           : then == Mode::kCalibrating ? "calibration: table homing"
-                                        : "table homing to resume the scheme",
-           from.outer_z_rad * kRadToDeg, from.inner_y_rad * kRadToDeg);
+           then == Mode::kParking       ? "table parking: homing once at rest, from (deg)"
+           : then == Mode::kCalibrating ? "calibration: table homing once at rest, from (deg)"
+                                        : "table homing to resume the scheme, from (deg)",
+           at.outer_z_rad * kRadToDeg, at.inner_y_rad * kRadToDeg);
 }
 
 void MotorController::start_scheme(double t, std::int64_t t_ns, const char* what) {
@@ -140,16 +144,16 @@ void MotorController::tick(std::int64_t t_ns) {
   if (park_requested_.load(std::memory_order_relaxed) && !parking_) {
     parking_ = true;
     calibration_start_s_.store(-1.0, std::memory_order_relaxed);
-    if (m != Mode::kStalled) move_home(t, plan_.at(seq_, t + kSwitchLead_s).angles, Mode::kParking, t_ns);
+    if (m != Mode::kStalled) move_home(t, Mode::kParking, t_ns);
   } else if (parking_) {
     // Stopping: nothing else is taken up.
   } else if (hold && (m == Mode::kScheme || m == Mode::kHold || m == Mode::kCalibrating)) {
     calibration_start_s_.store(-1.0, std::memory_order_relaxed);  // a park aborts a calibration
-    move_home(t, plan_.at(seq_, t + kSwitchLead_s).angles, Mode::kParking, t_ns);
+    move_home(t, Mode::kParking, t_ns);
   } else if (calibration_requested_.exchange(false, std::memory_order_relaxed) && !hold &&
              (m == Mode::kScheme || m == Mode::kHold || m == Mode::kParked)) {
     calibration_segment_ = -1;
-    move_home(t, plan_.at(seq_, t + kSwitchLead_s).angles, Mode::kCalibrating, t_ns);
+    move_home(t, Mode::kCalibrating, t_ns);
   } else if (!hold && m == Mode::kParked) {
     start_scheme(t, t_ns, "park released: rotary scheme restarted from home");
   } else if (run_requested_.load(std::memory_order_relaxed) && m == Mode::kHold) {
@@ -187,7 +191,7 @@ void MotorController::tick(std::int64_t t_ns) {
   switch (now) {
     case Mode::kStalled:
       if (t - stalled_at_s_ >= s_.stall_retry_s)
-        move_home(t, measured_, parking_ || hold ? Mode::kParking : Mode::kRecovering, t_ns);
+        move_home(t, parking_ || hold ? Mode::kParking : Mode::kRecovering, t_ns, measured_);  // from where it stopped
       break;
     case Mode::kRecovering:
       if (move_done(t) && angle_error_deg(measured_, kHome) <= s_.home_tolerance_deg)

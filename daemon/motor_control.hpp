@@ -5,6 +5,7 @@
 // atomics; events through a ring. No allocation, no logging, no blocking.
 #include <atomic>
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include "daemon/backends.hpp"
@@ -56,7 +57,8 @@ class MotorController {
   void switch_to(const TablePlan& after, double switch_s);
   void set_mode(Mode m, std::int64_t t_ns, const char* what, double a = 0.0, double b = 0.0);
   void publish_activity(double t, const motor::GimbalState& commanded);
-  void move_home(double t, const TableAngles& from, Mode then, std::int64_t t_ns);
+  // from: where the move starts (a stall: the encoders); default the plan's angles at rest.
+  void move_home(double t, Mode then, std::int64_t t_ns, std::optional<TableAngles> from = std::nullopt);
   void start_scheme(double t, std::int64_t t_ns, const char* what);
   void calibration_tick(double t, std::int64_t t_ns);
   bool move_done(double t) const;

@@ -29,6 +29,16 @@ motor::GimbalState evaluate(const TablePlan& plan, const motor::Sequencer& seq, 
   return g;
 }
 
+double rest_time_s(const TablePlan& plan, const motor::Sequencer& seq, double t_s) {
+  if (t_s < plan.t0_s) return t_s;  // not started: still at rest
+  switch (plan.kind) {
+    case TablePlan::Kind::kHold: return t_s;
+    case TablePlan::Kind::kScheme: return plan.t0_s + seq.turn_end_s(t_s - plan.t0_s);
+    case TablePlan::Kind::kMove: return std::max(t_s, plan.t0_s + plan.duration_s);
+  }
+  return t_s;
+}
+
 TablePlan move_plan(const TableAngles& from, const TableAngles& to, double t0_s, double max_rate_rad_s) {
   const double distance_rad =
       std::max(std::abs(to.outer_z_rad - from.outer_z_rad), std::abs(to.inner_y_rad - from.inner_y_rad));

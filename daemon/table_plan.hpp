@@ -23,6 +23,9 @@ struct TablePlan {
 
 // Commanded state at t_s. The scheme starts at home at t0_s.
 motor::GimbalState evaluate(const TablePlan& plan, const motor::Sequencer& seq, double t_s);
+// The first time at or after t_s at which the plan has the table at rest: the
+// end of the scheme turn or of the move in progress, else t_s.
+double rest_time_s(const TablePlan& plan, const motor::Sequencer& seq, double t_s);
 // Move both gimbals to `to` with a raised-cosine profile whose peak rate is at most max_rate_rad_s.
 TablePlan move_plan(const TableAngles& from, const TableAngles& to, double t0_s, double max_rate_rad_s);
 

@@ -90,6 +90,16 @@ Sequencer::Sequencer(RotaryScheme scheme) : scheme_(std::move(scheme)) {
   cycle_s_ = t;
 }
 
+double Sequencer::turn_end_s(double t_s) const {
+  if (t_s < 0.0) t_s = 0.0;
+  const double tc = t_s - std::floor(t_s / cycle_s_) * cycle_s_;
+  const auto it = std::upper_bound(step_start_s_.begin(), step_start_s_.end(), tc);
+  const std::size_t i = static_cast<std::size_t>(std::max<std::ptrdiff_t>(0, (it - step_start_s_.begin()) - 1));
+  const double end = step_start_s_[i] + scheme_.steps[i].duration_s;
+  const bool turning = tc > step_start_s_[i] && tc < end;  // at a step's start the table is still at rest
+  return turning ? t_s + (end - tc) : t_s;
+}
+
 GimbalState Sequencer::at(double t_s) const {
   GimbalState g;
   if (t_s < 0.0) t_s = 0.0;

@@ -62,6 +62,9 @@ class Sequencer {
  public:
   explicit Sequencer(RotaryScheme scheme);
   GimbalState at(double t_s) const;
+  // When the turn in progress at t_s ends (rate and acceleration back to
+  // zero); t_s itself while dwelling between turns.
+  double turn_end_s(double t_s) const;
   const RotaryScheme& scheme() const { return scheme_; }
   double cycle_s() const { return cycle_s_; }
 

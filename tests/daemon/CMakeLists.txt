@@ -14,3 +14,5 @@ target_compile_definitions(test_daemon_outputs PRIVATE ROTAHRSD_PATH="$<TARGET_F
 add_dependencies(test_daemon_outputs rotahrsd rotahrs)
 # How the daemon's state maps onto the snapshot and DDS words (pure).
 rotahrs_test(test_output_mapping SOURCES test_output_mapping.cpp LIBS rotahrs_daemon_outputs LABELS unit)
+# The motor thread's logic on a perfect table, tick by tick (pure).
+rotahrs_test(test_motor_control SOURCES test_motor_control.cpp LIBS rotahrs_daemon LABELS unit)

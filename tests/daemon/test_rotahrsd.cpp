@@ -108,7 +108,7 @@ TEST(Rotahrsd, SigtermMidStepParksAtHomeAndExitsZeroWithinTheBound) {
   EXPECT_LE(took_s, bound_s);
   // It was away from home when told to stop ...
   std::smatch m;
-  ASSERT_TRUE(std::regex_search(text, m, std::regex(R"(table parking: homing \(([-0-9.]+), ([-0-9.]+)\))"))) << text;
+  ASSERT_TRUE(std::regex_search(text, m, std::regex(R"(table parking: homing once at rest, from \(deg\) \(([-0-9.]+), ([-0-9.]+)\))"))) << text;
   EXPECT_GT(std::max(std::abs(std::stod(m[1])), std::abs(std::stod(m[2]))), 5.0);
   // ... and is at home now, as the state file it persisted says.
   const auto st = read_state_file((dir / "state").string());
@@ -152,6 +152,10 @@ TEST(Config, OutOfRangeWrongTypeAndSyntaxErrorsNameKeyAndLine) {
   EXPECT_EQ(error_of("[nonsense]\nx = 1\n"), "t.toml:2: key 'nonsense.x': unknown key (see rotahrsd --list-keys)");
   EXPECT_NE(error_of("[imu\nrate_hz = 1\n").find("t.toml:1"), std::string::npos);
   EXPECT_NE(error_of("[motor]\nrate_hz = 100.0\n").find("motor.rate_hz"), std::string::npos);  // below the IMU rate
+  // Parking from mid-turn: up to one 8 s step, then 180 deg at a 45 deg/s peak (8 s), + 1 s: 17 s.
+  EXPECT_NE(error_of("[daemon]\nshutdown_bound_s = 16.0\n").find("needs > 17 s"), std::string::npos)
+      << error_of("[daemon]\nshutdown_bound_s = 16.0\n");
+  EXPECT_EQ(error_of("[daemon]\nshutdown_bound_s = 17.5\n"), "no error");
   EXPECT_EQ(error_of(""), "no error");  // the built-in defaults are a valid sim configuration
 }
 

@@ -51,6 +51,28 @@ TEST(Sequencer, RatesMatchNumericalDifferentiation) {
   EXPECT_EQ(g2.cycle, 3u);
 }
 
+TEST(Sequencer, TurnEndIsWhereTheRateReturnsToZero) {
+  // The brief's scheme: 8 s turns back to back, so every turn ends on a multiple of 8 s.
+  const Sequencer seq(RotaryScheme::paper16());
+  EXPECT_DOUBLE_EQ(seq.turn_end_s(3.0), 8.0);
+  EXPECT_DOUBLE_EQ(seq.turn_end_s(8.0), 8.0) << "at a step boundary the table is at rest";
+  EXPECT_DOUBLE_EQ(seq.turn_end_s(127.5), 128.0);
+  EXPECT_DOUBLE_EQ(seq.turn_end_s(128.0 * 3 + 12.0), 128.0 * 3 + 16.0);
+  for (double t = 0.3; t < 260.0; t += 7.7) {
+    const double end = seq.turn_end_s(t);
+    EXPECT_GE(end, t);
+    EXPECT_LE(end - t, 8.0);
+    const GimbalState g = seq.at(end);
+    EXPECT_NEAR(g.outer_z_rate_rad_s, 0.0, 1e-9) << t;
+    EXPECT_NEAR(g.inner_y_rate_rad_s, 0.0, 1e-9) << t;
+  }
+  // With a dwell after each turn, a time in the dwell is already at rest.
+  const Sequencer dwelling(RotaryScheme::parse({"z+", "z-"}, 180.0, 4.0, 1.0));
+  EXPECT_DOUBLE_EQ(dwelling.turn_end_s(2.0), 4.0);
+  EXPECT_DOUBLE_EQ(dwelling.turn_end_s(4.5), 4.5);
+  EXPECT_DOUBLE_EQ(dwelling.turn_end_s(6.0), 9.0);
+}
+
 TEST(Kinematics, BodyRateMatchesNumericalDifferentiation) {
   // w_db_b = vee(C_b_d^T dC_b_d/dt), C_b_d = C_r_d C_b_r.
   const Sequencer seq(RotaryScheme::paper16());

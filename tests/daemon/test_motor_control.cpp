@@ -1,0 +1,130 @@
+// The motor thread's logic (daemon/motor_control.hpp) on a perfect table, tick
+// by tick: a park or stop requested mid-turn never asks the table to stop
+// dead. Truth: the commanded angles differentiated numerically, against the
+// closed-form peak acceleration of the raised-cosine profile.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "daemon/motor_control.hpp"
+
+namespace rotahrs::daemon {
+namespace {
+
+constexpr std::int64_t kTickNs = 5'000'000;  // 200 Hz
+constexpr double kTick_s = 5e-3;
+
+// Goes exactly where it is told: encoders = command.
+class PerfectTable final : public TableDriver {
+ public:
+  void command(const motor::GimbalState& cmd, std::int64_t t_ns) override {
+    angles_ = cmd.angles;
+    t_ns_ = t_ns;
+    commanded.push_back(cmd.angles);
+  }
+  bool read_encoders(EncoderSample& out) override {
+    out = {t_ns_, angles_};
+    return true;
+  }
+  std::vector<TableAngles> commanded;  // one per tick
+
+ private:
+  TableAngles angles_;
+  std::int64_t t_ns_ = 0;
+};
+
+struct Rig {
+  MotorSettings settings;
+  motor::Sequencer seq{motor::RotaryScheme::paper16(2.0)};
+  PerfectTable table;
+  Ring<EncoderSample> encoders{64};
+  Ring<Event> events{1024};
+  MotorController motor;
+  std::int64_t t_ns = 0;
+
+  static MotorSettings two_second_steps() {
+    MotorSettings s;
+    s.step_duration_s = 2.0;
+    s.home_rate_deg_s = 90.0;
+    return s;
+  }
+  Rig() : settings(two_second_steps()), motor(settings, 0.0, seq, table, encoders, events, 0) {}
+
+  void run_until(double t_s) {
+    for (; static_cast<double>(t_ns) * 1e-9 < t_s; t_ns += kTickNs) {
+      motor.tick(t_ns);
+      for (EncoderSample e; encoders.pop(e);) {
+      }
+    }
+  }
+  // Largest |second difference| of the commanded angles, rad/s^2.
+  double peak_acceleration() const {
+    double peak = 0.0;
+    const auto& c = table.commanded;
+    for (std::size_t i = 1; i + 1 < c.size(); ++i) {
+      const double az = c[i + 1].outer_z_rad - 2 * c[i].outer_z_rad + c[i - 1].outer_z_rad;
+      const double ay = c[i + 1].inner_y_rad - 2 * c[i].inner_y_rad + c[i - 1].inner_y_rad;
+      peak = std::max(peak, std::max(std::abs(az), std::abs(ay)) / (kTick_s * kTick_s));
+    }
+    return peak;
+  }
+};
+
+// theta(t) = pi (t/T - sin(2 pi t/T) / (2 pi)) for a 180 deg turn of T seconds: peak 2 pi^2 / T^2.
+double raised_cosine_peak_acceleration(double angle_rad, double duration_s) {
+  return angle_rad * 2.0 * M_PI / (duration_s * duration_s);
+}
+
+TEST(MotorControl, ParkRequestedMidTurnWaitsForTheTurnToEndThenHomesSmoothly) {
+  for (const bool stop : {false, true}) {  // park command (hold), and the stop's park
+    Rig rig;
+    rig.motor.request_run();
+    rig.run_until(2.7);  // 0.7 s into the second 2 s turn (inner y +, ends at az 180, ay 180)
+    ASSERT_TRUE(rig.motor.rotation_active());
+    if (stop) rig.motor.request_park();
+    else rig.motor.request_hold(true);
+    rig.run_until(12.0);
+    EXPECT_TRUE(rig.motor.parked()) << "stop " << stop;
+    const TableAngles end = rig.table.commanded.back();
+    EXPECT_NEAR(end.outer_z_rad, 0.0, 1e-12);
+    EXPECT_NEAR(end.inner_y_rad, 0.0, 1e-12);
+
+    // The turn completed: (180, 180) deg was reached before homing began.
+    const bool reached = std::any_of(rig.table.commanded.begin(), rig.table.commanded.end(), [](const TableAngles& a) {
+      return std::abs(a.outer_z_rad - M_PI) < 1e-6 && std::abs(a.inner_y_rad - M_PI) < 1e-6;
+    });
+    EXPECT_TRUE(reached) << "stop " << stop;
+    // No step in rate: the acceleration stays that of the scheme's turns
+    // (the homing move, 180 deg in 4 s, is gentler). Stopping dead at 0.35 of
+    // a turn would show ~2.5 rad/s lost in one 5 ms tick: 500 rad/s^2.
+    const double limit = raised_cosine_peak_acceleration(M_PI, 2.0);
+    EXPECT_LT(rig.peak_acceleration(), 1.05 * limit) << "stop " << stop;
+    EXPECT_GT(rig.peak_acceleration(), 0.8 * limit) << "the turns themselves were seen";
+  }
+}
+
+TEST(MotorControl, ParkJustAfterATurnEndsWaitsForTheNextTurnThenResumeRestartsTheScheme) {
+  // Turns run back to back: 10 ms into the third turn (scheme start 0.001 s,
+  // turns of 2 s), the park waits for that turn to end at 6.001 s at
+  // (0, 180) deg, then homes 180 deg at a 90 deg/s peak: 2 pi / (pi / 2) = 4 s.
+  Rig rig;
+  rig.motor.request_run();
+  rig.run_until(4.011);
+  rig.motor.request_hold(true);
+  rig.run_until(6.0);
+  EXPECT_FALSE(rig.motor.rotation_active()) << "parking, the turn finishing";
+  EXPECT_GT(rig.table.commanded.back().inner_y_rad, 0.9 * M_PI) << "still turning towards 180 deg";
+  rig.run_until(9.95);
+  EXPECT_FALSE(rig.motor.parked()) << "homing ends at 10.001 s";
+  rig.run_until(10.1);
+  EXPECT_TRUE(rig.motor.parked());
+  rig.motor.request_hold(false);
+  rig.run_until(10.5);
+  EXPECT_TRUE(rig.motor.rotation_active()) << "resume: the scheme from home";
+  EXPECT_LT(rig.peak_acceleration(), 1.05 * raised_cosine_peak_acceleration(M_PI, 2.0));
+}
+
+}  // namespace
+}  // namespace rotahrs::daemon
