@@ -31,7 +31,7 @@ MotorController::MotorController(const MotorSettings& settings, double encoder_d
 }
 
 void MotorController::switch_to(const TablePlan& after, double switch_s) {
-  plan_ = {plan_.plan_at(switch_s), after, switch_s};
+  plan_ = plan_.then(after, switch_s);
   driver_.plan_changed(plan_);
 }
 

@@ -96,7 +96,7 @@ void SimTable::command(const motor::GimbalState&, std::int64_t t_ns) {
     const PlanPair truth = world_.plan().load();
     const double switch_s = t + kSwitchLead_s;
     const TableAngles here = truth.at(world_.sequencer(), switch_s).angles;
-    world_.plan().store({truth.plan_at(switch_s), TablePlan{TablePlan::Kind::kHold, switch_s, here, here, 0.0}, switch_s});
+    world_.plan().store(truth.then(TablePlan{TablePlan::Kind::kHold, switch_s, here, here, 0.0}, switch_s));
   }
   stalled_ = stall_now;
 }
@@ -110,9 +110,8 @@ bool SimTable::read_encoders(EncoderSample& out) {
 
 void SimTable::plan_changed(const PlanPair& plan) {
   if (stalled_) return;
-  PlanPair truth = plan;
   const PlanPair current = world_.plan().load();
-  truth.before = current.switch_s <= plan.switch_s ? current.after : current.before;
+  PlanPair truth = current.then(plan.after, plan.switch_s);
   // A move starts from where the table really is (after a stall, not where it was told to be).
   if (truth.after.kind == TablePlan::Kind::kMove) truth.after.from = current.at(world_.sequencer(), plan.switch_s).angles;
   world_.plan().store(truth);

@@ -35,6 +35,9 @@ struct PlanPair {
   double switch_s = 0.0;
   const TablePlan& plan_at(double t_s) const { return t_s < switch_s ? before : after; }
   motor::GimbalState at(const motor::Sequencer& seq, double t_s) const { return evaluate(plan_at(t_s), seq, t_s); }
+  // `next` takes over at at_s; before it, the plan in force just before at_s
+  // (a pending switch at or after at_s is dropped, so nothing runs ahead of its time).
+  PlanPair then(const TablePlan& next, double at_s) const { return {at_s <= switch_s ? before : after, next, at_s}; }
 };
 
 // A PlanPair behind a seqlock (DESIGN-BRIEF sec. 9): one writer (motor

@@ -78,13 +78,19 @@ double raised_cosine_peak_acceleration(double angle_rad, double duration_s) {
 }
 
 TEST(MotorControl, ParkRequestedMidTurnWaitsForTheTurnToEndThenHomesSmoothly) {
-  for (const bool stop : {false, true}) {  // park command (hold), and the stop's park
+  enum class Request { kParkCommand, kStop, kParkCommandThenStop };
+  for (const Request request : {Request::kParkCommand, Request::kStop, Request::kParkCommandThenStop}) {
+    const int stop = static_cast<int>(request);
     Rig rig;
     rig.motor.request_run();
     rig.run_until(2.7);  // 0.7 s into the second 2 s turn (inner y +, ends at az 180, ay 180)
     ASSERT_TRUE(rig.motor.rotation_active());
-    if (stop) rig.motor.request_park();
+    if (request == Request::kStop) rig.motor.request_park();
     else rig.motor.request_hold(true);
+    if (request == Request::kParkCommandThenStop) {
+      rig.run_until(3.2);  // the stop comes while the park still waits for the turn to end
+      rig.motor.request_park();
+    }
     rig.run_until(12.0);
     EXPECT_TRUE(rig.motor.parked()) << "stop " << stop;
     const TableAngles end = rig.table.commanded.back();
