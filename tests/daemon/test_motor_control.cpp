@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <vector>
 
 #include "daemon/motor_control.hpp"
@@ -106,6 +107,8 @@ TEST(MotorControl, ParkRequestedMidTurnWaitsForTheTurnToEndThenHomesSmoothly) {
     // (the homing move, 180 deg in 4 s, is gentler). Stopping dead at 0.35 of
     // a turn would show ~2.5 rad/s lost in one 5 ms tick: 500 rad/s^2.
     const double limit = raised_cosine_peak_acceleration(M_PI, 2.0);
+    std::printf("request %d: peak commanded acceleration %.3f rad/s^2 (raised-cosine peak %.3f)\n", stop,
+                rig.peak_acceleration(), limit);
     EXPECT_LT(rig.peak_acceleration(), 1.05 * limit) << "stop " << stop;
     EXPECT_GT(rig.peak_acceleration(), 0.8 * limit) << "the turns themselves were seen";
   }
