@@ -116,41 +116,16 @@ ipc::WriterOptions snapshot_writer_options(const OutputSettings& o) {
 SnapshotSink::SnapshotSink(const ipc::WriterOptions& options) : writer_(options) {}
 
 void SnapshotSink::on_output(const NavOutput& out, const TableActivity& table) {
-  SnapshotStatus st;
-  st.state = state_.load(std::memory_order_relaxed);
-  st.mode = mode_.load(std::memory_order_relaxed);
-  st.calibration_state = cal_.load(std::memory_order_relaxed);
-  st.status_flags = flags_.load(std::memory_order_relaxed);
+  status_.try_load(last_status_, kStatusReadAttempts);  // else last period's words, still true within 50 ms
+  SnapshotStatus st = last_status_;
   if (saturation_.update(out)) st.status_flags |= ROTAHRS_FLAG_SENSOR_SATURATED;
-  st.imu_ring_overflows = imu_overflows_.load(std::memory_order_relaxed);
-  st.encoder_samples = encoder_samples_.load(std::memory_order_relaxed);
-  st.commands_accepted = accepted_.load(std::memory_order_relaxed);
-  st.commands_rejected = rejected_.load(std::memory_order_relaxed);
-  st.calibration_progress = calibration_progress_.load(std::memory_order_relaxed);
   st.table = table;  // fresher than the housekeeping period's copy
-  st.dds_attitude = dds_attitude_.load(std::memory_order_relaxed);
-  st.dds_ros_imu = dds_ros_imu_.load(std::memory_order_relaxed);
-  st.dds_status = dds_status_.load(std::memory_order_relaxed);
-  st.dds_imu_raw = dds_imu_raw_.load(std::memory_order_relaxed);
   writer_.publish(make_snapshot(out, ++output_count_, st));
   last_publish_ns_.store(out.t_ns, std::memory_order_relaxed);
 }
 
 void SnapshotSink::on_tick(const DaemonStatus& status) {
-  const SnapshotStatus st = snapshot_status(status);
-  state_.store(st.state, std::memory_order_relaxed);
-  mode_.store(st.mode, std::memory_order_relaxed);
-  cal_.store(st.calibration_state, std::memory_order_relaxed);
-  flags_.store(st.status_flags, std::memory_order_relaxed);
-  imu_overflows_.store(st.imu_ring_overflows, std::memory_order_relaxed);
-  encoder_samples_.store(st.encoder_samples, std::memory_order_relaxed);
-  accepted_.store(st.commands_accepted, std::memory_order_relaxed);
-  rejected_.store(st.commands_rejected, std::memory_order_relaxed);
-  calibration_progress_.store(st.calibration_progress, std::memory_order_relaxed);
-  dds_attitude_.store(st.dds_attitude, std::memory_order_relaxed);
-  dds_ros_imu_.store(st.dds_ros_imu, std::memory_order_relaxed);
-  dds_status_.store(st.dds_status, std::memory_order_relaxed);
-  dds_imu_raw_.store(st.dds_imu_raw, std::memory_order_relaxed);
+  status_.store(snapshot_status(status));
   // Only the heartbeat word is shared with publish(), and it is one atomic store.
   const bool no_recent_record = monotonic_ns() - last_publish_ns_.load(std::memory_order_relaxed) > kHeartbeatAfterNs;
   if (no_recent_record) writer_.heartbeat();

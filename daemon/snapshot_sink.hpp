@@ -15,6 +15,7 @@
 
 #include "daemon/backends.hpp"
 #include "daemon/config.hpp"
+#include "daemon/seqlock.hpp"
 #include "ipc/snapshot.hpp"
 
 namespace rotahrs::daemon {
@@ -64,11 +65,12 @@ class SnapshotSink : public RealtimeSink {
  private:
   static constexpr std::int64_t kHeartbeatAfterNs = 50'000'000;  // no record this long: heartbeat (readers: stale at 500 ms)
   ipc::SnapshotWriter writer_;
-  // Housekeeping -> estimator, word by word; a record may see words one period apart.
-  std::atomic<std::uint64_t> state_{ROTAHRS_STATE_STARTING}, mode_{ROTAHRS_MODE_ROTATING}, cal_{ROTAHRS_CAL_NONE},
-      flags_{0}, imu_overflows_{0}, encoder_samples_{0}, accepted_{0}, rejected_{0}, dds_attitude_{0},
-      dds_ros_imu_{0}, dds_status_{0}, dds_imu_raw_{0};
-  std::atomic<double> calibration_progress_{0.0};
+  // Housekeeping -> estimator: the whole status of one period. The writer is
+  // not real-time and may be preempted mid-store, so the estimator tries a
+  // bounded number of times and otherwise keeps the previous period's copy.
+  static constexpr unsigned kStatusReadAttempts = 8;
+  Seqlocked<SnapshotStatus> status_;
+  SnapshotStatus last_status_;  // estimator thread only
   std::atomic<std::int64_t> last_publish_ns_{0};
   std::uint64_t output_count_ = 0;  // estimator thread only
   SaturationLatch saturation_;      // estimator thread only

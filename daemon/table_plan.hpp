@@ -3,11 +3,11 @@
 // scheme, hold, or move smoothly to a target. The motor thread commands from
 // it; the simulated table and IMU share it as their truth, so the IMU senses
 // exactly the motion that was commanded. A plan change takes effect at a
-// switch time slightly in the future, so no reader ever evaluated the old
-// plan past the switch.
-#include <atomic>
+// switch time in the future (a millisecond ahead, or where the turn in
+// progress ends), so no reader ever evaluated the old plan past the switch.
 #include <cstdint>
 
+#include "daemon/seqlock.hpp"
 #include "motor/scheme.hpp"
 
 namespace rotahrs::daemon {
@@ -40,18 +40,8 @@ struct PlanPair {
   PlanPair then(const TablePlan& next, double at_s) const { return {at_s <= switch_s ? before : after, next, at_s}; }
 };
 
-// A PlanPair behind a seqlock (DESIGN-BRIEF sec. 9): one writer (motor
-// thread), lock-free readers (IMU thread) that retry while a write is in
-// flight. Every word is an 8-byte atomic accessed relaxed, with fences.
-class SharedPlan {
- public:
-  void store(const PlanPair& p);
-  PlanPair load() const;
-
- private:
-  static constexpr int kWords = 2 * 7 + 1;
-  std::atomic<std::uint64_t> seq_{0};
-  std::atomic<std::uint64_t> words_[kWords] = {};
-};
+// The PlanPair the motor thread writes and the simulated IMU and table read
+// (both real-time threads: a store takes nanoseconds, so readers just retry).
+using SharedPlan = Seqlocked<PlanPair>;
 
 }  // namespace rotahrs::daemon

@@ -185,7 +185,11 @@ TEST(RecordReplay, ReplayBackendsReproduceTheRecordedEstimates) {
   ASSERT_FALSE(live.files.empty());
   const std::vector<NavOutput> recorded = live_outputs(live.files);
 
-  const RunResult again = record_run(t, kLiveRunS + 0.5, "", "again", [&](daemon::DaemonConfig& c) {
+  ASSERT_FALSE(recorded.empty());
+  // The replay outlasts the whole live log, parking included (which first
+  // finishes the turn in progress, so its length varies).
+  const double live_log_s = static_cast<double>(recorded.back().t_ns - recorded.front().t_ns) * 1e-9;
+  const RunResult again = record_run(t, live_log_s + 1.0, "", "again", [&](daemon::DaemonConfig& c) {
     c.imu.backend = "replay";
     c.motor.backend = "replay";
     c.replay.log = log_prefix(live.files.front());
@@ -194,7 +198,6 @@ TEST(RecordReplay, ReplayBackendsReproduceTheRecordedEstimates) {
   ASSERT_FALSE(again.files.empty());
   const std::vector<NavOutput> replayed = live_outputs(again.files);
   ASSERT_GE(replayed.size(), recorded.size());
-  ASSERT_FALSE(recorded.empty());
 
   // The outputs before the live stop (first output ~ t0; 0.1 s margin for the housekeeping tick).
   std::size_t before_stop = 0;
