@@ -16,3 +16,4 @@ add_dependencies(test_daemon_outputs rotahrsd rotahrs)
 rotahrs_test(test_output_mapping SOURCES test_output_mapping.cpp LIBS rotahrs_daemon_outputs LABELS unit)
 # The motor thread's logic on a perfect table, tick by tick (pure).
 rotahrs_test(test_motor_control SOURCES test_motor_control.cpp LIBS rotahrs_daemon LABELS unit)
+rotahrs_test(test_seqlock SOURCES test_seqlock.cpp LIBS rotahrs_daemon LABELS unit)
