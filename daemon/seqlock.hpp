@@ -8,7 +8,7 @@
 #include <atomic>
 #include <cstddef>
 #include <cstdint>
-#include <bit>
+#include <cstring>
 #include <type_traits>
 
 namespace rotahrs::daemon {
@@ -24,7 +24,9 @@ class Seqlocked {
 
   // Writer thread only.
   void store(const T& value) noexcept {
-    const auto w = std::bit_cast<Words>(value);
+    // memcpy, not bit_cast: T may have padding, whose bytes are copied as they are.
+    Words w{};
+    std::memcpy(w.data(), static_cast<const void*>(&value), sizeof(T));
     const std::uint64_t s = seq_.load(std::memory_order_relaxed);
     seq_.store(s + 1, std::memory_order_relaxed);
     std::atomic_thread_fence(std::memory_order_release);
@@ -42,7 +44,7 @@ class Seqlocked {
       for (std::size_t i = 0; i < kWords; ++i) w[i] = words_[i].load(std::memory_order_relaxed);
       std::atomic_thread_fence(std::memory_order_acquire);
       if (seq_.load(std::memory_order_relaxed) != s0) continue;
-      out = std::bit_cast<T>(w);
+      std::memcpy(static_cast<void*>(&out), w.data(), sizeof(T));
       return true;
     }
     return false;
