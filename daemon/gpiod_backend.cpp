@@ -141,10 +141,11 @@ class QuadratureTableEncoders final : public TableEncoders {
 StepperTable::StepperTable(const MotorSettings& s, StepperTableParts parts)
     : parts_(std::move(parts)),
       outer_(axis_settings(s.gpiod, s.gpiod.outer), *parts_.outer_lines, *parts_.clock),
-      inner_(axis_settings(s.gpiod, s.gpiod.inner), *parts_.inner_lines, *parts_.clock) {
+      inner_(axis_settings(s.gpiod, s.gpiod.inner), *parts_.inner_lines, *parts_.clock),
+      period_s_(1.0 / s.rate_hz) {
   // Pulse budget per motor period: the fastest rate followed, plus one for
-  // rounding. Both axes pulse in turn inside one command(): they must leave
-  // the motor thread at least half its period.
+  // rounding. Both axes at their budget must fit in half the period at the
+  // driver's pulse timing, so a catch-up never runs into the next period.
   const double microsteps_per_deg =
       std::max(outer_.settings().mechanics.microsteps_per_table_rev(), inner_.settings().mechanics.microsteps_per_table_rev()) / 360.0;
   max_pulses_ = static_cast<std::size_t>(std::ceil(s.gpiod.max_rate_deg_s * microsteps_per_deg / s.rate_hz)) + 1;
@@ -154,7 +155,7 @@ StepperTable::StepperTable(const MotorSettings& s, StepperTableParts parts)
     bad_key("motor.gpiod.max_rate_deg_s", "needs " + std::to_string(max_pulses_) + " pulses per axis per motor period (" +
                                               std::to_string(static_cast<long long>(busy_ns / 1e3)) +
                                               " us of pulsing), more than half the period: lower it or raise motor.rate_hz");
-  for (motor::StepPlan* b : {&outer_burst_, &inner_burst_}) b->pulse_offsets_ns.reserve(max_pulses_);
+  for (motor::StepPlan* p : {&outer_plan_, &inner_plan_}) p->pulse_offsets_ns.reserve(max_pulses_);
   // Home where there is a switch (start-up, before the real-time threads):
   // the open-loop position is then the table angle.
   struct Homed { motor::StepperAxis& axis; motor::StepLines& lines; const char* key; };
@@ -169,21 +170,41 @@ StepperTable::~StepperTable() {
   inner_.enable(false);
 }
 
-void StepperTable::follow(motor::StepperAxis& axis, motor::StepPlan& burst, double angle_rad) {
-  const std::int64_t target = std::llround(angle_rad / axis.settings().mechanics.rad_per_microstep());
-  const std::int64_t delta = target - axis.position_microsteps();
+void StepperTable::plan_period(const motor::StepperAxis& axis, double angle_rad, double rate_rad_s,
+                               motor::StepPlan& out) const {
+  out.pulse_offsets_ns.clear();
+  const double microstep_rad = axis.settings().mechanics.rad_per_microstep();
+  const double p0 = angle_rad / microstep_rad, p1 = (angle_rad + rate_rad_s * period_s_) / microstep_rad;  // microsteps
+  const std::int64_t at = axis.position_microsteps();
+  const std::int64_t delta = std::llround(p1) - at;
   if (delta == 0) return;
-  const auto n = std::min(static_cast<std::size_t>(delta > 0 ? delta : -delta), max_pulses_);
-  burst.sense = delta > 0 ? +1 : -1;
-  burst.pulse_offsets_ns.clear();
-  burst.pulse_offsets_ns.resize(n, 0);  // within the reserved capacity: no allocation
-  // All due now: the executor spaces them by the driver timing.
-  axis.execute(burst, parts_.clock->now_ns());
+  out.sense = delta > 0 ? +1 : -1;
+  const std::size_t n = std::min(static_cast<std::size_t>(delta > 0 ? delta : -delta), max_pulses_);
+  out.pulse_offsets_ns.resize(n, 0);  // within the reserved capacity: no allocation
+  const bool motion_to_follow = (p1 - p0) * out.sense > 1e-6;  // the command moves this way
+  const double period_ns = period_s_ * 1e9;
+  for (std::size_t k = 0; k < n; ++k) {
+    double u = (static_cast<double>(k) + 0.5) / static_cast<double>(n);  // evenly, for a jump or a lag
+    if (motion_to_follow) {
+      // The midpoint into microstep at + sense (k + 1); crossed already (a lag): at once.
+      const double midpoint = static_cast<double>(at + out.sense * static_cast<std::int64_t>(k + 1)) - 0.5 * out.sense;
+      u = std::clamp((midpoint - p0) / (p1 - p0), 0.0, 1.0);
+    }
+    out.pulse_offsets_ns[k] = std::llround(u * period_ns);
+  }
 }
 
 void StepperTable::command(const motor::GimbalState& cmd, std::int64_t) {
-  follow(outer_, outer_burst_, cmd.angles.outer_z_rad);
-  follow(inner_, inner_burst_, cmd.angles.inner_y_rad);
+  plan_period(outer_, cmd.angles.outer_z_rad, cmd.outer_z_rate_rad_s, outer_plan_);
+  plan_period(inner_, cmd.angles.inner_y_rad, cmd.inner_y_rate_rad_s, inner_plan_);
+  // Both axes' pulses in time order, from now.
+  const std::int64_t start_ns = parts_.clock->now_ns();
+  const std::vector<std::int64_t>&a = outer_plan_.pulse_offsets_ns, &b = inner_plan_.pulse_offsets_ns;
+  for (std::size_t i = 0, j = 0; i < a.size() || j < b.size();) {
+    const bool outer_next = j == b.size() || (i < a.size() && a[i] <= b[j]);
+    if (outer_next) outer_.step_at(start_ns + a[i++], outer_plan_.sense);
+    else inner_.step_at(start_ns + b[j++], inner_plan_.sense);
+  }
 }
 
 bool StepperTable::read_encoders(EncoderSample& out) {

@@ -2,17 +2,17 @@
 // Backend motor.backend = "gpiod": two motor::StepperAxis (outer z, inner y)
 // on step/dir drivers, and table angles from motor.encoder.kind.
 //
-// Stepping runs on the motor thread inside command(): each period the axis
-// is pulsed to the commanded angle rounded to the nearest microstep, the
-// pulses as close together as the driver timing allows (pulse width, dir
-// setup; absolute deadlines in the executor). At most max_pulses_per_period()
-// per axis per period (motor.gpiod.max_rate_deg_s), so command() blocks for
-// at most that many pulse periods and never allocates; a larger jump is
-// followed over the next periods. Position comes from the step count and
-// the encoders measure the real angle, so this trades a smooth step rate
-// (pulses in bursts at the motor rate) for no extra thread. A table that
-// needs an even step rate would take a stepping thread per axis running
-// motor::plan_step turns from plan_changed().
+// Stepping runs on the motor thread inside command(), over the motor period
+// that follows it: each axis enters microstep m when the commanded angle,
+// moving at the commanded rate, crosses the midpoint between m-1 and m (the
+// rule of motor::plan_step), so the step rate follows the raised-cosine
+// profile evenly instead of coming in bursts at the motor rate. Both axes'
+// pulses run in one time-ordered sequence (absolute deadlines in the
+// executor). A jump or a lag, where there is no motion to follow, is caught
+// up with pulses spread evenly over the period. At most
+// max_pulses_per_period() per axis per period (motor.gpiod.max_rate_deg_s);
+// command() returns by the end of the period and never allocates. Position
+// comes from the step count; the encoders measure the real angle.
 #include <array>
 #include <cstdint>
 #include <memory>
@@ -52,12 +52,14 @@ class StepperTable : public TableDriver {
   std::size_t max_pulses_per_period() const { return max_pulses_; }
 
  private:
-  void follow(motor::StepperAxis& axis, motor::StepPlan& burst, double angle_rad);
+  // This period's pulses for one axis, offsets from now; no allocation.
+  void plan_period(const motor::StepperAxis& axis, double angle_rad, double rate_rad_s, motor::StepPlan& out) const;
 
   StepperTableParts parts_;
   motor::StepperAxis outer_, inner_;
   std::size_t max_pulses_;
-  motor::StepPlan outer_burst_, inner_burst_;  // offsets reserved once, refilled each period
+  double period_s_;
+  motor::StepPlan outer_plan_, inner_plan_;  // offsets reserved once, refilled each period
 };
 
 // motor.encoder.kind: the counter devices or quadrature lines; nullptr for

@@ -80,6 +80,13 @@ MoveStats StepperAxis::execute(const StepPlan& plan, std::int64_t start_ns, cons
   return stats;
 }
 
+std::int64_t StepperAxis::step_at(std::int64_t deadline_ns, int sense) {
+  set_sense(sense);
+  const std::int64_t late_ns = pulse(deadline_ns, sense);
+  if (late_ns > settings_.late_threshold_ns) late_total_.fetch_add(1, std::memory_order_relaxed);
+  return late_ns;
+}
+
 HomingResult StepperAxis::home(const std::atomic<bool>* stop) {
   HomingResult r;
   if (!lines_.has_home_switch()) return r;

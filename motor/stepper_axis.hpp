@@ -49,6 +49,11 @@ class StepperAxis {
   // once (and counts as late), so the position is never lost.
   MoveStats execute(const StepPlan& plan, std::int64_t start_ns, const std::atomic<bool>* stop = nullptr);
 
+  // One pulse in `sense` at deadline_ns (absolute), or as soon as the lines
+  // allow; counted late past late_threshold_ns. For callers that interleave
+  // the pulses of several axes in time. Real-time safe; returns the lateness.
+  std::int64_t step_at(std::int64_t deadline_ns, int sense);
+
   // Searches the home switch in homing_sense at the homing rate, after
   // backing off if it is already active; sets the position to
   // home_position_microsteps at its active edge. found=false without a

@@ -8,11 +8,13 @@
 #include <chrono>
 #include <cmath>
 #include <thread>
+#include <vector>
 
 #include "daemon/config.hpp"
 #include "daemon/daemon.hpp"
 #include "daemon/gpiod_backend.hpp"
 #include "motor/gpiod_lines.hpp"
+#include "motor/scheme.hpp"
 #include "motor/stepper_fake.hpp"
 #include "tests/daemon/daemon_test_config.hpp"
 #include "tests/hardware/gpio_sim.hpp"
@@ -127,6 +129,42 @@ TEST(GpiodBackend, AJumpIsFollowedWithinThePulseBudgetPerPeriod) {
   EncoderSample e;
   ASSERT_TRUE(r.table->read_encoders(e));
   EXPECT_NEAR(e.angles.outer_z_rad, kPi, 1e-12);
+}
+
+TEST(GpiodBackend, ASchemeTurnIsSteppedAtTheProfilesOwnTimesNotInBursts) {
+  MotorSettings s;  // 200 Hz, 3200 microsteps per table revolution
+  FakeRig r = fake_rig(s);
+  const motor::Sequencer seq(motor::RotaryScheme::paper16(8.0));
+  const auto period_ns = static_cast<std::int64_t>(1e9 / s.rate_hz);
+  const std::int64_t t0 = r.clock->now_ns();
+  for (int k = 0; k <= 8 * 200; ++k) {  // the first turn: outer z, +180 deg in 8 s
+    r.clock->sleep_until_ns(t0 + k * period_ns);
+    r.table->command(seq.at(k / s.rate_hz), r.clock->now_ns());
+  }
+  std::vector<double> rise_s;
+  for (const motor::LineEdge& e : r.outer->edges())
+    if (e.line == motor::StepLine::kStep && e.asserted) rise_s.push_back(static_cast<double>(e.t_ns - t0) * 1e-9);
+  ASSERT_EQ(rise_s.size(), 1600u);
+  EXPECT_EQ(pulses(*r.inner).count, 0u);
+
+  // The brief's profile, angle(t) = pi (t/T - sin(2 pi t/T) / (2 pi)), enters
+  // microstep m when it crosses m - 1/2 microsteps; that time by bisection.
+  const double T = 8.0;
+  const auto angle = [&](double t) { return kPi * (t / T - std::sin(2 * kPi * t / T) / (2 * kPi)); };
+  double worst_s = 0.0, smallest_gap_s = 1.0;
+  for (std::size_t m = 1; m <= rise_s.size(); ++m) {
+    const double target = (static_cast<double>(m) - 0.5) * kPi / 1600.0;
+    double lo = 0.0, hi = T;
+    for (int i = 0; i < 60; ++i) (angle(0.5 * (lo + hi)) < target ? lo : hi) = 0.5 * (lo + hi);
+    worst_s = std::max(worst_s, std::abs(rise_s[m - 1] - lo));
+    if (m > 1) smallest_gap_s = std::min(smallest_gap_s, rise_s[m - 1] - rise_s[m - 2]);
+  }
+  std::printf("stepping a scheme turn: worst pulse time error %.1f us against the profile; smallest gap %.1f us\n",
+              worst_s * 1e6, smallest_gap_s * 1e6);
+  // Pulses in bursts at the motor rate would be off by up to a period (5 ms),
+  // 10 us apart; at the 45 deg/s peak the profile's own gap is 2.5 ms.
+  EXPECT_LT(worst_s, 200e-6);
+  EXPECT_GT(smallest_gap_s, 2.0e-3);
 }
 
 TEST(GpiodBackend, InvertedDirectionAndGearing) {
