@@ -307,8 +307,9 @@ void check_relations(const DaemonConfig& c) {
   // Parking: the turn in progress ends first (one step at most), then 180 deg at the homing rate.
   const double park_s = c.motor.step_duration_s + 2.0 * kPi / (c.motor.home_rate_deg_s * kDegToRad);
   if (park_s > c.daemon.shutdown_bound_s - 1.0)
-    bad("daemon.shutdown_bound_s", "too short to finish a turn and park from 180 deg at motor.step_duration_s and motor.home_rate_deg_s (needs > " +
-                                       number_text(park_s + 1.0) + " s)");
+    bad("daemon.shutdown_bound_s",
+        "too short to finish a turn and park from 180 deg at motor.step_duration_s and motor.home_rate_deg_s (needs > " +
+            number_text(park_s + 1.0) + " s)");
 }
 
 }  // namespace

@@ -115,7 +115,8 @@ void DdsSink::on_output(const NavOutput& out, const DaemonStatus& status) {
 }
 
 void DdsSink::publish_status(const DaemonStatus& status) {
-  const ipc::Snapshot s = make_snapshot(have_record_ ? last_ : NavOutput{}, records_, published_status(status, saturated_));
+  const ipc::Snapshot s =
+      make_snapshot(have_record_ ? last_ : NavOutput{}, records_, published_status(status, saturated_));
   if (guarded("status", [&] { publisher_.publish_status(s, writer_generation_, status.detail); })) ++status_written_;
   next_status_ns_ = monotonic_ns() + status_period_ns_;
 }

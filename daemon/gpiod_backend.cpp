@@ -199,7 +199,8 @@ void StepperTable::command(const motor::GimbalState& cmd, std::int64_t) {
   plan_period(inner_, cmd.angles.inner_y_rad, cmd.inner_y_rate_rad_s, inner_plan_);
   // Both axes' pulses in time order, from now.
   const std::int64_t start_ns = parts_.clock->now_ns();
-  const std::vector<std::int64_t>&a = outer_plan_.pulse_offsets_ns, &b = inner_plan_.pulse_offsets_ns;
+  const std::vector<std::int64_t>& a = outer_plan_.pulse_offsets_ns;
+  const std::vector<std::int64_t>& b = inner_plan_.pulse_offsets_ns;
   for (std::size_t i = 0, j = 0; i < a.size() || j < b.size();) {
     const bool outer_next = j == b.size() || (i < a.size() && a[i] <= b[j]);
     if (outer_next) outer_.step_at(start_ns + a[i++], outer_plan_.sense);

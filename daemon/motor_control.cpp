@@ -116,7 +116,8 @@ void MotorController::publish_activity(double t, const motor::GimbalState& comma
   const auto phase = static_cast<std::uint64_t>(std::lround(std::clamp(commanded.step_phase, 0.0, 1.0) * 65535.0));
   const std::uint64_t step = std::min<std::uint64_t>(commanded.step_index, 0x3FFF);
   const std::uint64_t cycles = std::min<std::uint64_t>(commanded.cycle, 0xFFFFFFFF);
-  activity_word_.store(static_cast<std::uint64_t>(kind) | step << 2 | phase << 16 | cycles << 32, std::memory_order_relaxed);
+  activity_word_.store(static_cast<std::uint64_t>(kind) | step << 2 | phase << 16 | cycles << 32,
+                       std::memory_order_relaxed);
 }
 
 TableActivity MotorController::activity() const {

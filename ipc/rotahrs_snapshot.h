@@ -70,7 +70,7 @@ enum rotahrs_table_activity { /* what the table is commanded to do */
 #define ROTAHRS_FLAG_IMU_TIMEOUT (1ull << 2)      /* no IMU sample within its period */
 #define ROTAHRS_FLAG_ENCODER_TIMEOUT (1ull << 3)  /* no table encoder reading */
 #define ROTAHRS_FLAG_TABLE_FAULT (1ull << 4)      /* commanded and measured angles disagree */
-#define ROTAHRS_FLAG_SENSOR_SATURATED (1ull << 5) /* a gyro or accelerometer sample at full scale within the last second */
+#define ROTAHRS_FLAG_SENSOR_SATURATED (1ull << 5) /* a gyro or accelerometer sample at full scale in the last 1 s */
 
 /* ---- the snapshot: one estimator output; offsets from ROTAHRS_SHM_OFF_SNAPSHOT ----
  * Frames as in DESIGN-BRIEF.md sec. 2: n = ENU, d = vehicle (x right, y

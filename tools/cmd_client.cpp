@@ -51,7 +51,10 @@ std::string flag_names(std::uint64_t f) {
 }
 
 const char* activity_name(std::uint64_t a) {
-  return a == ROTAHRS_TABLE_HOLDING ? "holding" : a == ROTAHRS_TABLE_SCHEME ? "scheme" : a == ROTAHRS_TABLE_MOVING ? "moving" : "unknown";
+  return a == ROTAHRS_TABLE_HOLDING  ? "holding"
+         : a == ROTAHRS_TABLE_SCHEME ? "scheme"
+         : a == ROTAHRS_TABLE_MOVING ? "moving"
+                                     : "unknown";
 }
 
 // "scheme step 5/16, turning 42 %, cycle 3" or "moving 42 %" or "holding".
@@ -60,7 +63,8 @@ std::string table_activity(const ipc::Snapshot& s) {
   o << activity_name(s.table_activity);
   if (s.table_activity == ROTAHRS_TABLE_SCHEME) {
     o << " step " << s.scheme_step + 1 << "/" << s.scheme_steps << ", "
-      << (s.step_phase < 1.0 ? "turning " + std::to_string(std::lround(s.step_phase * 100.0)) + " %" : std::string("dwelling"))
+      << (s.step_phase < 1.0 ? "turning " + std::to_string(std::lround(s.step_phase * 100.0)) + " %"
+                             : std::string("dwelling"))
       << ", cycle " << s.scheme_cycles + 1;
   } else if (s.table_activity == ROTAHRS_TABLE_MOVING) {
     o << " " << std::lround(s.step_phase * 100.0) << " %";
@@ -117,7 +121,8 @@ std::string human(const ipc::Snapshot& s, const ipc::WriterInfo& w) {
     << s.gyro_d_rad_s[1] * kRadToDeg << " " << std::setw(7) << s.gyro_d_rad_s[2] * kRadToDeg << " deg/s    table az "
     << std::setw(8) << s.table_az_rad * kRadToDeg << "  ay " << std::setw(8) << s.table_ay_rad * kRadToDeg << " deg\n";
   o << "table " << table_activity(s);
-  if (s.calibration_state == ROTAHRS_CAL_RUNNING) o << "   calibration " << std::lround(s.calibration_progress * 100.0) << " %";
+  if (s.calibration_state == ROTAHRS_CAL_RUNNING)
+    o << "   calibration " << std::lround(s.calibration_progress * 100.0) << " %";
   o << "\n";
   o << "state " << ipc::state_name(s.state) << ", " << mode_name(s.mode) << ", flags " << flag_names(s.status_flags)
     << "   outputs " << s.output_count << ", imu " << s.imu_samples << " (dropped " << s.imu_dropped << "), commands "
