@@ -220,8 +220,11 @@ TEST(DaemonOutputs, SnapshotCarriesTheSchemeStepPhaseAndTheRateOfEachTopic) {
   EXPECT_NEAR(status_hz, 2.0, 0.5) << "outputs.status_rate_hz (no state change here)";
   EXPECT_NEAR(raw_hz, 10.0, 1.5) << "outputs.imu_raw_rate_hz";
   EXPECT_NEAR(imu_hz, 200.0, 20.0) << "imu.rate_hz";
-  // What the counters say was written is what a subscriber received (reliable, on loopback).
-  EXPECT_NEAR(static_cast<double>(received), static_cast<double>(last.dds_attitude_samples - first.dds_attitude_samples), 3.0);
+  // What the counters say was written is what a subscriber received (reliable,
+  // on loopback); this reader keeps only the newest sample (KEEP_LAST 1), so a
+  // stall of this test loop longer than 50 ms could lose one: 5 % slack.
+  const double counted = static_cast<double>(last.dds_attitude_samples - first.dds_attitude_samples);
+  EXPECT_NEAR(static_cast<double>(received), counted, std::max(3.0, 0.05 * counted));
   d.stop();
 }
 
