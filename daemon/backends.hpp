@@ -78,6 +78,11 @@ struct TableActivity {
   double step_phase = 0.0;       // 0..1 through the turn (kScheme) or move (kMoving); 1 while dwelling
 };
 
+// Samples written to each DDS topic (OutputSink::add_counters).
+struct TopicCounts {
+  std::uint64_t attitude = 0, ros_imu = 0, status = 0, imu_raw = 0;
+};
+
 struct DaemonCounters {
   std::uint64_t imu_ring_overflows = 0, encoder_ring_overflows = 0, output_ring_overflows = 0, event_ring_overflows = 0;
   std::uint64_t imu_deadline_misses = 0, motor_deadline_misses = 0, estimator_deadline_misses = 0;
@@ -85,8 +90,7 @@ struct DaemonCounters {
   std::uint64_t imu_samples = 0, outputs = 0;
   std::uint64_t encoder_samples = 0;
   std::uint64_t commands_accepted = 0, commands_rejected = 0;
-  // Samples written per DDS topic (OutputSink::add_counters), and failed DDS actions.
-  std::uint64_t dds_attitude = 0, dds_ros_imu = 0, dds_status = 0, dds_imu_raw = 0, dds_errors = 0;
+  TopicCounts dds_written;
 };
 
 struct DaemonStatus {
@@ -94,7 +98,6 @@ struct DaemonStatus {
   DaemonFlags flags;
   DaemonCounters counters;
   NavOutput last;        // latest navigator record
-  TableActivity table;   // as of this housekeeping period
   double uptime_s = 0.0;
   CalibrationState calibration = CalibrationState::kNone;
   double calibration_progress = 0.0;  // 0..1 through the table procedure

@@ -427,7 +427,6 @@ void Daemon::housekeeping_thread() {
     st.flags.parked = m.motor.parked();
     st.flags.realtime = m.realtime_ok.load();
     st.flags.memory_locked = m.memory_locked.load();
-    st.table = m.motor.activity();
     DaemonCounters& c = st.counters;
     c.imu_ring_overflows = m.imu_ring.overflows();
     c.encoder_ring_overflows = m.encoder_ring.overflows();

@@ -79,13 +79,7 @@ bool DdsSink::guarded(const char* what, F&& action) {
   }
 }
 
-void DdsSink::add_counters(DaemonCounters& c) const {
-  c.dds_attitude = attitude_written_;
-  c.dds_ros_imu = ros_imu_written_;
-  c.dds_status = status_written_;
-  c.dds_imu_raw = imu_raw_written_;
-  c.dds_errors = errors_;
-}
+void DdsSink::add_counters(DaemonCounters& c) const { c.dds_written = written_; }
 
 SnapshotStatus DdsSink::published_status(const DaemonStatus& status, bool saturated) const {
   SnapshotStatus s = snapshot_status(status);
@@ -105,19 +99,19 @@ void DdsSink::on_output(const NavOutput& out, const DaemonStatus& status) {
     // On the record clock: the rate holds however the records arrive in bursts.
     next_attitude_ns_ = std::max(next_attitude_ns_ + attitude_period_ns_, out.t_ns);
     const ipc::Snapshot s = make_snapshot(out, records_, published_status(status, saturated_));
-    if (guarded("attitude", [&] { publisher_.publish_attitude(s); })) ++attitude_written_;
-    if (guarded("ROS Imu", [&] { publisher_.publish_ros_imu(s); })) ++ros_imu_written_;
+    if (guarded("attitude", [&] { publisher_.publish_attitude(s); })) ++written_.attitude;
+    if (guarded("ROS Imu", [&] { publisher_.publish_ros_imu(s); })) ++written_.ros_imu;
   }
   if (raw_due) {
     next_raw_ns_ = std::max(next_raw_ns_ + raw_period_ns_, out.t_ns);
-    if (guarded("imu_raw", [&] { publisher_.publish_imu_raw(to_imu_raw(out)); })) ++imu_raw_written_;
+    if (guarded("imu_raw", [&] { publisher_.publish_imu_raw(to_imu_raw(out)); })) ++written_.imu_raw;
   }
 }
 
 void DdsSink::publish_status(const DaemonStatus& status) {
   const ipc::Snapshot s =
       make_snapshot(have_record_ ? last_ : NavOutput{}, records_, published_status(status, saturated_));
-  if (guarded("status", [&] { publisher_.publish_status(s, writer_generation_, status.detail); })) ++status_written_;
+  if (guarded("status", [&] { publisher_.publish_status(s, writer_generation_, status.detail); })) ++written_.status;
   next_status_ns_ = monotonic_ns() + status_period_ns_;
 }
 

@@ -59,7 +59,7 @@ class DdsSink : public OutputSink {
   SaturationLatch saturation_;
   bool saturated_ = false;  // as of the latest record
   std::uint64_t errors_ = 0;
-  std::uint64_t attitude_written_ = 0, ros_imu_written_ = 0, status_written_ = 0, imu_raw_written_ = 0;
+  TopicCounts written_;  // samples written per topic
 };
 
 }  // namespace rotahrs::daemon

@@ -39,11 +39,7 @@ SnapshotStatus snapshot_status(const DaemonStatus& st) {
   s.commands_accepted = st.counters.commands_accepted;
   s.commands_rejected = st.counters.commands_rejected;
   s.calibration_progress = st.calibration_progress;
-  s.table = st.table;
-  s.dds_attitude = st.counters.dds_attitude;
-  s.dds_ros_imu = st.counters.dds_ros_imu;
-  s.dds_status = st.counters.dds_status;
-  s.dds_imu_raw = st.counters.dds_imu_raw;
+  s.dds_written = st.counters.dds_written;
   return s;
 }
 
@@ -98,10 +94,10 @@ ipc::Snapshot make_snapshot(const NavOutput& out, std::uint64_t output_count, co
   s.scheme_cycles = st.table.cycles;
   s.step_phase = st.table.step_phase;
   s.calibration_progress = st.calibration_progress;
-  s.dds_attitude_samples = st.dds_attitude;
-  s.dds_ros_imu_samples = st.dds_ros_imu;
-  s.dds_status_samples = st.dds_status;
-  s.dds_imu_raw_samples = st.dds_imu_raw;
+  s.dds_attitude_samples = st.dds_written.attitude;
+  s.dds_ros_imu_samples = st.dds_written.ros_imu;
+  s.dds_status_samples = st.dds_written.status;
+  s.dds_imu_raw_samples = st.dds_written.imu_raw;
   return s;
 }
 
@@ -119,7 +115,7 @@ void SnapshotSink::on_output(const NavOutput& out, const TableActivity& table) {
   status_.try_load(last_status_, kStatusReadAttempts);  // else last period's words, still true within 50 ms
   SnapshotStatus st = last_status_;
   if (saturation_.update(out)) st.status_flags |= ROTAHRS_FLAG_SENSOR_SATURATED;
-  st.table = table;  // fresher than the housekeeping period's copy
+  st.table = table;
   writer_.publish(make_snapshot(out, ++output_count_, st));
   last_publish_ns_.store(out.t_ns, std::memory_order_relaxed);
 }

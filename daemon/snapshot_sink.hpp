@@ -28,8 +28,8 @@ struct SnapshotStatus {
   std::uint64_t status_flags = 0;  // the daemon's ROTAHRS_FLAG_* bits; the record adds its own
   std::uint64_t imu_ring_overflows = 0, encoder_samples = 0, commands_accepted = 0, commands_rejected = 0;
   double calibration_progress = 0.0;
-  TableActivity table;
-  std::uint64_t dds_attitude = 0, dds_ros_imu = 0, dds_status = 0, dds_imu_raw = 0;
+  TableActivity table;  // from the motor thread with each record, not from the status
+  TopicCounts dds_written;
 };
 
 // ROTAHRS_FLAG_SENSOR_SATURATED: set while a sample at full scale was seen

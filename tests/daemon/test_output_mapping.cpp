@@ -58,8 +58,8 @@ TEST(OutputMapping, SnapshotCarriesAnglesInRadiansAndTheTableActivity) {
   SnapshotStatus st;
   st.table = {TableActivity::Kind::kScheme, 6, 16, 3, 0.25};
   st.calibration_progress = 0.5;
-  st.dds_attitude = 10;
-  st.dds_imu_raw = 4;
+  st.dds_written.attitude = 10;
+  st.dds_written.imu_raw = 4;
   const ipc::Snapshot s = make_snapshot(out, 9, st);
   EXPECT_DOUBLE_EQ(s.pitch_rad, M_PI / 2);
   EXPECT_DOUBLE_EQ(s.heading_rad, M_PI);
