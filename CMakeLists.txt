@@ -29,6 +29,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
 
 # Every folder is one layer of the architecture; see README.md.
+add_subdirectory(core)
 add_subdirectory(estimator)
 add_subdirectory(motor)
 add_subdirectory(sensors)

@@ -40,7 +40,8 @@ static void BM_DaemonUnderLoad(benchmark::State& state) {
   RunSummary sum;
   DaemonStatus st;
   for (auto _ : state) {
-    DaemonConfig cfg = parse_config("[daemon]\nlock_memory = false\n[estimator]\nlevel_mode = \"static\"\nstatic_level_s = 1.0\n", "bench");
+    DaemonConfig cfg = parse_config(
+        "[daemon]\nlock_memory = false\n[estimator]\nlevel_mode = \"static\"\nstatic_level_s = 1.0\n", "bench");
     cfg.daemon.state_dir = (std::filesystem::temp_directory_path() / "rotahrsd-bench").string();
     cfg.daemon.status_interval_s = 3600.0;
     cfg.daemon.run_for_s = seconds;
@@ -65,8 +66,9 @@ static void BM_DaemonUnderLoad(benchmark::State& state) {
   state.counters["miss_imu"] = static_cast<double>(st.counters.imu_deadline_misses);
   state.counters["miss_motor"] = static_cast<double>(st.counters.motor_deadline_misses);
   state.counters["miss_est"] = static_cast<double>(st.counters.estimator_deadline_misses);
-  state.counters["overflows"] = static_cast<double>(st.counters.imu_ring_overflows + st.counters.encoder_ring_overflows +
-                                                    st.counters.output_ring_overflows + st.counters.event_ring_overflows);
+  state.counters["overflows"] =
+      static_cast<double>(st.counters.imu_ring_overflows + st.counters.encoder_ring_overflows +
+                          st.counters.output_ring_overflows + st.counters.event_ring_overflows);
   state.counters["cpu_pct"] = sum.cpu_percent;  // includes the load threads when loaded
 }
 BENCHMARK(BM_DaemonUnderLoad)->Arg(0)->Arg(2)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();

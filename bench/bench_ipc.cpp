@@ -5,9 +5,9 @@
 //   bench_ipc --pong                     (internal) the echo process
 #include <unistd.h>
 
+#include <benchmark/benchmark.h>
 #include <algorithm>
 #include <atomic>
-#include <benchmark/benchmark.h>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -248,9 +248,10 @@ int main(int argc, char** argv) {
       return 1;
     }
     const double ours_us = g_dds_rtt_median_us / 2;
-    std::printf("\nDDS publish-to-receive (half round trip), loopback, median: rotahrs attitude %.1f us, "
-                "ddsperf ping-pong %.1f us, ratio %.2f (target <= 1.5)\n",
-                ours_us, ddsperf_us, ours_us / ddsperf_us);
+    std::printf(
+        "\nDDS publish-to-receive (half round trip), loopback, median: rotahrs attitude %.1f us, "
+        "ddsperf ping-pong %.1f us, ratio %.2f (target <= 1.5)\n",
+        ours_us, ddsperf_us, ours_us / ddsperf_us);
   }
   return 0;
 }

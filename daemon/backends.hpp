@@ -9,7 +9,7 @@
 
 #include "estimator/navigator.hpp"
 #include "motor/scheme.hpp"
-#include "sensors/samples.hpp"
+#include "core/samples.hpp"
 
 namespace rotahrs::daemon {
 
@@ -46,9 +46,9 @@ enum class DaemonState : std::uint8_t {
   kNavigating,
   kDegradedRotationStopped,
   kDegradedImuStale,
-  kParking,       // homing: on a park command, or at shutdown (flags.stopping)
-  kParked,        // park command done: the table holds at home, the estimator runs in no-rotation mode
-  kCalibrating,   // the installation calibration procedure runs on the table
+  kParking,      // homing: on a park command, or at shutdown (flags.stopping)
+  kParked,       // park command done: the table holds at home, the estimator runs in no-rotation mode
+  kCalibrating,  // the installation calibration procedure runs on the table
   kStopped
 };
 const char* to_string(DaemonState s);
@@ -60,8 +60,8 @@ struct DaemonFlags {
   bool parked = false;            // the table is at home and holds
   bool realtime = true;           // every requested real-time privilege took effect
   bool memory_locked = true;
-  bool stopping = false;          // a stop was requested: parking for shutdown, commands refused
-  bool heading_set = false;       // the heading came from a set-heading command
+  bool stopping = false;     // a stop was requested: parking for shutdown, commands refused
+  bool heading_set = false;  // the heading came from a set-heading command
 };
 
 // The installation calibration against the running daemon (issue 3).
@@ -97,7 +97,7 @@ struct DaemonStatus {
   DaemonState state = DaemonState::kStarting;
   DaemonFlags flags;
   DaemonCounters counters;
-  NavOutput last;        // latest navigator record
+  NavOutput last;  // latest navigator record
   double uptime_s = 0.0;
   CalibrationState calibration = CalibrationState::kNone;
   double calibration_progress = 0.0;  // 0..1 through the table procedure

@@ -12,7 +12,6 @@
 namespace rotahrs::daemon {
 namespace {
 
-
 // One key: where it lives in DaemonConfig, its unit, range and meaning.
 // Reading, range checks, defaults and documentation all come from here.
 struct Key {
@@ -59,14 +58,14 @@ class KeyTable {
   }
 
   template <typename Int>
-  void integer(const char* key, const char* unit, std::int64_t lo, std::int64_t hi, const char* help, Int& (*field)(Cfg&)) {
+  void integer(const char* key, const char* unit, std::int64_t lo, std::int64_t hi, const char* help,
+               Int& (*field)(Cfg&)) {
     Cfg defaults;
-    add(key, "integer", unit, std::to_string(field(defaults)), range_text(lo, hi),
-        help, [=](Cfg& c, const toml::node& n, const std::string& w) {
+    add(key, "integer", unit, std::to_string(field(defaults)), range_text(lo, hi), help,
+        [=](Cfg& c, const toml::node& n, const std::string& w) {
           if (!n.is_integer()) fail(w, key, "expected an integer");
           const std::int64_t v = **n.as_integer();
-          if (v < lo || v > hi)
-            fail(w, key, "must be in " + range_text(lo, hi) + ", got " + std::to_string(v));
+          if (v < lo || v > hi) fail(w, key, "must be in " + range_text(lo, hi) + ", got " + std::to_string(v));
           field(c) = static_cast<Int>(v);
         });
   }
@@ -100,11 +99,10 @@ class KeyTable {
     Cfg defaults;
     std::ostringstream def;  // not operator+: GCC 12 -Wrestrict (see range_text)
     def << '"' << field(defaults).string() << '"';
-    add(key, "string", "-", def.str(), "a path", help,
-        [=](Cfg& c, const toml::node& n, const std::string& w) {
-          if (!n.is_string()) fail(w, key, "expected a string (a path)");
-          field(c) = std::string(**n.as_string());
-        });
+    add(key, "string", "-", def.str(), "a path", help, [=](Cfg& c, const toml::node& n, const std::string& w) {
+      if (!n.is_string()) fail(w, key, "expected a string (a path)");
+      field(c) = std::string(**n.as_string());
+    });
   }
 
   const std::map<std::string, Key>& keys() const { return keys_; }
@@ -121,160 +119,273 @@ class KeyTable {
 };
 
 // Field accessors as captureless lambdas (convertible to function pointers).
-#define FIELD(expr) +[](DaemonConfig& c) -> auto& { return c.expr; }
+#define FIELD(expr)                \
+  +[](DaemonConfig & c) -> auto& { \
+    return c.expr;                 \
+  }
 
 const KeyTable& table() {
   static const KeyTable t = [] {
     KeyTable k;
     // [daemon]
-    k.string("daemon.state_dir", {}, "state file directory; \"\" = $STATE_DIRECTORY, else /var/lib/rotahrsd", FIELD(daemon.state_dir));
-    k.string("daemon.log_file", {}, "log file besides stderr; \"\" = stderr only (the journal)", FIELD(daemon.log_file));
+    k.string("daemon.state_dir", {}, "state file directory; \"\" = $STATE_DIRECTORY, else /var/lib/rotahrsd",
+             FIELD(daemon.state_dir));
+    k.string("daemon.log_file", {}, "log file besides stderr; \"\" = stderr only (the journal)",
+             FIELD(daemon.log_file));
     k.string("daemon.log_level", {"trace", "debug", "info", "warn", "error"}, "log level", FIELD(daemon.log_level));
-    k.number("daemon.shutdown_bound_s", "s", 2.0, 600.0, "SIGTERM to exit at most; parking gets this minus 1 s", FIELD(daemon.shutdown_bound_s));
-    k.number("daemon.status_interval_s", "s", 0.1, 3600.0, "period of the attitude log line", FIELD(daemon.status_interval_s));
-    k.number("daemon.run_for_s", "s", 0.0, 1e9, "stop by itself (as on SIGTERM) after this; 0 = never", FIELD(daemon.run_for_s));
+    k.number("daemon.shutdown_bound_s", "s", 2.0, 600.0, "SIGTERM to exit at most; parking gets this minus 1 s",
+             FIELD(daemon.shutdown_bound_s));
+    k.number("daemon.status_interval_s", "s", 0.1, 3600.0, "period of the attitude log line",
+             FIELD(daemon.status_interval_s));
+    k.number("daemon.run_for_s", "s", 0.0, 1e9, "stop by itself (as on SIGTERM) after this; 0 = never",
+             FIELD(daemon.run_for_s));
     k.boolean("daemon.lock_memory", "mlockall(MCL_CURRENT|MCL_FUTURE) at start", FIELD(daemon.lock_memory));
-    k.integer("daemon.prefault_stack_kib", "KiB", 16, 65536, "stack prefaulted by each real-time thread", FIELD(daemon.prefault_stack_kib));
+    k.integer("daemon.prefault_stack_kib", "KiB", 16, 65536, "stack prefaulted by each real-time thread",
+              FIELD(daemon.prefault_stack_kib));
     // [rings]
     k.integer("rings.imu_capacity", "samples", 8, 1 << 20, "IMU -> estimator ring", FIELD(rings.imu_capacity));
-    k.integer("rings.encoder_capacity", "samples", 8, 1 << 20, "motor -> estimator ring", FIELD(rings.encoder_capacity));
-    k.integer("rings.output_capacity", "records", 8, 1 << 20, "estimator -> publisher ring", FIELD(rings.output_capacity));
-    k.integer("rings.event_capacity", "events", 8, 1 << 20, "each real-time thread -> housekeeping events", FIELD(rings.event_capacity));
+    k.integer("rings.encoder_capacity", "samples", 8, 1 << 20, "motor -> estimator ring",
+              FIELD(rings.encoder_capacity));
+    k.integer("rings.output_capacity", "records", 8, 1 << 20, "estimator -> publisher ring",
+              FIELD(rings.output_capacity));
+    k.integer("rings.event_capacity", "events", 8, 1 << 20, "each real-time thread -> housekeeping events",
+              FIELD(rings.event_capacity));
     // [imu]
-    k.string("imu.backend", {"sim", "iio", "replay"}, "IMU source: simulator, Linux IIO device, or a record log (replay.log)", FIELD(imu.backend));
+    k.string("imu.backend", {"sim", "iio", "replay"},
+             "IMU source: simulator, Linux IIO device, or a record log (replay.log)", FIELD(imu.backend));
     k.number("imu.rate_hz", "Hz", 10.0, 4000.0, "IMU sample rate", FIELD(imu.rate_hz));
     k.number("imu.gyro_range_deg_s", "deg/s", 1.0, 1e5, "gyro full scale", FIELD(imu.gyro_range_deg_s));
     k.number("imu.accel_range_g", "g", 1.0, 1000.0, "accelerometer full scale", FIELD(imu.accel_range_g));
     k.number("imu.stale_timeout_s", "s", 0.005, 60.0, "no sample for this long: IMU stale", FIELD(imu.stale_timeout_s));
-    k.integer("imu.priority", "-", 0, 99, "SCHED_FIFO priority of the IMU thread; 0 = ordinary", FIELD(imu.thread.priority));
+    k.integer("imu.priority", "-", 0, 99, "SCHED_FIFO priority of the IMU thread; 0 = ordinary",
+              FIELD(imu.thread.priority));
     k.integer("imu.cpu", "-", -1, 1023, "CPU the IMU thread is pinned to; -1 = any", FIELD(imu.thread.cpu));
     // [imu.iio] (imu.backend = "iio"; docs/hardware.md)
-    k.string("imu.iio.device", {}, "IIO device name (e.g. adis16475, icm42688-gyro) or absolute sysfs directory", FIELD(imu.iio.device));
-    k.string("imu.iio.accel_device", {}, "second device of drivers that split gyro and accel (icm42688-accel); \"\" = none", FIELD(imu.iio.accel_device));
+    k.string("imu.iio.device", {}, "IIO device name (e.g. adis16475, icm42688-gyro) or absolute sysfs directory",
+             FIELD(imu.iio.device));
+    k.string("imu.iio.accel_device", {},
+             "second device of drivers that split gyro and accel (icm42688-accel); \"\" = none",
+             FIELD(imu.iio.accel_device));
     k.path("imu.iio.sysfs_root", "sysfs root; devices under <root>/bus/iio/devices", FIELD(imu.iio.sysfs_root));
     k.path("imu.iio.dev_root", "device nodes <dev_root>/iio:deviceN", FIELD(imu.iio.dev_root));
-    k.number("imu.iio.sampling_frequency_hz", "Hz", 0.0, 100000.0, "written to sampling_frequency; 0 = leave as is", FIELD(imu.iio.sampling_frequency_hz));
-    k.integer("imu.iio.buffer_length", "records", 2, 1 << 20, "kernel buffer (buffer/length)", FIELD(imu.iio.buffer_length));
-    k.integer("imu.iio.watermark", "records", 0, 1 << 16, "records per wake-up (buffer/watermark); 0 = leave", FIELD(imu.iio.watermark));
-    k.string("imu.iio.timestamp_clock", {}, "current_timestamp_clock (monotonic: the daemon's clock); \"\" = leave", FIELD(imu.iio.timestamp_clock));
-    k.integer("imu.iio.poll_timeout_ms", "ms", 1, 10000, "a read without data returns after this", FIELD(imu.iio.poll_timeout_ms));
-    k.integer("imu.iio.expected_record_bytes", "bytes", 0, 4096, "refuse to start unless the scan record has this size; 0 = any", FIELD(imu.iio.expected_record_bytes));
-    k.integer("imu.iio.read_chunk_records", "records", 1, 4096, "user-space read buffer per device", FIELD(imu.iio.read_chunk_records));
+    k.number("imu.iio.sampling_frequency_hz", "Hz", 0.0, 100000.0, "written to sampling_frequency; 0 = leave as is",
+             FIELD(imu.iio.sampling_frequency_hz));
+    k.integer("imu.iio.buffer_length", "records", 2, 1 << 20, "kernel buffer (buffer/length)",
+              FIELD(imu.iio.buffer_length));
+    k.integer("imu.iio.watermark", "records", 0, 1 << 16, "records per wake-up (buffer/watermark); 0 = leave",
+              FIELD(imu.iio.watermark));
+    k.string("imu.iio.timestamp_clock", {}, "current_timestamp_clock (monotonic: the daemon's clock); \"\" = leave",
+             FIELD(imu.iio.timestamp_clock));
+    k.integer("imu.iio.poll_timeout_ms", "ms", 1, 10000, "a read without data returns after this",
+              FIELD(imu.iio.poll_timeout_ms));
+    k.integer("imu.iio.expected_record_bytes", "bytes", 0, 4096,
+              "refuse to start unless the scan record has this size; 0 = any", FIELD(imu.iio.expected_record_bytes));
+    k.integer("imu.iio.read_chunk_records", "records", 1, 4096, "user-space read buffer per device",
+              FIELD(imu.iio.read_chunk_records));
     // [motor]
-    k.string("motor.backend", {"sim", "gpiod", "replay"}, "table driver and encoders: simulator, step/dir drivers on GPIO lines, or a record log (replay.log)", FIELD(motor.backend));
+    k.string("motor.backend", {"sim", "gpiod", "replay"},
+             "table driver and encoders: simulator, step/dir drivers on GPIO lines, or a record log (replay.log)",
+             FIELD(motor.backend));
     k.number("motor.rate_hz", "Hz", 10.0, 20000.0, "motor/encoder loop rate", FIELD(motor.rate_hz));
-    k.number("motor.step_duration_s", "s", 0.5, 600.0, "duration of one 180 deg scheme step", FIELD(motor.step_duration_s));
-    k.number("motor.stall_threshold_deg", "deg", 0.01, 90.0, "encoder off the command by more than this ...", FIELD(motor.stall_threshold_deg));
+    k.number("motor.step_duration_s", "s", 0.5, 600.0, "duration of one 180 deg scheme step",
+             FIELD(motor.step_duration_s));
+    k.number("motor.stall_threshold_deg", "deg", 0.01, 90.0, "encoder off the command by more than this ...",
+             FIELD(motor.stall_threshold_deg));
     k.number("motor.stall_time_s", "s", 0.0, 60.0, "... for this long is a stall", FIELD(motor.stall_time_s));
-    k.number("motor.stall_retry_s", "s", 0.1, 3600.0, "after a stall, try homing again after this", FIELD(motor.stall_retry_s));
-    k.number("motor.home_rate_deg_s", "deg/s", 1.0, 720.0, "peak rate when homing and parking", FIELD(motor.home_rate_deg_s));
-    k.number("motor.home_tolerance_deg", "deg", 0.001, 10.0, "parked when both encoders are this close to zero", FIELD(motor.home_tolerance_deg));
-    k.number("motor.encoder_resolution_deg", "deg", 0.0, 1.0, "encoder quantisation (simulated encoders)", FIELD(motor.encoder_resolution_deg));
-    k.integer("motor.priority", "-", 0, 99, "SCHED_FIFO priority of the motor thread; 0 = ordinary", FIELD(motor.thread.priority));
+    k.number("motor.stall_retry_s", "s", 0.1, 3600.0, "after a stall, try homing again after this",
+             FIELD(motor.stall_retry_s));
+    k.number("motor.home_rate_deg_s", "deg/s", 1.0, 720.0, "peak rate when homing and parking",
+             FIELD(motor.home_rate_deg_s));
+    k.number("motor.home_tolerance_deg", "deg", 0.001, 10.0, "parked when both encoders are this close to zero",
+             FIELD(motor.home_tolerance_deg));
+    k.number("motor.encoder_resolution_deg", "deg", 0.0, 1.0, "encoder quantisation (simulated encoders)",
+             FIELD(motor.encoder_resolution_deg));
+    k.integer("motor.priority", "-", 0, 99, "SCHED_FIFO priority of the motor thread; 0 = ordinary",
+              FIELD(motor.thread.priority));
     k.integer("motor.cpu", "-", -1, 1023, "CPU the motor thread is pinned to; -1 = any", FIELD(motor.thread.cpu));
     // [motor.gpiod] (motor.backend = "gpiod"; docs/hardware.md). Lines: offset ("17") or name.
-    k.string("motor.gpiod.chip", {}, "GPIO chip of the driver lines: name, /dev path, number or label", FIELD(motor.gpiod.chip));
-    k.boolean("motor.gpiod.active_low", "step, dir and enable asserted = electrically low", FIELD(motor.gpiod.active_low));
-    k.boolean("motor.gpiod.home_active_low", "home switches asserted = electrically low", FIELD(motor.gpiod.home_active_low));
-    k.number("motor.gpiod.steps_per_rev", "steps", 1.0, 100000.0, "motor full steps per motor revolution", FIELD(motor.gpiod.steps_per_rev));
-    k.integer("motor.gpiod.microstepping", "-", 1, 256, "driver microsteps per full step", FIELD(motor.gpiod.microstepping));
-    k.number("motor.gpiod.pulse_width_us", "us", 1.0, 10000.0, "step pulse high time, and the minimum low time after it", FIELD(motor.gpiod.pulse_width_us));
-    k.number("motor.gpiod.dir_setup_us", "us", 0.0, 10000.0, "dir line stable before a step edge", FIELD(motor.gpiod.dir_setup_us));
-    k.number("motor.gpiod.max_rate_deg_s", "deg/s", 1.0, 3600.0, "fastest table rate followed (pulse budget per motor period)", FIELD(motor.gpiod.max_rate_deg_s));
+    k.string("motor.gpiod.chip", {}, "GPIO chip of the driver lines: name, /dev path, number or label",
+             FIELD(motor.gpiod.chip));
+    k.boolean("motor.gpiod.active_low", "step, dir and enable asserted = electrically low",
+              FIELD(motor.gpiod.active_low));
+    k.boolean("motor.gpiod.home_active_low", "home switches asserted = electrically low",
+              FIELD(motor.gpiod.home_active_low));
+    k.number("motor.gpiod.steps_per_rev", "steps", 1.0, 100000.0, "motor full steps per motor revolution",
+             FIELD(motor.gpiod.steps_per_rev));
+    k.integer("motor.gpiod.microstepping", "-", 1, 256, "driver microsteps per full step",
+              FIELD(motor.gpiod.microstepping));
+    k.number("motor.gpiod.pulse_width_us", "us", 1.0, 10000.0,
+             "step pulse high time, and the minimum low time after it", FIELD(motor.gpiod.pulse_width_us));
+    k.number("motor.gpiod.dir_setup_us", "us", 0.0, 10000.0, "dir line stable before a step edge",
+             FIELD(motor.gpiod.dir_setup_us));
+    k.number("motor.gpiod.max_rate_deg_s", "deg/s", 1.0, 3600.0,
+             "fastest table rate followed (pulse budget per motor period)", FIELD(motor.gpiod.max_rate_deg_s));
     k.string("motor.gpiod.outer.step", {}, "outer (z) axis step line; required", FIELD(motor.gpiod.outer.step));
     k.string("motor.gpiod.outer.dir", {}, "outer (z) axis direction line; required", FIELD(motor.gpiod.outer.dir));
-    k.string("motor.gpiod.outer.enable", {}, "outer (z) axis enable line; \"\" = not wired", FIELD(motor.gpiod.outer.enable));
-    k.string("motor.gpiod.outer.home", {}, "outer (z) axis home switch input; \"\" = none", FIELD(motor.gpiod.outer.home));
-    k.number("motor.gpiod.outer.gear_ratio", "-", 0.001, 10000.0, "outer axis motor revolutions per table revolution", FIELD(motor.gpiod.outer.gear_ratio));
-    k.boolean("motor.gpiod.outer.invert_direction", "outer axis: dir asserted turns the table negatively", FIELD(motor.gpiod.outer.invert_direction));
+    k.string("motor.gpiod.outer.enable", {}, "outer (z) axis enable line; \"\" = not wired",
+             FIELD(motor.gpiod.outer.enable));
+    k.string("motor.gpiod.outer.home", {}, "outer (z) axis home switch input; \"\" = none",
+             FIELD(motor.gpiod.outer.home));
+    k.number("motor.gpiod.outer.gear_ratio", "-", 0.001, 10000.0, "outer axis motor revolutions per table revolution",
+             FIELD(motor.gpiod.outer.gear_ratio));
+    k.boolean("motor.gpiod.outer.invert_direction", "outer axis: dir asserted turns the table negatively",
+              FIELD(motor.gpiod.outer.invert_direction));
     k.string("motor.gpiod.inner.step", {}, "inner (y) axis step line; required", FIELD(motor.gpiod.inner.step));
     k.string("motor.gpiod.inner.dir", {}, "inner (y) axis direction line; required", FIELD(motor.gpiod.inner.dir));
-    k.string("motor.gpiod.inner.enable", {}, "inner (y) axis enable line; \"\" = not wired", FIELD(motor.gpiod.inner.enable));
-    k.string("motor.gpiod.inner.home", {}, "inner (y) axis home switch input; \"\" = none", FIELD(motor.gpiod.inner.home));
-    k.number("motor.gpiod.inner.gear_ratio", "-", 0.001, 10000.0, "inner axis motor revolutions per table revolution", FIELD(motor.gpiod.inner.gear_ratio));
-    k.boolean("motor.gpiod.inner.invert_direction", "inner axis: dir asserted turns the table negatively", FIELD(motor.gpiod.inner.invert_direction));
+    k.string("motor.gpiod.inner.enable", {}, "inner (y) axis enable line; \"\" = not wired",
+             FIELD(motor.gpiod.inner.enable));
+    k.string("motor.gpiod.inner.home", {}, "inner (y) axis home switch input; \"\" = none",
+             FIELD(motor.gpiod.inner.home));
+    k.number("motor.gpiod.inner.gear_ratio", "-", 0.001, 10000.0, "inner axis motor revolutions per table revolution",
+             FIELD(motor.gpiod.inner.gear_ratio));
+    k.boolean("motor.gpiod.inner.invert_direction", "inner axis: dir asserted turns the table negatively",
+              FIELD(motor.gpiod.inner.invert_direction));
     // [motor.encoder] (motor.backend = "gpiod")
-    k.string("motor.encoder.kind", {"open-loop", "counter", "quadrature"}, "table angles from: the step count, a Linux counter device, GPIO quadrature edges", FIELD(motor.encoder.kind));
-    k.number("motor.encoder.counts_per_rev", "counts", 1.0, 1e9, "counts per table revolution after x4 decoding and gearing (counter, quadrature)", FIELD(motor.encoder.counts_per_rev));
-    k.string("motor.encoder.chip", {}, "GPIO chip of the quadrature lines; \"\" = motor.gpiod.chip", FIELD(motor.encoder.chip));
-    k.path("motor.encoder.sysfs_root", "sysfs root; counters under <root>/bus/counter/devices", FIELD(motor.encoder.sysfs_root));
-    k.string("motor.encoder.function", {}, "written to countN/function (counter); \"\" = leave as is", FIELD(motor.encoder.function));
-    k.string("motor.encoder.outer.counter", {}, "outer axis counter device (counter0) or sysfs path (counter)", FIELD(motor.encoder.outer.counter));
+    k.string("motor.encoder.kind", {"open-loop", "counter", "quadrature"},
+             "table angles from: the step count, a Linux counter device, GPIO quadrature edges",
+             FIELD(motor.encoder.kind));
+    k.number("motor.encoder.counts_per_rev", "counts", 1.0, 1e9,
+             "counts per table revolution after x4 decoding and gearing (counter, quadrature)",
+             FIELD(motor.encoder.counts_per_rev));
+    k.string("motor.encoder.chip", {}, "GPIO chip of the quadrature lines; \"\" = motor.gpiod.chip",
+             FIELD(motor.encoder.chip));
+    k.path("motor.encoder.sysfs_root", "sysfs root; counters under <root>/bus/counter/devices",
+           FIELD(motor.encoder.sysfs_root));
+    k.string("motor.encoder.function", {}, "written to countN/function (counter); \"\" = leave as is",
+             FIELD(motor.encoder.function));
+    k.string("motor.encoder.outer.counter", {}, "outer axis counter device (counter0) or sysfs path (counter)",
+             FIELD(motor.encoder.outer.counter));
     k.string("motor.encoder.outer.a", {}, "outer axis encoder A line (quadrature)", FIELD(motor.encoder.outer.a));
     k.string("motor.encoder.outer.b", {}, "outer axis encoder B line (quadrature)", FIELD(motor.encoder.outer.b));
-    k.number("motor.encoder.outer.offset_deg", "deg", -360.0, 360.0, "outer table angle at count 0 (counter, quadrature)", FIELD(motor.encoder.outer.offset_deg));
-    k.integer("motor.encoder.outer.direction", "-", -1, 1, "+1: counts grow with the right-handed angle; -1: reversed (0 refused)", FIELD(motor.encoder.outer.direction));
-    k.string("motor.encoder.inner.counter", {}, "inner axis counter device (counter1) or sysfs path (counter)", FIELD(motor.encoder.inner.counter));
+    k.number("motor.encoder.outer.offset_deg", "deg", -360.0, 360.0,
+             "outer table angle at count 0 (counter, quadrature)", FIELD(motor.encoder.outer.offset_deg));
+    k.integer("motor.encoder.outer.direction", "-", -1, 1,
+              "+1: counts grow with the right-handed angle; -1: reversed (0 refused)",
+              FIELD(motor.encoder.outer.direction));
+    k.string("motor.encoder.inner.counter", {}, "inner axis counter device (counter1) or sysfs path (counter)",
+             FIELD(motor.encoder.inner.counter));
     k.string("motor.encoder.inner.a", {}, "inner axis encoder A line (quadrature)", FIELD(motor.encoder.inner.a));
     k.string("motor.encoder.inner.b", {}, "inner axis encoder B line (quadrature)", FIELD(motor.encoder.inner.b));
-    k.number("motor.encoder.inner.offset_deg", "deg", -360.0, 360.0, "inner table angle at count 0 (counter, quadrature)", FIELD(motor.encoder.inner.offset_deg));
-    k.integer("motor.encoder.inner.direction", "-", -1, 1, "+1: counts grow with the right-handed angle; -1: reversed (0 refused)", FIELD(motor.encoder.inner.direction));
+    k.number("motor.encoder.inner.offset_deg", "deg", -360.0, 360.0,
+             "inner table angle at count 0 (counter, quadrature)", FIELD(motor.encoder.inner.offset_deg));
+    k.integer("motor.encoder.inner.direction", "-", -1, 1,
+              "+1: counts grow with the right-handed angle; -1: reversed (0 refused)",
+              FIELD(motor.encoder.inner.direction));
     // [estimator]
-    k.number("estimator.poll_rate_hz", "Hz", 10.0, 20000.0, "estimator loop rate (drains the rings)", FIELD(estimator.poll_rate_hz));
-    k.string("estimator.level_mode", {"cycle", "static"}, "levelling over one rotation cycle (bias cancels) or with the table held", FIELD(estimator.level_mode));
-    k.number("estimator.static_level_s", "s", 0.1, 3600.0, "levelling window in static mode", FIELD(estimator.static_level_s));
-    k.string("estimator.heading_source", {"config", "sim"}, "initial heading: heading_deg, or the simulator's truth", FIELD(estimator.heading_source));
-    k.number("estimator.heading_deg", "deg", 0.0, 360.0, "initial heading, compass (heading_source = config)", FIELD(estimator.heading_deg));
-    k.number("estimator.latitude_deg", "deg", -90.0, 90.0, "latitude (Earth rate)", FIELD(estimator.nav.ahrs.strapdown.latitude_deg));
-    k.number("estimator.encoder_delay_s", "s", -1.0, 1.0, "encoder stamps late by this relative to the IMU's", FIELD(estimator.nav.encoder_delay_s));
-    k.number("estimator.max_encoder_wait_s", "s", 0.0, 1.0, "hold an IMU sample at most this long for its encoder angles", FIELD(estimator.nav.max_encoder_wait_s));
-    k.number("estimator.gap_factor", "-", 1.1, 1000.0, "an IMU interval above this many periods is a gap", FIELD(estimator.nav.gap_factor));
-    k.number("estimator.clock_jump_tolerance_s", "s", 0.001, 60.0, "IMU vs encoder clock disagreement that is a clock jump", FIELD(estimator.nav.clock_jump_tolerance_s));
-    k.number("estimator.heading_sigma_deg", "deg", 0.0, 180.0, "1-sigma of the heading source", FIELD(estimator.nav.heading_sigma_deg));
-    k.number("estimator.gyro_noise_rad_s_rthz", "rad/s/sqrt(Hz)", 0.0, 1.0, "angle random walk for the 1-sigma model", FIELD(estimator.nav.gyro_noise_rad_s_rthz));
-    k.number("estimator.accel_noise_m_s2_rthz", "m/s^2/sqrt(Hz)", 0.0, 10.0, "accelerometer noise for the levelling sigma", FIELD(estimator.nav.accel_noise_m_s2_rthz));
-    k.number("estimator.accel_bias_m_s2", "m/s^2", 0.0, 10.0, "accelerometer bias for the static levelling sigma", FIELD(estimator.nav.accel_bias_m_s2));
-    k.number("estimator.gyro_bias_rad_s", "rad/s", 0.0, 1.0, "gyro bias: sigma growth without rotation", FIELD(estimator.nav.gyro_bias_rad_s));
-    k.number("estimator.rotation_residual_deg", "deg", 0.0, 180.0, "bounded error with rotation (scale factor, misalignment)", FIELD(estimator.nav.rotation_residual_deg));
-    k.integer("estimator.priority", "-", 0, 99, "SCHED_FIFO priority of the estimator thread; 0 = ordinary", FIELD(estimator.thread.priority));
-    k.integer("estimator.cpu", "-", -1, 1023, "CPU the estimator thread is pinned to; -1 = any", FIELD(estimator.thread.cpu));
-    k.string("estimator.calibration_file", {}, "installation calibration (rotahrs calibrate); \"\" = <state_dir>/calibration.toml if it exists", FIELD(estimator.calibration_file));
+    k.number("estimator.poll_rate_hz", "Hz", 10.0, 20000.0, "estimator loop rate (drains the rings)",
+             FIELD(estimator.poll_rate_hz));
+    k.string("estimator.level_mode", {"cycle", "static"},
+             "levelling over one rotation cycle (bias cancels) or with the table held", FIELD(estimator.level_mode));
+    k.number("estimator.static_level_s", "s", 0.1, 3600.0, "levelling window in static mode",
+             FIELD(estimator.static_level_s));
+    k.string("estimator.heading_source", {"config", "sim"}, "initial heading: heading_deg, or the simulator's truth",
+             FIELD(estimator.heading_source));
+    k.number("estimator.heading_deg", "deg", 0.0, 360.0, "initial heading, compass (heading_source = config)",
+             FIELD(estimator.heading_deg));
+    k.number("estimator.latitude_deg", "deg", -90.0, 90.0, "latitude (Earth rate)",
+             FIELD(estimator.nav.ahrs.strapdown.latitude_deg));
+    k.number("estimator.encoder_delay_s", "s", -1.0, 1.0, "encoder stamps late by this relative to the IMU's",
+             FIELD(estimator.nav.encoder_delay_s));
+    k.number("estimator.max_encoder_wait_s", "s", 0.0, 1.0,
+             "hold an IMU sample at most this long for its encoder angles", FIELD(estimator.nav.max_encoder_wait_s));
+    k.number("estimator.gap_factor", "-", 1.1, 1000.0, "an IMU interval above this many periods is a gap",
+             FIELD(estimator.nav.gap_factor));
+    k.number("estimator.clock_jump_tolerance_s", "s", 0.001, 60.0,
+             "IMU vs encoder clock disagreement that is a clock jump", FIELD(estimator.nav.clock_jump_tolerance_s));
+    k.number("estimator.heading_sigma_deg", "deg", 0.0, 180.0, "1-sigma of the heading source",
+             FIELD(estimator.nav.heading_sigma_deg));
+    k.number("estimator.gyro_noise_rad_s_rthz", "rad/s/sqrt(Hz)", 0.0, 1.0, "angle random walk for the 1-sigma model",
+             FIELD(estimator.nav.gyro_noise_rad_s_rthz));
+    k.number("estimator.accel_noise_m_s2_rthz", "m/s^2/sqrt(Hz)", 0.0, 10.0,
+             "accelerometer noise for the levelling sigma", FIELD(estimator.nav.accel_noise_m_s2_rthz));
+    k.number("estimator.accel_bias_m_s2", "m/s^2", 0.0, 10.0, "accelerometer bias for the static levelling sigma",
+             FIELD(estimator.nav.accel_bias_m_s2));
+    k.number("estimator.gyro_bias_rad_s", "rad/s", 0.0, 1.0, "gyro bias: sigma growth without rotation",
+             FIELD(estimator.nav.gyro_bias_rad_s));
+    k.number("estimator.rotation_residual_deg", "deg", 0.0, 180.0,
+             "bounded error with rotation (scale factor, misalignment)", FIELD(estimator.nav.rotation_residual_deg));
+    k.integer("estimator.priority", "-", 0, 99, "SCHED_FIFO priority of the estimator thread; 0 = ordinary",
+              FIELD(estimator.thread.priority));
+    k.integer("estimator.cpu", "-", -1, 1023, "CPU the estimator thread is pinned to; -1 = any",
+              FIELD(estimator.thread.cpu));
+    k.string("estimator.calibration_file", {},
+             "installation calibration (rotahrs calibrate); \"\" = <state_dir>/calibration.toml if it exists",
+             FIELD(estimator.calibration_file));
     // [sim]
     k.number("sim.latitude_deg", "deg", -90.0, 90.0, "true latitude of the simulated rig", FIELD(sim.latitude_deg));
     k.number("sim.pitch_deg", "deg", -90.0, 90.0, "true vehicle pitch (static)", FIELD(sim.pitch_deg));
     k.number("sim.roll_deg", "deg", -180.0, 180.0, "true vehicle roll (static)", FIELD(sim.roll_deg));
     k.number("sim.heading_deg", "deg", 0.0, 360.0, "true vehicle heading, compass (static)", FIELD(sim.heading_deg));
     k.number("sim.gyro_bias_deg_h", "deg/h", 0.0, 3600.0, "constant gyro bias, all axes", FIELD(sim.gyro_bias_deg_h));
-    k.number("sim.gyro_scale_factor_ppm", "ppm", 0.0, 1e5, "gyro scale-factor error, all axes", FIELD(sim.gyro_scale_factor_ppm));
-    k.number("sim.gyro_misalignment_deg", "deg", 0.0, 10.0, "gyro misalignment, the brief's sign pattern", FIELD(sim.gyro_misalignment_deg));
-    k.number("sim.gyro_noise_deg_s_rthz", "deg/s/sqrt(Hz)", 0.0, 10.0, "gyro white noise", FIELD(sim.gyro_noise_deg_s_rthz));
+    k.number("sim.gyro_scale_factor_ppm", "ppm", 0.0, 1e5, "gyro scale-factor error, all axes",
+             FIELD(sim.gyro_scale_factor_ppm));
+    k.number("sim.gyro_misalignment_deg", "deg", 0.0, 10.0, "gyro misalignment, the brief's sign pattern",
+             FIELD(sim.gyro_misalignment_deg));
+    k.number("sim.gyro_noise_deg_s_rthz", "deg/s/sqrt(Hz)", 0.0, 10.0, "gyro white noise",
+             FIELD(sim.gyro_noise_deg_s_rthz));
     k.number("sim.accel_bias_mg", "mg", 0.0, 1000.0, "constant accelerometer bias, all axes", FIELD(sim.accel_bias_mg));
-    k.number("sim.accel_noise_ug_rthz", "ug/sqrt(Hz)", 0.0, 1e5, "accelerometer white noise", FIELD(sim.accel_noise_ug_rthz));
-    k.number("sim.encoder_delay_s", "s", 0.0, 1.0, "simulated encoders report the angle this much late", FIELD(sim.encoder_delay_s));
-    k.integer("sim.seed", "-", 0, std::numeric_limits<std::int64_t>::max(), "random seed of the error models", FIELD(sim.seed));
-    k.number("sim.install_pitch_deg", "deg", -10.0, 10.0, "true installation error C_b_r, 3-1-2 pitch", FIELD(sim.install_pitch_deg));
-    k.number("sim.install_roll_deg", "deg", -10.0, 10.0, "true installation error C_b_r, 3-1-2 roll", FIELD(sim.install_roll_deg));
-    k.number("sim.install_yaw_deg", "deg", -10.0, 10.0, "true installation error C_b_r, 3-1-2 yaw", FIELD(sim.install_yaw_deg));
+    k.number("sim.accel_noise_ug_rthz", "ug/sqrt(Hz)", 0.0, 1e5, "accelerometer white noise",
+             FIELD(sim.accel_noise_ug_rthz));
+    k.number("sim.encoder_delay_s", "s", 0.0, 1.0, "simulated encoders report the angle this much late",
+             FIELD(sim.encoder_delay_s));
+    k.integer("sim.seed", "-", 0, std::numeric_limits<std::int64_t>::max(), "random seed of the error models",
+              FIELD(sim.seed));
+    k.number("sim.install_pitch_deg", "deg", -10.0, 10.0, "true installation error C_b_r, 3-1-2 pitch",
+             FIELD(sim.install_pitch_deg));
+    k.number("sim.install_roll_deg", "deg", -10.0, 10.0, "true installation error C_b_r, 3-1-2 roll",
+             FIELD(sim.install_roll_deg));
+    k.number("sim.install_yaw_deg", "deg", -10.0, 10.0, "true installation error C_b_r, 3-1-2 yaw",
+             FIELD(sim.install_yaw_deg));
     // [calibration]
-    k.number("calibration.settle_s", "s", 0.0, 600.0, "still time after each calibration move before averaging", FIELD(calibration.settle_s));
-    k.number("calibration.dwell_s", "s", 2.0, 3600.0, "averaging window per calibration direction", FIELD(calibration.dwell_s));
-    k.number("calibration.peak_rate_deg_s", "deg/s", 1.0, 720.0, "peak table rate of the calibration moves", FIELD(calibration.peak_rate_deg_s));
+    k.number("calibration.settle_s", "s", 0.0, 600.0, "still time after each calibration move before averaging",
+             FIELD(calibration.settle_s));
+    k.number("calibration.dwell_s", "s", 2.0, 3600.0, "averaging window per calibration direction",
+             FIELD(calibration.dwell_s));
+    k.number("calibration.peak_rate_deg_s", "deg/s", 1.0, 720.0, "peak table rate of the calibration moves",
+             FIELD(calibration.peak_rate_deg_s));
     // [outputs]
-    k.string("outputs.shm_name", {}, "shared-memory snapshot name (shm_open, no '/'); \"\" = no snapshot", FIELD(outputs.shm_name));
-    k.integer("outputs.shm_mode", "-", 0, 0777, "snapshot permissions, exactly (write 0o640 in TOML)", FIELD(outputs.shm_mode));
-    k.string("outputs.shm_group", {}, "snapshot group owner by name; \"\" = the daemon's group", FIELD(outputs.shm_group));
+    k.string("outputs.shm_name", {}, "shared-memory snapshot name (shm_open, no '/'); \"\" = no snapshot",
+             FIELD(outputs.shm_name));
+    k.integer("outputs.shm_mode", "-", 0, 0777, "snapshot permissions, exactly (write 0o640 in TOML)",
+              FIELD(outputs.shm_mode));
+    k.string("outputs.shm_group", {}, "snapshot group owner by name; \"\" = the daemon's group",
+             FIELD(outputs.shm_group));
     k.boolean("outputs.dds_enabled", "publish on DDS and take commands", FIELD(outputs.dds_enabled));
-    k.integer("outputs.dds_domain", "-", -1, 232, "DDS domain id; -1 = the Cyclone configuration's", FIELD(outputs.dds_domain));
-    k.string("outputs.ros_imu_topic", {}, "ROS 2 name of the sensor_msgs/Imu topic (rt/... on the wire)", FIELD(outputs.ros_imu_topic));
+    k.integer("outputs.dds_domain", "-", -1, 232, "DDS domain id; -1 = the Cyclone configuration's",
+              FIELD(outputs.dds_domain));
+    k.string("outputs.ros_imu_topic", {}, "ROS 2 name of the sensor_msgs/Imu topic (rt/... on the wire)",
+             FIELD(outputs.ros_imu_topic));
     k.string("outputs.imu_frame_id", {}, "header.frame_id of the Imu messages", FIELD(outputs.imu_frame_id));
-    k.number("outputs.attitude_rate_hz", "Hz", 0.1, 1000.0, "rotahrs/attitude and ROS Imu rate (at most the IMU rate)", FIELD(outputs.attitude_rate_hz));
-    k.number("outputs.imu_raw_rate_hz", "Hz", 0.0, 1000.0, "rotahrs/imu_raw rate; 0 = off", FIELD(outputs.imu_raw_rate_hz));
-    k.number("outputs.status_rate_hz", "Hz", 0.1, 100.0, "rotahrs/status rate, besides on every change", FIELD(outputs.status_rate_hz));
+    k.number("outputs.attitude_rate_hz", "Hz", 0.1, 1000.0, "rotahrs/attitude and ROS Imu rate (at most the IMU rate)",
+             FIELD(outputs.attitude_rate_hz));
+    k.number("outputs.imu_raw_rate_hz", "Hz", 0.0, 1000.0, "rotahrs/imu_raw rate; 0 = off",
+             FIELD(outputs.imu_raw_rate_hz));
+    k.number("outputs.status_rate_hz", "Hz", 0.1, 100.0, "rotahrs/status rate, besides on every change",
+             FIELD(outputs.status_rate_hz));
     // [record]
-    k.boolean("record.enabled", "record what the estimator consumes and produces (rotahrs replay)", FIELD(record.enabled));
-    k.string("record.prefix", {}, "log files <prefix>-<UTC time>.NNNNNN.rlog; \"\" = <state_dir>/rotahrsd", FIELD(record.prefix));
-    k.integer("record.max_file_bytes", "bytes", 4096, std::int64_t{1} << 40, "rotate to the next file before one would exceed this", FIELD(record.max_file_bytes));
-    k.integer("record.ring_capacity", "records", 8, 1 << 22, "estimator -> recorder ring; full: records dropped, counted, marked", FIELD(record.ring_capacity));
+    k.boolean("record.enabled", "record what the estimator consumes and produces (rotahrs replay)",
+              FIELD(record.enabled));
+    k.string("record.prefix", {}, "log files <prefix>-<UTC time>.NNNNNN.rlog; \"\" = <state_dir>/rotahrsd",
+             FIELD(record.prefix));
+    k.integer("record.max_file_bytes", "bytes", 4096, std::int64_t{1} << 40,
+              "rotate to the next file before one would exceed this", FIELD(record.max_file_bytes));
+    k.integer("record.ring_capacity", "records", 8, 1 << 22,
+              "estimator -> recorder ring; full: records dropped, counted, marked", FIELD(record.ring_capacity));
     // [replay]
     k.string("replay.log", {}, "record log for the replay backends: a prefix or one .rlog file", FIELD(replay.log));
     // [fault]
-    k.number("fault.stall_at_s", "s", -1.0, 1e9, "inject a table stall at this time from start; -1 = off", FIELD(fault.stall_at_s));
+    k.number("fault.stall_at_s", "s", -1.0, 1e9, "inject a table stall at this time from start; -1 = off",
+             FIELD(fault.stall_at_s));
     k.number("fault.stall_for_s", "s", 0.0, 1e9, "stall duration", FIELD(fault.stall_for_s));
-    k.number("fault.imu_gap_at_s", "s", -1.0, 1e9, "inject an IMU gap at this time; -1 = off", FIELD(fault.imu_gap_at_s));
+    k.number("fault.imu_gap_at_s", "s", -1.0, 1e9, "inject an IMU gap at this time; -1 = off",
+             FIELD(fault.imu_gap_at_s));
     k.number("fault.imu_gap_for_s", "s", 0.0, 1e9, "gap duration", FIELD(fault.imu_gap_for_s));
-    k.number("fault.bad_samples_at_s", "s", -1.0, 1e9, "inject bad IMU samples from this time; -1 = off", FIELD(fault.bad_samples_at_s));
-    k.integer("fault.bad_samples_count", "samples", 0, 1 << 30, "how many (NaN, out of range, saturated in turn)", FIELD(fault.bad_samples_count));
-    k.number("fault.clock_jump_at_s", "s", -1.0, 1e9, "IMU timestamps jump at this time; -1 = off", FIELD(fault.clock_jump_at_s));
+    k.number("fault.bad_samples_at_s", "s", -1.0, 1e9, "inject bad IMU samples from this time; -1 = off",
+             FIELD(fault.bad_samples_at_s));
+    k.integer("fault.bad_samples_count", "samples", 0, 1 << 30, "how many (NaN, out of range, saturated in turn)",
+              FIELD(fault.bad_samples_count));
+    k.number("fault.clock_jump_at_s", "s", -1.0, 1e9, "IMU timestamps jump at this time; -1 = off",
+             FIELD(fault.clock_jump_at_s));
     k.number("fault.clock_jump_s", "s", -1e6, 1e6, "size of the jump", FIELD(fault.clock_jump_s));
     return k;
   }();
@@ -298,8 +409,11 @@ void read_tree(const toml::table& t, const std::string& prefix, const std::strin
 
 // Relations between keys that single ranges cannot say.
 void check_relations(const DaemonConfig& c) {
-  auto bad = [&](const std::string& key, const std::string& what) { throw ConfigError(c.source + ": key '" + key + "': " + what); };
-  if (c.motor.rate_hz < c.imu.rate_hz) bad("motor.rate_hz", "must be >= imu.rate_hz (encoder angles bracket every IMU sample)");
+  auto bad = [&](const std::string& key, const std::string& what) {
+    throw ConfigError(c.source + ": key '" + key + "': " + what);
+  };
+  if (c.motor.rate_hz < c.imu.rate_hz)
+    bad("motor.rate_hz", "must be >= imu.rate_hz (encoder angles bracket every IMU sample)");
   if (c.estimator.poll_rate_hz < c.imu.rate_hz) bad("estimator.poll_rate_hz", "must be >= imu.rate_hz");
   if ((c.imu.backend == "replay" || c.motor.backend == "replay") && c.replay.log.empty())
     bad("replay.log", "must name a record log when imu.backend or motor.backend is \"replay\"");
@@ -308,7 +422,8 @@ void check_relations(const DaemonConfig& c) {
   const double park_s = c.motor.step_duration_s + 2.0 * kPi / (c.motor.home_rate_deg_s * kDegToRad);
   if (park_s > c.daemon.shutdown_bound_s - 1.0)
     bad("daemon.shutdown_bound_s",
-        "too short to finish a turn and park from 180 deg at motor.step_duration_s and motor.home_rate_deg_s (needs > " +
+        "too short to finish a turn and park from 180 deg at motor.step_duration_s and motor.home_rate_deg_s (needs "
+        "> " +
             number_text(park_s + 1.0) + " s)");
 }
 

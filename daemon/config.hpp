@@ -71,56 +71,56 @@ struct GpiodTableSettings {
 
 // Table angle measurement of the gpiod backend.
 struct EncoderAxisSettings {
-  std::string counter;        // kind "counter": counter device (counter0) or absolute sysfs path
-  std::string a, b;           // kind "quadrature": the A and B lines (offset or name)
-  double offset_deg = 0.0;    // table angle at count 0, deg
-  int direction = 1;          // +1: counts grow with the right-handed table angle; -1: reversed
+  std::string counter;      // kind "counter": counter device (counter0) or absolute sysfs path
+  std::string a, b;         // kind "quadrature": the A and B lines (offset or name)
+  double offset_deg = 0.0;  // table angle at count 0, deg
+  int direction = 1;        // +1: counts grow with the right-handed table angle; -1: reversed
 };
 struct EncoderSettings {
   std::string kind = "open-loop";  // "open-loop" (step count), "counter" (Linux counter), "quadrature" (GPIO edges)
   double counts_per_rev = 4096.0;  // counts per table revolution after x4 decoding and gearing
   std::string chip;                // quadrature lines' chip; "" = motor.gpiod.chip
   std::filesystem::path sysfs_root = "/sys";  // counters under <root>/bus/counter/devices
-  std::string function = "quadrature x4";      // written to countN/function; "" = leave as is
+  std::string function = "quadrature x4";     // written to countN/function; "" = leave as is
   EncoderAxisSettings outer, inner;
 };
 
 struct MotorSettings {
   std::string backend = "sim";
-  double rate_hz = 200.0;              // step/encoder loop rate, Hz (sim: one encoder sample per IMU sample)
-  double step_duration_s = 8.0;        // one 180 deg scheme step, s
-  double stall_threshold_deg = 2.0;    // encoder vs command beyond this ...
-  double stall_time_s = 0.2;           // ... for this long is a stall, s
-  double stall_retry_s = 5.0;          // after a stall, try homing again after this, s
-  double home_rate_deg_s = 45.0;       // peak rate when homing and parking, deg/s
-  double home_tolerance_deg = 0.2;     // parked when both encoders are this close to zero, deg
+  double rate_hz = 200.0;                // step/encoder loop rate, Hz (sim: one encoder sample per IMU sample)
+  double step_duration_s = 8.0;          // one 180 deg scheme step, s
+  double stall_threshold_deg = 2.0;      // encoder vs command beyond this ...
+  double stall_time_s = 0.2;             // ... for this long is a stall, s
+  double stall_retry_s = 5.0;            // after a stall, try homing again after this, s
+  double home_rate_deg_s = 45.0;         // peak rate when homing and parking, deg/s
+  double home_tolerance_deg = 0.2;       // parked when both encoders are this close to zero, deg
   double encoder_resolution_deg = 0.03;  // simulated encoder quantisation, deg
-  GpiodTableSettings gpiod;            // backend "gpiod"
-  EncoderSettings encoder;             // backend "gpiod": how the table angles are measured
+  GpiodTableSettings gpiod;              // backend "gpiod"
+  EncoderSettings encoder;               // backend "gpiod": how the table angles are measured
   ThreadRtSettings thread{70, -1};
 };
 
 struct EstimatorSettings {
-  double poll_rate_hz = 200.0;        // estimator loop rate, Hz (= IMU rate: every wake-up finds a sample)
-  std::string level_mode = "cycle";   // "cycle": one rotation cycle, rotating; "static": table held
-  double static_level_s = 10.0;       // levelling window in static mode, s
-  std::string heading_source = "sim";     // "config": heading_deg; "sim": the simulator's truth
-  double heading_deg = 0.0;           // deg compass, for heading_source = "config"
-  NavigatorSettings nav;              // delay, wait, gap, sigma model, latitude
-  std::string calibration_file;       // installation calibration; "" = <state_dir>/calibration.toml if it exists
+  double poll_rate_hz = 200.0;         // estimator loop rate, Hz (= IMU rate: every wake-up finds a sample)
+  std::string level_mode = "cycle";    // "cycle": one rotation cycle, rotating; "static": table held
+  double static_level_s = 10.0;        // levelling window in static mode, s
+  std::string heading_source = "sim";  // "config": heading_deg; "sim": the simulator's truth
+  double heading_deg = 0.0;            // deg compass, for heading_source = "config"
+  NavigatorSettings nav;               // delay, wait, gap, sigma model, latitude
+  std::string calibration_file;        // installation calibration; "" = <state_dir>/calibration.toml if it exists
   ThreadRtSettings thread{60, -1};
 };
 
 struct SimSettings {
-  double latitude_deg = 30.0;        // deg
+  double latitude_deg = 30.0;                                   // deg
   double pitch_deg = 2.0, roll_deg = -1.0, heading_deg = 30.0;  // static vehicle attitude, deg
-  double gyro_bias_deg_h = 15.0;     // constant gyro bias, deg/h (all axes)
-  double gyro_scale_factor_ppm = 2000.0;  // ppm (all axes)
-  double gyro_misalignment_deg = 0.6;     // deg, the brief's sign pattern
-  double gyro_noise_deg_s_rthz = 0.0;     // white noise, deg/s/sqrt(Hz)
-  double accel_bias_mg = 5.0;        // constant accelerometer bias, mg (all axes)
-  double accel_noise_ug_rthz = 0.0;  // white noise, ug/sqrt(Hz)
-  double encoder_delay_s = 0.0;      // the encoder reports the angle this much earlier, s
+  double gyro_bias_deg_h = 15.0;                                // constant gyro bias, deg/h (all axes)
+  double gyro_scale_factor_ppm = 2000.0;                        // ppm (all axes)
+  double gyro_misalignment_deg = 0.6;                           // deg, the brief's sign pattern
+  double gyro_noise_deg_s_rthz = 0.0;                           // white noise, deg/s/sqrt(Hz)
+  double accel_bias_mg = 5.0;                                   // constant accelerometer bias, mg (all axes)
+  double accel_noise_ug_rthz = 0.0;                             // white noise, ug/sqrt(Hz)
+  double encoder_delay_s = 0.0;                                 // the encoder reports the angle this much earlier, s
   std::uint64_t seed = 1;
   // True installation error C_b_r of the simulated IMU, 3-1-2 angles (deg).
   double install_pitch_deg = 0.0, install_roll_deg = 0.0, install_yaw_deg = 0.0;
@@ -140,12 +140,12 @@ struct OutputSettings {
   int shm_mode = 0640;               // segment permissions, exactly (octal in the file: 0o640)
   std::string shm_group;             // group owner by name; "" = the daemon's group
   bool dds_enabled = true;
-  int dds_domain = -1;               // DDS domain id; -1 = the Cyclone configuration's (CYCLONEDDS_URI)
+  int dds_domain = -1;                         // DDS domain id; -1 = the Cyclone configuration's (CYCLONEDDS_URI)
   std::string ros_imu_topic = "/rotahrs/imu";  // ROS 2 name of the sensor_msgs/Imu topic
   std::string imu_frame_id = "rotahrs_base";   // header.frame_id of the Imu messages
-  double attitude_rate_hz = 50.0;    // rotahrs/attitude and the ROS Imu topic, Hz
-  double imu_raw_rate_hz = 0.0;      // rotahrs/imu_raw, Hz; 0 = off
-  double status_rate_hz = 1.0;       // rotahrs/status besides on every change, Hz
+  double attitude_rate_hz = 50.0;              // rotahrs/attitude and the ROS Imu topic, Hz
+  double imu_raw_rate_hz = 0.0;                // rotahrs/imu_raw, Hz; 0 = off
+  double status_rate_hz = 1.0;                 // rotahrs/status besides on every change, Hz
 };
 
 // Fault injection for tests and demos (daemon time from start, s; < 0 = off).

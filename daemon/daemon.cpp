@@ -11,18 +11,18 @@
 
 #include <spdlog/spdlog.h>
 
+#include "daemon/backend_factory.hpp"
 #include "daemon/log_sink.hpp"
 #include "daemon/logging.hpp"
 #include "daemon/motor_control.hpp"
+#include "daemon/recorder.hpp"
 #include "daemon/sim_backends.hpp"
 #include "daemon/state_file.hpp"
 #include "estimator/calibration.hpp"
-#include "motor/moves.hpp"
-#include "storage/calibration_file.hpp"
-#include "daemon/backend_factory.hpp"
-#include "daemon/recorder.hpp"
 #include "estimator/estimator_step.hpp"
+#include "motor/moves.hpp"
 #include "record/log_writer.hpp"
+#include "storage/calibration_file.hpp"
 
 namespace rotahrs::daemon {
 namespace {
@@ -55,15 +55,24 @@ void log_event(const Event& e, std::int64_t t0_ns) {
 
 const char* to_string(DaemonState s) {
   switch (s) {
-    case DaemonState::kStarting: return "starting";
-    case DaemonState::kAligning: return "aligning";
-    case DaemonState::kNavigating: return "navigating";
-    case DaemonState::kDegradedRotationStopped: return "degraded-rotation-stopped";
-    case DaemonState::kDegradedImuStale: return "degraded-imu-stale";
-    case DaemonState::kParking: return "parking";
-    case DaemonState::kParked: return "parked";
-    case DaemonState::kCalibrating: return "calibrating";
-    case DaemonState::kStopped: return "stopped";
+    case DaemonState::kStarting:
+      return "starting";
+    case DaemonState::kAligning:
+      return "aligning";
+    case DaemonState::kNavigating:
+      return "navigating";
+    case DaemonState::kDegradedRotationStopped:
+      return "degraded-rotation-stopped";
+    case DaemonState::kDegradedImuStale:
+      return "degraded-imu-stale";
+    case DaemonState::kParking:
+      return "parking";
+    case DaemonState::kParked:
+      return "parked";
+    case DaemonState::kCalibrating:
+      return "calibrating";
+    case DaemonState::kStopped:
+      return "stopped";
   }
   return "?";
 }
@@ -87,7 +96,8 @@ NavigatorSettings navigator_settings(const DaemonConfig& c) {
   n.gyro_range_rad_s = c.imu.gyro_range_deg_s * kDegToRad;
   n.accel_range_m_s2 = c.imu.accel_range_g * 9.80665;
   const bool cycle = c.estimator.level_mode == "cycle";
-  n.level_window_s = cycle ? motor::RotaryScheme::paper16(c.motor.step_duration_s).cycle_s() : c.estimator.static_level_s;
+  n.level_window_s =
+      cycle ? motor::RotaryScheme::paper16(c.motor.step_duration_s).cycle_s() : c.estimator.static_level_s;
   n.level_whole_cycles = cycle;
   n.heading_deg = c.estimator.heading_source == "sim" ? c.sim.heading_deg : c.estimator.heading_deg;
   return n;
@@ -176,8 +186,8 @@ struct Daemon::Impl {
 
   std::int64_t t0_ns;
   motor::Sequencer seq;
-  SimWorld world;      // the simulator's truth (used when both backends are simulated)
-  Backends backends;   // imu.backend, motor.backend
+  SimWorld world;     // the simulator's truth (used when both backends are simulated)
+  Backends backends;  // imu.backend, motor.backend
   ImuSource& imu_source() { return *backends.imu; }
   TableDriver& table_driver() { return *backends.table; }
   const TruthSource* truth() const { return backends.simulated ? &world : nullptr; }
@@ -199,7 +209,7 @@ struct Daemon::Impl {
   std::atomic<std::uint64_t> encoder_samples{0};
   // Housekeeping -> estimator (commands), estimator -> housekeeping (calibration dwells).
   Ring<EstimatorRequest> estimator_requests;
-  const motor::CalibrationPlan cal_plan;  // immutable once built: read by the estimator thread
+  const motor::CalibrationPlan cal_plan;         // immutable once built: read by the estimator thread
   std::array<CalibrationDwell, 4> cal_dwells{};  // written by the estimator, then cal_ready (release)
   std::atomic<bool> cal_ready{false};
 
@@ -304,7 +314,10 @@ void report_setup(const char* name, const std::string& warnings, std::atomic<boo
 
 void Daemon::imu_thread() {
   Impl& m = *impl_;
-  report_setup("imu", setup_thread("rotahrs-imu", cfg_.imu.thread, static_cast<std::size_t>(cfg_.daemon.prefault_stack_kib) * 1024), m.realtime_ok);
+  report_setup(
+      "imu",
+      setup_thread("rotahrs-imu", cfg_.imu.thread, static_cast<std::size_t>(cfg_.daemon.prefault_stack_kib) * 1024),
+      m.realtime_ok);
   ImuSample s;
   while (!stop_threads_.load(std::memory_order_relaxed)) {
     const ImuSource::Result r = m.imu_source().wait_sample(s);
@@ -315,14 +328,20 @@ void Daemon::imu_thread() {
 
 void Daemon::motor_thread() {
   Impl& m = *impl_;
-  report_setup("motor", setup_thread("rotahrs-motor", cfg_.motor.thread, static_cast<std::size_t>(cfg_.daemon.prefault_stack_kib) * 1024), m.realtime_ok);
+  report_setup(
+      "motor",
+      setup_thread("rotahrs-motor", cfg_.motor.thread, static_cast<std::size_t>(cfg_.daemon.prefault_stack_kib) * 1024),
+      m.realtime_ok);
   PeriodicLoop loop(m.t0_ns, std::llround(1e9 / cfg_.motor.rate_hz), m.motor_loop);
   while (!stop_threads_.load(std::memory_order_relaxed)) m.motor.tick(loop.wait());
 }
 
 void Daemon::estimator_thread() {
   Impl& m = *impl_;
-  report_setup("estimator", setup_thread("rotahrs-est", cfg_.estimator.thread, static_cast<std::size_t>(cfg_.daemon.prefault_stack_kib) * 1024), m.realtime_ok);
+  report_setup("estimator",
+               setup_thread("rotahrs-est", cfg_.estimator.thread,
+                            static_cast<std::size_t>(cfg_.daemon.prefault_stack_kib) * 1024),
+               m.realtime_ok);
   Navigator nav(navigator_settings(cfg_));
   // A tenth of a period behind the IMU and motor ticks, so that a wake-up finds
   // the sample and the encoder angle after it already in the rings: one
@@ -339,14 +358,16 @@ void Daemon::estimator_thread() {
     const std::int64_t now_ns = loop.wait();
     for (EstimatorRequest r; m.estimator_requests.pop(r);) {
       const bool heading = r.kind == EstimatorRequest::Kind::kSetHeading;
-      if (heading) nav.set_heading(r.heading_deg);
-      else nav.set_installation(from_row_major(r.C_b_r));
+      if (heading)
+        nav.set_heading(r.heading_deg);
+      else
+        nav.set_installation(from_row_major(r.C_b_r));
       // Recorded where it happened, between passes, so a replay applies it there too.
       if (m.recorder)
-        m.recorder->push(record::NavRequestRecord{now_ns,
-                                                  heading ? record::NavRequestRecord::Kind::kSetHeading
-                                                          : record::NavRequestRecord::Kind::kSetInstallation,
-                                                  r.heading_deg, r.C_b_r});
+        m.recorder->push(record::NavRequestRecord{
+            now_ns,
+            heading ? record::NavRequestRecord::Kind::kSetHeading : record::NavRequestRecord::Kind::kSetInstallation,
+            r.heading_deg, r.C_b_r});
     }
     dwells.follow(m.motor.calibration_start_s());
     // The Navigator calls go through estimator_step(), as in `rotahrs replay`;
@@ -368,7 +389,8 @@ void Daemon::estimator_thread() {
           m.imu_samples.fetch_add(1, std::memory_order_relaxed);
           const double t_s = static_cast<double>(s.t_ns - m.t0_ns) * 1e-9;
           if (accepted && dwells.add(s, t_s, imu_dt_s, table_now, m.cal_plan.windows)) {
-            for (std::size_t i = 0; i < m.cal_dwells.size(); ++i) m.cal_dwells[i] = dwells.finish(i, m.cal_plan.windows[i].commanded);
+            for (std::size_t i = 0; i < m.cal_dwells.size(); ++i)
+              m.cal_dwells[i] = dwells.finish(i, m.cal_plan.windows[i].commanded);
             m.cal_ready.store(true, std::memory_order_release);
           }
         },
@@ -449,7 +471,8 @@ void Daemon::housekeeping_thread() {
       const bool navigating_with_rotation = state == DaemonState::kNavigating && out.state == NavState::kNavigating;
       if (navigating_with_rotation && m.truth() != nullptr) {
         const Attitude t = m.truth()->vehicle_attitude(out.t_ns);
-        const double e[3] = {out.pitch_deg - t.pitch_deg, out.roll_deg - t.roll_deg, wrap_deg_180(out.heading_deg - t.heading_deg)};
+        const double e[3] = {out.pitch_deg - t.pitch_deg, out.roll_deg - t.roll_deg,
+                             wrap_deg_180(out.heading_deg - t.heading_deg)};
         for (int i = 0; i < 3; ++i) {
           m.final_error_deg[i] = e[i];
           m.max_error_deg[i] = std::max(m.max_error_deg[i], std::abs(e[i]));
@@ -486,7 +509,8 @@ void Daemon::housekeeping_thread() {
         transitions_.push_back({st.uptime_s, state, next_st});
       }
       if (m.recorder)
-        m.recorder->push_event(record::StateChangeRecord{now_ns, static_cast<std::uint16_t>(state), static_cast<std::uint16_t>(next_st),
+        m.recorder->push_event(record::StateChangeRecord{now_ns, static_cast<std::uint16_t>(state),
+                                                         static_cast<std::uint16_t>(next_st),
                                                          std::string(to_string(state)) + " -> " + to_string(next_st)});
       state = next_st;
       st.state = state;
@@ -510,8 +534,10 @@ void Daemon::housekeeping_thread() {
     const auto wall = std::chrono::steady_clock::now();
     if (watchdog && wall - last_ping >= std::chrono::microseconds(watchdog_usec / 4)) {
       const bool all_progress = now_seen[0] > seen[0] && now_seen[1] > seen[1] && now_seen[2] > seen[2];
-      if (all_progress) sd_notify(0, "WATCHDOG=1");
-      else spdlog::warn("watchdog withheld: a real-time loop made no progress");
+      if (all_progress)
+        sd_notify(0, "WATCHDOG=1");
+      else
+        spdlog::warn("watchdog withheld: a real-time loop made no progress");
       for (int i = 0; i < 3; ++i) seen[i] = now_seen[i];
       last_ping = wall;
     }
@@ -526,13 +552,16 @@ void Daemon::housekeeping_thread() {
     spdlog::error("state not persisted: {}", err);
   stop_threads_.store(true);
   const RunSummary sum = summary();
-  spdlog::info("exit: imu samples {}, records {}, rejected {}, gaps {}, clock jumps {}, stalls {}, ring overflows {}/{}/{}/{}",
-               st.counters.imu_samples, st.counters.outputs, st.last.counters.rejected(), st.last.counters.gaps,
-               st.last.counters.clock_jumps, st.counters.stalls, st.counters.imu_ring_overflows,
-               st.counters.encoder_ring_overflows, st.counters.output_ring_overflows, st.counters.event_ring_overflows);
-  spdlog::info("exit: latency IMU stamp -> record p50 {:.0f} us, p99 {:.0f} us, max {:.0f} us; deadline misses imu {} motor {} estimator {}; CPU {:.2f} % of one core",
-               sum.latency_p50_us, sum.latency_p99_us, sum.latency_max_us, st.counters.imu_deadline_misses,
-               st.counters.motor_deadline_misses, st.counters.estimator_deadline_misses, sum.cpu_percent);
+  spdlog::info(
+      "exit: imu samples {}, records {}, rejected {}, gaps {}, clock jumps {}, stalls {}, ring overflows {}/{}/{}/{}",
+      st.counters.imu_samples, st.counters.outputs, st.last.counters.rejected(), st.last.counters.gaps,
+      st.last.counters.clock_jumps, st.counters.stalls, st.counters.imu_ring_overflows,
+      st.counters.encoder_ring_overflows, st.counters.output_ring_overflows, st.counters.event_ring_overflows);
+  spdlog::info(
+      "exit: latency IMU stamp -> record p50 {:.0f} us, p99 {:.0f} us, max {:.0f} us; deadline misses imu {} motor {} "
+      "estimator {}; CPU {:.2f} % of one core",
+      sum.latency_p50_us, sum.latency_p99_us, sum.latency_max_us, st.counters.imu_deadline_misses,
+      st.counters.motor_deadline_misses, st.counters.estimator_deadline_misses, sum.cpu_percent);
   spdlog::info("exit: max |error| vs sim truth while navigating: pitch {:.3f} roll {:.3f} heading {:.3f} deg; code {}",
                sum.max_error_deg[0], sum.max_error_deg[1], sum.max_error_deg[2], exit_code_);
   finished_.store(true);

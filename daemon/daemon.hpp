@@ -31,7 +31,7 @@ struct RunSummary {
   double latency_p50_us = 0.0, latency_p99_us = 0.0, latency_max_us = 0.0;  // IMU stamp -> record ready
   std::uint64_t latency_samples = 0;
   double max_late_us_imu = 0.0, max_late_us_motor = 0.0, max_late_us_estimator = 0.0;
-  double cpu_percent = 0.0;  // of one core, over the run (getrusage)
+  double cpu_percent = 0.0;             // of one core, over the run (getrusage)
   double max_error_deg[3] = {0, 0, 0};  // vs the simulator's truth while navigating (pitch, roll, heading)
   double final_error_deg[3] = {0, 0, 0};
 };
@@ -110,10 +110,10 @@ class Daemon {
   std::mutex command_mutex_;  // posters (DDS sink, tests) -> housekeeping
   std::vector<DaemonCommand> commands_;
   std::uint64_t commands_accepted_ = 0, commands_rejected_ = 0;  // under command_mutex_
-  std::string command_detail_;                                    // under command_mutex_
-  bool park_commanded_ = false;  // housekeeping only
-  bool calibrating_ = false;     // housekeeping only
-  std::int64_t calibration_left_ns_ = -1;  // when the motor left the procedure, -1 while in it
+  std::string command_detail_;                                   // under command_mutex_
+  bool park_commanded_ = false;                                  // housekeeping only
+  bool calibrating_ = false;                                     // housekeeping only
+  std::int64_t calibration_left_ns_ = -1;                        // when the motor left the procedure, -1 while in it
 
   mutable std::mutex status_mutex_;  // housekeeping writes, anyone reads
   DaemonStatus status_;

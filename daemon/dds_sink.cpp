@@ -17,10 +17,18 @@ DaemonCommand to_daemon_command(const ipc::Command& c) {
   DaemonCommand d;
   d.heading_deg = c.heading_deg;
   switch (c.kind) {
-    case ipc::CommandKind::kSetHeading: d.kind = DaemonCommand::Kind::kSetHeading; break;
-    case ipc::CommandKind::kStartCalibration: d.kind = DaemonCommand::Kind::kCalibrate; break;
-    case ipc::CommandKind::kPark: d.kind = DaemonCommand::Kind::kPark; break;
-    case ipc::CommandKind::kResume: d.kind = DaemonCommand::Kind::kResume; break;
+    case ipc::CommandKind::kSetHeading:
+      d.kind = DaemonCommand::Kind::kSetHeading;
+      break;
+    case ipc::CommandKind::kStartCalibration:
+      d.kind = DaemonCommand::Kind::kCalibrate;
+      break;
+    case ipc::CommandKind::kPark:
+      d.kind = DaemonCommand::Kind::kPark;
+      break;
+    case ipc::CommandKind::kResume:
+      d.kind = DaemonCommand::Kind::kResume;
+      break;
   }
   return d;
 }
@@ -28,10 +36,14 @@ DaemonCommand to_daemon_command(const ipc::Command& c) {
 // The state an accepted command leads to, for the reply (it takes effect within a period).
 rotahrs_state state_after(ipc::CommandKind kind, rotahrs_state now) {
   switch (kind) {
-    case ipc::CommandKind::kPark: return ROTAHRS_STATE_PARKED;
-    case ipc::CommandKind::kResume: return ROTAHRS_STATE_RUNNING;
-    case ipc::CommandKind::kStartCalibration: return ROTAHRS_STATE_CALIBRATING;
-    case ipc::CommandKind::kSetHeading: break;
+    case ipc::CommandKind::kPark:
+      return ROTAHRS_STATE_PARKED;
+    case ipc::CommandKind::kResume:
+      return ROTAHRS_STATE_RUNNING;
+    case ipc::CommandKind::kStartCalibration:
+      return ROTAHRS_STATE_CALIBRATING;
+    case ipc::CommandKind::kSetHeading:
+      break;
   }
   return now;
 }
@@ -124,7 +136,8 @@ void DdsSink::on_tick(const DaemonStatus& status) {
 
 void DdsSink::handle_commands(const DaemonStatus& status) {
   const SnapshotStatus published = snapshot_status(status);
-  const ipc::DaemonStateView view{static_cast<rotahrs_state>(published.state), static_cast<rotahrs_mode>(published.mode)};
+  const ipc::DaemonStateView view{static_cast<rotahrs_state>(published.state),
+                                  static_cast<rotahrs_mode>(published.mode)};
   for (int i = 0; i < kMaxCommandsPerTick; ++i) {
     std::optional<ipc::Command> command;
     guarded("take command", [&] { command = publisher_.take_command(); });

@@ -52,7 +52,8 @@ class DdsSink : public OutputSink {
   ipc::DdsNode node_;
   ipc::DdsPublisher publisher_;
   std::int64_t attitude_period_ns_, raw_period_ns_, status_period_ns_;
-  std::int64_t next_attitude_ns_ = 0, next_raw_ns_ = 0, next_status_ns_ = 0;  // record time (attitude, raw), monotonic (status)
+  std::int64_t next_attitude_ns_ = 0, next_raw_ns_ = 0,
+               next_status_ns_ = 0;  // record time (attitude, raw), monotonic (status)
   std::uint64_t records_ = 0;
   NavOutput last_{};
   bool have_record_ = false;

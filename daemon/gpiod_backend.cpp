@@ -22,9 +22,12 @@ namespace {
 motor::GpioLineSettings line_setting(const std::string& text, bool active_low) {
   motor::GpioLineSettings l;
   l.active_low = active_low;
-  const bool digits = !text.empty() && std::all_of(text.begin(), text.end(), [](unsigned char c) { return std::isdigit(c) != 0; });
-  if (digits) l.offset = std::stoi(text);
-  else l.name = text;
+  const bool digits =
+      !text.empty() && std::all_of(text.begin(), text.end(), [](unsigned char c) { return std::isdigit(c) != 0; });
+  if (digits)
+    l.offset = std::stoi(text);
+  else
+    l.name = text;
   return l;
 }
 
@@ -37,7 +40,8 @@ motor::StepperAxisSettings axis_settings(const GpiodTableSettings& g, const Gpio
   return s;
 }
 
-std::unique_ptr<motor::StepLines> gpiod_lines(const GpiodTableSettings& g, const GpiodAxisSettings& a, const char* axis) {
+std::unique_ptr<motor::StepLines> gpiod_lines(const GpiodTableSettings& g, const GpiodAxisSettings& a,
+                                              const char* axis) {
   const std::string key = std::string("motor.gpiod.") + axis + ".";
   if (a.step.empty()) bad_key(key + "step", "must name the step line (an offset or a line name)");
   if (a.dir.empty()) bad_key(key + "dir", "must name the direction line (an offset or a line name)");
@@ -58,8 +62,10 @@ sensors::EncoderScale encoder_scale(const EncoderSettings& e, const EncoderAxisS
 class CounterTableEncoders final : public TableEncoders {
  public:
   explicit CounterTableEncoders(const EncoderSettings& e)
-      : outer_(settings(e, e.outer, "outer")), inner_(settings(e, e.inner, "inner")),
-        outer_offset_rad_(e.outer.offset_deg * kDegToRad), inner_offset_rad_(e.inner.offset_deg * kDegToRad) {}
+      : outer_(settings(e, e.outer, "outer")),
+        inner_(settings(e, e.inner, "inner")),
+        outer_offset_rad_(e.outer.offset_deg * kDegToRad),
+        inner_offset_rad_(e.inner.offset_deg * kDegToRad) {}
 
   bool read(TableAngles& out) override {
     const sensors::CounterRead o = outer_.read(), i = inner_.read();
@@ -69,8 +75,10 @@ class CounterTableEncoders final : public TableEncoders {
   }
 
  private:
-  static sensors::CounterEncoderSettings settings(const EncoderSettings& e, const EncoderAxisSettings& a, const char* axis) {
-    if (a.counter.empty()) bad_key(std::string("motor.encoder.") + axis + ".counter", "must name the counter device for kind \"counter\"");
+  static sensors::CounterEncoderSettings settings(const EncoderSettings& e, const EncoderAxisSettings& a,
+                                                  const char* axis) {
+    if (a.counter.empty())
+      bad_key(std::string("motor.encoder.") + axis + ".counter", "must name the counter device for kind \"counter\"");
     sensors::CounterEncoderSettings s;
     s.sysfs_root = e.sysfs_root;
     s.counter = a.counter;
@@ -103,8 +111,10 @@ class QuadratureTableEncoders final : public TableEncoders {
     double offset_rad;
 
     Axis(const EncoderSettings& e, const EncoderAxisSettings& a, const char* axis, const std::string& default_chip)
-        : edges(settings(e, a, axis, default_chip)), decoder(edges.a_level(), edges.b_level()),
-          scale(encoder_scale(e, a, axis)), offset_rad(a.offset_deg * kDegToRad) {}
+        : edges(settings(e, a, axis, default_chip)),
+          decoder(edges.a_level(), edges.b_level()),
+          scale(encoder_scale(e, a, axis)),
+          offset_rad(a.offset_deg * kDegToRad) {}
 
     bool drain(std::span<sensors::EdgeEvent> buf) {
       try {
@@ -120,8 +130,8 @@ class QuadratureTableEncoders final : public TableEncoders {
     }
     double angle_rad() const { return scale.angle_rad(decoder.count()) + offset_rad; }
 
-    static motor::GpiodQuadratureSettings settings(const EncoderSettings& e, const EncoderAxisSettings& a, const char* axis,
-                                                   const std::string& default_chip) {
+    static motor::GpiodQuadratureSettings settings(const EncoderSettings& e, const EncoderAxisSettings& a,
+                                                   const char* axis, const std::string& default_chip) {
       const std::string key = std::string("motor.encoder.") + axis + ".";
       if (a.a.empty()) bad_key(key + "a", "must name the A line for kind \"quadrature\"");
       if (a.b.empty()) bad_key(key + "b", "must name the B line for kind \"quadrature\"");
@@ -146,22 +156,31 @@ StepperTable::StepperTable(const MotorSettings& s, StepperTableParts parts)
   // Pulse budget per motor period: the fastest rate followed, plus one for
   // rounding. Both axes at their budget must fit in half the period at the
   // driver's pulse timing, so a catch-up never runs into the next period.
-  const double microsteps_per_deg =
-      std::max(outer_.settings().mechanics.microsteps_per_table_rev(), inner_.settings().mechanics.microsteps_per_table_rev()) / 360.0;
+  const double microsteps_per_deg = std::max(outer_.settings().mechanics.microsteps_per_table_rev(),
+                                             inner_.settings().mechanics.microsteps_per_table_rev()) /
+                                    360.0;
   max_pulses_ = static_cast<std::size_t>(std::ceil(s.gpiod.max_rate_deg_s * microsteps_per_deg / s.rate_hz)) + 1;
   const double period_ns = 1e9 / s.rate_hz;
-  const double busy_ns = 2.0 * (static_cast<double>(max_pulses_) * 2.0 * s.gpiod.pulse_width_us * 1e3 + s.gpiod.dir_setup_us * 1e3);
+  const double busy_ns =
+      2.0 * (static_cast<double>(max_pulses_) * 2.0 * s.gpiod.pulse_width_us * 1e3 + s.gpiod.dir_setup_us * 1e3);
   if (busy_ns > 0.5 * period_ns)
-    bad_key("motor.gpiod.max_rate_deg_s", "needs " + std::to_string(max_pulses_) + " pulses per axis per motor period (" +
-                                              std::to_string(static_cast<long long>(busy_ns / 1e3)) +
-                                              " us of pulsing), more than half the period: lower it or raise motor.rate_hz");
+    bad_key("motor.gpiod.max_rate_deg_s",
+            "needs " + std::to_string(max_pulses_) + " pulses per axis per motor period (" +
+                std::to_string(static_cast<long long>(busy_ns / 1e3)) +
+                " us of pulsing), more than half the period: lower it or raise motor.rate_hz");
   for (motor::StepPlan* p : {&outer_plan_, &inner_plan_}) p->pulse_offsets_ns.reserve(max_pulses_);
   // Home where there is a switch (start-up, before the real-time threads):
   // the open-loop position is then the table angle.
-  struct Homed { motor::StepperAxis& axis; motor::StepLines& lines; const char* key; };
-  for (const Homed h : {Homed{outer_, *parts_.outer_lines, "motor.gpiod.outer.home"}, Homed{inner_, *parts_.inner_lines, "motor.gpiod.inner.home"}}) {
+  struct Homed {
+    motor::StepperAxis& axis;
+    motor::StepLines& lines;
+    const char* key;
+  };
+  for (const Homed h : {Homed{outer_, *parts_.outer_lines, "motor.gpiod.outer.home"},
+                        Homed{inner_, *parts_.inner_lines, "motor.gpiod.inner.home"}}) {
     h.axis.enable(true);
-    if (h.lines.has_home_switch() && !h.axis.home().found) bad_key(h.key, "home switch not found within the homing search");
+    if (h.lines.has_home_switch() && !h.axis.home().found)
+      bad_key(h.key, "home switch not found within the homing search");
   }
 }
 
@@ -180,7 +199,7 @@ void StepperTable::plan_period(const motor::StepperAxis& axis, double angle_rad,
   if (delta == 0) return;
   out.sense = delta > 0 ? +1 : -1;
   const std::size_t n = std::min(static_cast<std::size_t>(delta > 0 ? delta : -delta), max_pulses_);
-  out.pulse_offsets_ns.resize(n, 0);  // within the reserved capacity: no allocation
+  out.pulse_offsets_ns.resize(n, 0);                           // within the reserved capacity: no allocation
   const bool motion_to_follow = (p1 - p0) * out.sense > 1e-6;  // the command moves this way
   const double period_ns = period_s_ * 1e9;
   for (std::size_t k = 0; k < n; ++k) {
@@ -203,16 +222,20 @@ void StepperTable::command(const motor::GimbalState& cmd, std::int64_t) {
   const std::vector<std::int64_t>& b = inner_plan_.pulse_offsets_ns;
   for (std::size_t i = 0, j = 0; i < a.size() || j < b.size();) {
     const bool outer_next = j == b.size() || (i < a.size() && a[i] <= b[j]);
-    if (outer_next) outer_.step_at(start_ns + a[i++], outer_plan_.sense);
-    else inner_.step_at(start_ns + b[j++], inner_plan_.sense);
+    if (outer_next)
+      outer_.step_at(start_ns + a[i++], outer_plan_.sense);
+    else
+      inner_.step_at(start_ns + b[j++], inner_plan_.sense);
   }
 }
 
 bool StepperTable::read_encoders(EncoderSample& out) {
   out.t_ns = parts_.clock->now_ns();
   if (parts_.encoders) return parts_.encoders->read(out.angles);
-  out.angles = {sensors::open_loop_scale(outer_.settings().mechanics.microsteps_per_table_rev()).angle_rad(outer_.position_microsteps()),
-                sensors::open_loop_scale(inner_.settings().mechanics.microsteps_per_table_rev()).angle_rad(inner_.position_microsteps())};
+  out.angles = {sensors::open_loop_scale(outer_.settings().mechanics.microsteps_per_table_rev())
+                    .angle_rad(outer_.position_microsteps()),
+                sensors::open_loop_scale(inner_.settings().mechanics.microsteps_per_table_rev())
+                    .angle_rad(inner_.position_microsteps())};
   return true;
 }
 

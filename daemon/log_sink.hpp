@@ -10,7 +10,8 @@ namespace rotahrs::daemon {
 
 class LogLineSink : public OutputSink {
  public:
-  LogLineSink(double interval_s, const TruthSource* truth) : interval_ns_(static_cast<std::int64_t>(interval_s * 1e9)), truth_(truth) {}
+  LogLineSink(double interval_s, const TruthSource* truth)
+      : interval_ns_(static_cast<std::int64_t>(interval_s * 1e9)), truth_(truth) {}
   void on_output(const NavOutput& out, const DaemonStatus& status) override;
   void on_state(const DaemonStatus& status) override;
 

@@ -5,14 +5,14 @@
 #include <cstdio>
 #include <iostream>
 
-#include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
+#include <CLI/CLI.hpp>
 
 #include "daemon/config.hpp"
 #include "daemon/daemon.hpp"
 #include "daemon/dds_sink.hpp"
-#include "daemon/snapshot_sink.hpp"
 #include "daemon/logging.hpp"
+#include "daemon/snapshot_sink.hpp"
 
 using namespace rotahrs::daemon;
 
@@ -34,13 +34,16 @@ void print_bench(const RunSummary& s, const DaemonStatus& st) {
               static_cast<unsigned long long>(c.imu_samples), static_cast<unsigned long long>(c.outputs));
   std::printf("bench: latency IMU stamp -> record ready: p50 %.1f us, p99 %.1f us, max %.1f us (%llu samples)\n",
               s.latency_p50_us, s.latency_p99_us, s.latency_max_us, static_cast<unsigned long long>(s.latency_samples));
-  std::printf("bench: deadline misses: imu %llu, motor %llu, estimator %llu; worst wake-up lateness %.0f / %.0f / %.0f us\n",
-              static_cast<unsigned long long>(c.imu_deadline_misses), static_cast<unsigned long long>(c.motor_deadline_misses),
-              static_cast<unsigned long long>(c.estimator_deadline_misses), s.max_late_us_imu, s.max_late_us_motor,
-              s.max_late_us_estimator);
+  std::printf(
+      "bench: deadline misses: imu %llu, motor %llu, estimator %llu; worst wake-up lateness %.0f / %.0f / %.0f us\n",
+      static_cast<unsigned long long>(c.imu_deadline_misses), static_cast<unsigned long long>(c.motor_deadline_misses),
+      static_cast<unsigned long long>(c.estimator_deadline_misses), s.max_late_us_imu, s.max_late_us_motor,
+      s.max_late_us_estimator);
   std::printf("bench: ring overflows: imu %llu, encoder %llu, output %llu, event %llu\n",
-              static_cast<unsigned long long>(c.imu_ring_overflows), static_cast<unsigned long long>(c.encoder_ring_overflows),
-              static_cast<unsigned long long>(c.output_ring_overflows), static_cast<unsigned long long>(c.event_ring_overflows));
+              static_cast<unsigned long long>(c.imu_ring_overflows),
+              static_cast<unsigned long long>(c.encoder_ring_overflows),
+              static_cast<unsigned long long>(c.output_ring_overflows),
+              static_cast<unsigned long long>(c.event_ring_overflows));
   std::printf("bench: CPU %.2f %% of one core\n", s.cpu_percent);
   std::printf("bench: max |error| vs sim truth: pitch %.3f, roll %.3f, heading %.3f deg; final %+.3f %+.3f %+.3f deg\n",
               s.max_error_deg[0], s.max_error_deg[1], s.max_error_deg[2], s.final_error_deg[0], s.final_error_deg[1],

@@ -75,7 +75,8 @@ void MotorController::set_calibration(const motor::CalibrationPlan& plan, double
     at = w.commanded;
     t = w.end_s;
   }
-  if (plan.plan.duration_s() > t) calibration_segments_.push_back({TablePlan::Kind::kMove, t, at, kHome, plan.plan.duration_s() - t});
+  if (plan.plan.duration_s() > t)
+    calibration_segments_.push_back({TablePlan::Kind::kMove, t, at, kHome, plan.plan.duration_s() - t});
   calibration_duration_s_ = plan.plan.duration_s();
 }
 
@@ -89,7 +90,8 @@ void MotorController::calibration_tick(double t, std::int64_t t_ns) {
     TablePlan first = calibration_segments_.front();
     first.t0_s += start;
     switch_to(first, start);
-    events_.push(Event{t_ns, Event::Level::kInfo, "calibration: procedure started at home (s long)", calibration_duration_s_, 0.0});
+    events_.push(Event{t_ns, Event::Level::kInfo, "calibration: procedure started at home (s long)",
+                       calibration_duration_s_, 0.0});
     return;
   }
   const double start = calibration_start_s_.load(std::memory_order_relaxed);
@@ -172,7 +174,8 @@ void MotorController::tick(std::int64_t t_ns) {
 
   // Stall: the encoders stay off the command (at their own latch time) too long.
   const Mode now = mode();
-  const bool moving_mode = now == Mode::kScheme || now == Mode::kRecovering || now == Mode::kParking || now == Mode::kCalibrating;
+  const bool moving_mode =
+      now == Mode::kScheme || now == Mode::kRecovering || now == Mode::kParking || now == Mode::kCalibrating;
   const double err_deg = angle_error_deg(e.angles, plan_.at(seq_, t_s(e.t_ns) - encoder_delay_s_).angles);
   if (moving_mode && err_deg > s_.stall_threshold_deg) {
     if (off_since_s_ < 0.0) off_since_s_ = t;

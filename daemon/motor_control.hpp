@@ -73,7 +73,8 @@ class MotorController {
 
   PlanPair plan_;
   std::atomic<Mode> mode_{Mode::kHold};
-  std::atomic<bool> run_requested_{false}, park_requested_{false}, hold_requested_{false}, calibration_requested_{false};
+  std::atomic<bool> run_requested_{false}, park_requested_{false}, hold_requested_{false},
+      calibration_requested_{false};
   std::atomic<double> calibration_start_s_{-1.0}, calibration_progress_{0.0};
   // The calibration procedure as plan segments, times from its start (built before the threads run).
   std::vector<TablePlan> calibration_segments_;
@@ -85,7 +86,7 @@ class MotorController {
   std::atomic<std::uint64_t> activity_word_{0};
   double off_since_s_ = -1.0;  // encoder off the command since, -1 = following
   double stalled_at_s_ = 0.0;
-  bool parking_ = false;       // a stall while parking resumes parking
+  bool parking_ = false;  // a stall while parking resumes parking
   TableAngles measured_;
 };
 

@@ -31,12 +31,12 @@ std::filesystem::path recording_prefix(const RecordSettings& s, const std::strin
 
 Recorder::Recorder(const RecordSettings& s, const std::filesystem::path& prefix, const NavigatorSettings& nav,
                    std::int64_t t0_ns)
-    : prefix_(prefix),
-      rt_ring_(static_cast<std::size_t>(s.ring_capacity)) {
+    : prefix_(prefix), rt_ring_(static_cast<std::size_t>(s.ring_capacity)) {
   if (!prefix.parent_path().empty()) {
     std::error_code ec;
     std::filesystem::create_directories(prefix.parent_path(), ec);
-    if (ec) throw record::LogError(prefix.parent_path().string() + ": cannot create the record directory: " + ec.message());
+    if (ec)
+      throw record::LogError(prefix.parent_path().string() + ": cannot create the record directory: " + ec.message());
   }
   record::LogWriterSettings ws;
   ws.path_prefix = prefix;
@@ -93,12 +93,23 @@ void Recorder::push_event(record::Record r) {
 void Recorder::drain() {
   for (RtRecord r; rt_ring_.pop(r);) {
     switch (r.type) {
-      case record::RecordType::kImu: write(r.imu); break;
-      case record::RecordType::kEncoder: write(r.encoder); break;
-      case record::RecordType::kNavOutput: write(r.output); break;
-      case record::RecordType::kEstimatorStep: write(r.step); break;
-      case record::RecordType::kNavRequest: write(r.request); break;
-      default: break;  // the real-time side pushes only these
+      case record::RecordType::kImu:
+        write(r.imu);
+        break;
+      case record::RecordType::kEncoder:
+        write(r.encoder);
+        break;
+      case record::RecordType::kNavOutput:
+        write(r.output);
+        break;
+      case record::RecordType::kEstimatorStep:
+        write(r.step);
+        break;
+      case record::RecordType::kNavRequest:
+        write(r.request);
+        break;
+      default:
+        break;  // the real-time side pushes only these
     }
   }
   std::deque<record::Record> events;
@@ -109,8 +120,9 @@ void Recorder::drain() {
   for (const record::Record& r : events) write(r);
   // Losses go in the log, where the replay sees them.
   if (const std::uint64_t lost = overflows(); lost != overflows_marked_) {
-    write(record::StateChangeRecord{last_t_ns_, record::kRecorderLossCode, record::kRecorderLossCode,
-                                    "recorder ring full: " + std::to_string(lost - overflows_marked_) + " records dropped"});
+    write(record::StateChangeRecord{
+        last_t_ns_, record::kRecorderLossCode, record::kRecorderLossCode,
+        "recorder ring full: " + std::to_string(lost - overflows_marked_) + " records dropped"});
     overflows_marked_ = lost;
   }
 }

@@ -26,8 +26,10 @@ double wrap_pi(double a) { return std::remainder(a, 2.0 * kPi); }
 
 std::shared_ptr<const ReplayLog> load_replay_log(const std::string& path, std::int64_t t0_ns) {
   std::vector<std::filesystem::path> files;
-  if (path.ends_with(".rlog")) files.emplace_back(path);
-  else files = record::log_files(path);
+  if (path.ends_with(".rlog"))
+    files.emplace_back(path);
+  else
+    files = record::log_files(path);
   if (files.empty()) throw std::runtime_error("replay.log: no record log " + path + ".000000.rlog (nor a .rlog file)");
   auto log = std::make_shared<ReplayLog>();
   record::LogReader reader(files);
@@ -44,8 +46,9 @@ std::shared_ptr<const ReplayLog> load_replay_log(const std::string& path, std::i
   const std::int64_t shift = t0_ns - zero_ns.value_or(log->imu.front().t_ns);
   for (auto& s : log->imu) s.t_ns += shift;
   for (auto& e : log->encoder) e.t_ns += shift;
-  spdlog::info("replay log {}: {} IMU and {} encoder samples, {:.1f} s, {} corrupt spans skipped", path, log->imu.size(),
-               log->encoder.size(), static_cast<double>(log->imu.back().t_ns - log->imu.front().t_ns) * 1e-9, log->issues);
+  spdlog::info("replay log {}: {} IMU and {} encoder samples, {:.1f} s, {} corrupt spans skipped", path,
+               log->imu.size(), log->encoder.size(),
+               static_cast<double>(log->imu.back().t_ns - log->imu.front().t_ns) * 1e-9, log->issues);
   return log;
 }
 
@@ -58,7 +61,8 @@ ImuSource::Result ReplayImu::wait_sample(ImuSample& out) {
   out = log_->imu[next_++];
   sleep_until_ns(out.t_ns);  // a sample is only "measured" at its own time
   const std::int64_t late = monotonic_ns() - out.t_ns;
-  if (late > stats_.max_late_ns.load(std::memory_order_relaxed)) stats_.max_late_ns.store(late, std::memory_order_relaxed);
+  if (late > stats_.max_late_ns.load(std::memory_order_relaxed))
+    stats_.max_late_ns.store(late, std::memory_order_relaxed);
   return Result::kSample;
 }
 

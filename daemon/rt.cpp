@@ -64,7 +64,8 @@ std::string setup_thread(const char* name, const ThreadRtSettings& s, std::size_
 
 std::string lock_memory() {
   if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0) return {};
-  return std::string("mlockall failed (") + std::strerror(errno) + "): memory may page; raise LimitMEMLOCK or grant CAP_IPC_LOCK";
+  return std::string("mlockall failed (") + std::strerror(errno) +
+         "): memory may page; raise LimitMEMLOCK or grant CAP_IPC_LOCK";
 }
 
 PeriodicLoop::PeriodicLoop(std::int64_t start_ns, std::int64_t period_ns, LoopStats& stats, bool catch_up)
@@ -76,7 +77,8 @@ std::int64_t PeriodicLoop::wait() {
   while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
   }
   const std::int64_t late_ns = monotonic_ns() - next_ns_;
-  if (late_ns > stats_.max_late_ns.load(std::memory_order_relaxed)) stats_.max_late_ns.store(late_ns, std::memory_order_relaxed);
+  if (late_ns > stats_.max_late_ns.load(std::memory_order_relaxed))
+    stats_.max_late_ns.store(late_ns, std::memory_order_relaxed);
   if (late_ns > period_ns_) {
     stats_.deadline_misses.fetch_add(1, std::memory_order_relaxed);
     if (!catch_up_) next_ns_ += (late_ns / period_ns_) * period_ns_;  // skip the deadlines already gone

@@ -40,10 +40,10 @@ SimWorld::SimWorld(const DaemonConfig& cfg, const motor::Sequencer& seq, std::in
     : seq_(seq),
       t0_ns_(t0_ns),
       rig_(sensors::RigSettings{cfg.sim.latitude_deg, 0.0,
-                                dcm_from_euler({cfg.sim.install_pitch_deg * kDegToRad, cfg.sim.install_roll_deg * kDegToRad,
+                                dcm_from_euler({cfg.sim.install_pitch_deg * kDegToRad,
+                                                cfg.sim.install_roll_deg * kDegToRad,
                                                 cfg.sim.install_yaw_deg * kDegToRad})},
-           static_vehicle(cfg.sim),
-           [this](double t) { return table_at(t); }) {}
+           static_vehicle(cfg.sim), [this](double t) { return table_at(t); }) {}
 
 Attitude SimWorld::vehicle_attitude(std::int64_t t_ns) const { return attitude_from_dcm(rig_.at(t_s(t_ns)).C_d_n); }
 
@@ -69,13 +69,20 @@ ImuSource::Result SimImu::wait_sample(ImuSample& out) {
   out.accel_m_s2 = accel_.apply(ideal.accel_m_s2, dt);
 
   if (in_window(t1, faults_.imu_gap_at_s, faults_.imu_gap_for_s)) return Result::kNone;
-  if (faults_.clock_jump_at_s >= 0.0 && t1 >= faults_.clock_jump_at_s) out.t_ns += std::llround(faults_.clock_jump_s * 1e9);
+  if (faults_.clock_jump_at_s >= 0.0 && t1 >= faults_.clock_jump_at_s)
+    out.t_ns += std::llround(faults_.clock_jump_s * 1e9);
   if (faults_.bad_samples_at_s >= 0.0 && t1 >= faults_.bad_samples_at_s && bad_left_ > 0) {
     --bad_left_;
     switch (bad_kind_++ % 3) {
-      case 0: out.gyro_rad_s.x() = std::numeric_limits<double>::quiet_NaN(); break;
-      case 1: out.accel_m_s2.z() = 2.0 * accel_range_m_s2_; break;  // beyond full scale: corrupt
-      default: out.gyro_rad_s.y() = gyro_range_rad_s_; break;       // pinned at full scale
+      case 0:
+        out.gyro_rad_s.x() = std::numeric_limits<double>::quiet_NaN();
+        break;
+      case 1:
+        out.accel_m_s2.z() = 2.0 * accel_range_m_s2_;
+        break;  // beyond full scale: corrupt
+      default:
+        out.gyro_rad_s.y() = gyro_range_rad_s_;
+        break;  // pinned at full scale
     }
   }
   return Result::kSample;
@@ -113,7 +120,8 @@ void SimTable::plan_changed(const PlanPair& plan) {
   const PlanPair current = world_.plan().load();
   PlanPair truth = current.then(plan.after, plan.switch_s);
   // A move starts from where the table really is (after a stall, not where it was told to be).
-  if (truth.after.kind == TablePlan::Kind::kMove) truth.after.from = current.at(world_.sequencer(), plan.switch_s).angles;
+  if (truth.after.kind == TablePlan::Kind::kMove)
+    truth.after.from = current.at(world_.sequencer(), plan.switch_s).angles;
   world_.plan().store(truth);
 }
 

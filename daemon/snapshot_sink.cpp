@@ -3,21 +3,27 @@
 #include <cmath>
 
 #include "daemon/rt.hpp"
-#include "estimator/frames.hpp"
+#include "core/frames.hpp"
 
 namespace rotahrs::daemon {
 
 rotahrs_state to_rotahrs_state(DaemonState state) {
   switch (state) {
-    case DaemonState::kStarting: return ROTAHRS_STATE_STARTING;
-    case DaemonState::kAligning: return ROTAHRS_STATE_ALIGNING;
+    case DaemonState::kStarting:
+      return ROTAHRS_STATE_STARTING;
+    case DaemonState::kAligning:
+      return ROTAHRS_STATE_ALIGNING;
     case DaemonState::kNavigating:
-    case DaemonState::kDegradedRotationStopped: return ROTAHRS_STATE_RUNNING;  // attitude still valid, mode FIXED
-    case DaemonState::kDegradedImuStale: return ROTAHRS_STATE_FAULT;
+    case DaemonState::kDegradedRotationStopped:
+      return ROTAHRS_STATE_RUNNING;  // attitude still valid, mode FIXED
+    case DaemonState::kDegradedImuStale:
+      return ROTAHRS_STATE_FAULT;
     case DaemonState::kParking:
     case DaemonState::kParked:
-    case DaemonState::kStopped: return ROTAHRS_STATE_PARKED;
-    case DaemonState::kCalibrating: return ROTAHRS_STATE_CALIBRATING;
+    case DaemonState::kStopped:
+      return ROTAHRS_STATE_PARKED;
+    case DaemonState::kCalibrating:
+      return ROTAHRS_STATE_CALIBRATING;
   }
   return ROTAHRS_STATE_FAULT;
 }

@@ -41,8 +41,8 @@ class SaturationLatch {
   bool update(const NavOutput& out);
 
  private:
-  std::uint64_t seen_ = 0;                // rejected_saturated at the last update
-  std::int64_t last_saturated_ns_ = -1;   // sample time of the latest one, -1 = none yet
+  std::uint64_t seen_ = 0;               // rejected_saturated at the last update
+  std::int64_t last_saturated_ns_ = -1;  // sample time of the latest one, -1 = none yet
 };
 
 rotahrs_state to_rotahrs_state(DaemonState state);
@@ -58,12 +58,13 @@ class SnapshotSink : public RealtimeSink {
   explicit SnapshotSink(const ipc::WriterOptions& options);
 
   void on_output(const NavOutput& out, const TableActivity& table) override;  // estimator thread
-  void on_tick(const DaemonStatus& status) override;  // housekeeping thread
+  void on_tick(const DaemonStatus& status) override;                          // housekeeping thread
 
   std::uint64_t generation() const { return writer_.generation(); }
 
  private:
-  static constexpr std::int64_t kHeartbeatAfterNs = 50'000'000;  // no record this long: heartbeat (readers: stale at 500 ms)
+  static constexpr std::int64_t kHeartbeatAfterNs =
+      50'000'000;  // no record this long: heartbeat (readers: stale at 500 ms)
   ipc::SnapshotWriter writer_;
   // Housekeeping -> estimator: the whole status of one period. The writer is
   // not real-time and may be preempted mid-store, so the estimator tries a

@@ -31,18 +31,19 @@ PersistedState persisted_from(const DaemonStatus& st, const std::string& reason)
 }
 
 std::string write_state_file(const std::string& dir, const PersistedState& s) {
-  const nlohmann::json j = {{"version", 1},
-                            {"parked", s.parked},
-                            {"table_deg", {s.outer_z_deg, s.inner_y_deg}},
-                            {"attitude_deg", {{"pitch", s.pitch_deg}, {"roll", s.roll_deg}, {"heading", s.heading_deg}}},
-                            {"state", s.state},
-                            {"reason", s.reason},
-                            {"uptime_s", s.uptime_s},
-                            {"imu_rejected", s.imu_rejected},
-                            {"gaps", s.gaps},
-                            {"stalls", s.stalls},
-                            {"ring_overflows", s.ring_overflows},
-                            {"deadline_misses", s.deadline_misses}};
+  const nlohmann::json j = {
+      {"version", 1},
+      {"parked", s.parked},
+      {"table_deg", {s.outer_z_deg, s.inner_y_deg}},
+      {"attitude_deg", {{"pitch", s.pitch_deg}, {"roll", s.roll_deg}, {"heading", s.heading_deg}}},
+      {"state", s.state},
+      {"reason", s.reason},
+      {"uptime_s", s.uptime_s},
+      {"imu_rejected", s.imu_rejected},
+      {"gaps", s.gaps},
+      {"stalls", s.stalls},
+      {"ring_overflows", s.ring_overflows},
+      {"deadline_misses", s.deadline_misses}};
   try {
     storage::write_file_atomically(state_file_path(dir), j.dump(2) + "\n");
   } catch (const storage::FileError& e) {

@@ -10,7 +10,7 @@ namespace rotahrs::daemon {
 
 struct PersistedState {
   bool parked = false;
-  double outer_z_deg = 0.0, inner_y_deg = 0.0;            // table at exit
+  double outer_z_deg = 0.0, inner_y_deg = 0.0;                // table at exit
   double pitch_deg = 0.0, roll_deg = 0.0, heading_deg = 0.0;  // last attitude
   std::string state, reason;
   double uptime_s = 0.0;

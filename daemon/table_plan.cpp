@@ -31,9 +31,12 @@ motor::GimbalState evaluate(const TablePlan& plan, const motor::Sequencer& seq, 
 double rest_time_s(const TablePlan& plan, const motor::Sequencer& seq, double t_s) {
   if (t_s < plan.t0_s) return t_s;  // not started: still at rest
   switch (plan.kind) {
-    case TablePlan::Kind::kHold: return t_s;
-    case TablePlan::Kind::kScheme: return plan.t0_s + seq.turn_end_s(t_s - plan.t0_s);
-    case TablePlan::Kind::kMove: return std::max(t_s, plan.t0_s + plan.duration_s);
+    case TablePlan::Kind::kHold:
+      return t_s;
+    case TablePlan::Kind::kScheme:
+      return plan.t0_s + seq.turn_end_s(t_s - plan.t0_s);
+    case TablePlan::Kind::kMove:
+      return std::max(t_s, plan.t0_s + plan.duration_s);
   }
   return t_s;
 }

@@ -1,10 +1,9 @@
 # Pure computation: attitude maths, strapdown, vehicle attitude, calibration.
 add_library(rotahrs_estimator
-  frames.cpp
   strapdown.cpp
   ahrs.cpp
   alignment.cpp
   calibration.cpp
   table_gyro_cal.cpp
   navigator.cpp)
-target_link_libraries(rotahrs_estimator PUBLIC rotahrs_flags Eigen3::Eigen)
+target_link_libraries(rotahrs_estimator PUBLIC rotahrs_core)

@@ -7,7 +7,7 @@
 //
 // Pure computation: no threads, clocks, files or I/O, so the daemon, replay
 // and the offline simulator all share it.
-#include "estimator/frames.hpp"
+#include "core/frames.hpp"
 #include "estimator/strapdown.hpp"
 
 namespace rotahrs {

@@ -6,15 +6,15 @@
 // while an accelerometer bias fixed in b is turned by the table: averaged over
 // whole rotation cycles (integral of C_r_d = 0) it cancels. A static window
 // keeps the bias: 5 mg tilts the answer by about 0.29 deg.
-#include "estimator/frames.hpp"
+#include "core/frames.hpp"
 
 namespace rotahrs {
 
 struct LevelEstimate {
   double pitch_rad = 0.0;
   double roll_rad = 0.0;
-  double averaged_s = 0.0;   // s of data in the mean
-  Vec3 mean_f_d_m_s2;        // mean specific force in d
+  double averaged_s = 0.0;  // s of data in the mean
+  Vec3 mean_f_d_m_s2;       // mean specific force in d
 };
 
 class Leveller {

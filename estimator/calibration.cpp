@@ -43,18 +43,26 @@ std::string fmt(double v, int prec = 4) {
 }
 
 void check_dwell(const CalibrationDwell& d, int i, const InstallCalibrationSettings& s) {
-  const std::string where = "direction " + std::to_string(i + 1) + " (inner " + fmt(d.commanded.inner_y_rad * kRadToDeg) + " deg): ";
+  const std::string where =
+      "direction " + std::to_string(i + 1) + " (inner " + fmt(d.commanded.inner_y_rad * kRadToDeg) + " deg): ";
   const bool dwell_long_enough = d.averaged_s >= s.min_dwell_s;
-  if (!dwell_long_enough) throw CalibrationError(where + "dwell " + fmt(d.averaged_s) + " s is shorter than " + fmt(s.min_dwell_s) + " s");
+  if (!dwell_long_enough)
+    throw CalibrationError(where + "dwell " + fmt(d.averaged_s) + " s is shorter than " + fmt(s.min_dwell_s) + " s");
   const double table_err_deg = std::max(std::abs(d.table.outer_z_rad - d.commanded.outer_z_rad),
-                                        std::abs(d.table.inner_y_rad - d.commanded.inner_y_rad)) * kRadToDeg;
+                                        std::abs(d.table.inner_y_rad - d.commanded.inner_y_rad)) *
+                               kRadToDeg;
   const bool table_settled = table_err_deg <= s.max_table_error_deg;
-  if (!table_settled) throw CalibrationError(where + "table not settled: encoder " + fmt(table_err_deg) + " deg from the command");
+  if (!table_settled)
+    throw CalibrationError(where + "table not settled: encoder " + fmt(table_err_deg) + " deg from the command");
   const bool table_still = d.mean_gyro_rad_s.norm() * kRadToDeg <= s.max_mean_rate_deg_s;
-  if (!table_still) throw CalibrationError(where + "turning at " + fmt(d.mean_gyro_rad_s.norm() * kRadToDeg) + " deg/s (table not settled or vehicle moving)");
+  if (!table_still)
+    throw CalibrationError(where + "turning at " + fmt(d.mean_gyro_rad_s.norm() * kRadToDeg) +
+                           " deg/s (table not settled or vehicle moving)");
   const bool vehicle_at_rest = d.accel_std_m_s2 <= s.max_accel_std_m_s2;
-  if (!vehicle_at_rest) throw CalibrationError(where + "vehicle moving: specific force varies by " + fmt(d.accel_std_m_s2) + " m/s^2 RMS");
-  if (!d.mean_accel_m_s2.allFinite() || !d.mean_gyro_rad_s.allFinite()) throw CalibrationError(where + "non-finite data");
+  if (!vehicle_at_rest)
+    throw CalibrationError(where + "vehicle moving: specific force varies by " + fmt(d.accel_std_m_s2) + " m/s^2 RMS");
+  if (!d.mean_accel_m_s2.allFinite() || !d.mean_gyro_rad_s.allFinite())
+    throw CalibrationError(where + "non-finite data");
 }
 
 }  // namespace
@@ -65,7 +73,9 @@ InstallCalibrationResult calibrate_installation(const std::array<CalibrationDwel
   for (int i = 0; i < 4; ++i) {
     const double off = std::abs(wrap_deg_180((dwells[i].commanded.inner_y_rad - dirs[i].inner_y_rad) * kRadToDeg)) +
                        std::abs(wrap_deg_180((dwells[i].commanded.outer_z_rad - dirs[i].outer_z_rad) * kRadToDeg));
-    if (off > 1e-6) throw CalibrationError("direction " + std::to_string(i + 1) + " was not commanded to inner " + fmt(dirs[i].inner_y_rad * kRadToDeg) + " deg, outer 0 deg");
+    if (off > 1e-6)
+      throw CalibrationError("direction " + std::to_string(i + 1) + " was not commanded to inner " +
+                             fmt(dirs[i].inner_y_rad * kRadToDeg) + " deg, outer 0 deg");
     check_dwell(dwells[i], i, s);
   }
 
@@ -75,8 +85,8 @@ InstallCalibrationResult calibrate_installation(const std::array<CalibrationDwel
   const Vec3 bias_b = 0.5 * (dwells[1].mean_accel_m_s2 + dwells[3].mean_accel_m_s2);
   r.bias_disagreement_m_s2 = (bias_a - bias_b).norm();
   if (r.bias_disagreement_m_s2 > s.max_bias_disagreement_m_s2)
-    throw CalibrationError("inconsistent: the opposite pairs give accelerometer biases " + fmt(r.bias_disagreement_m_s2) +
-                           " m/s^2 apart (vehicle not level or moved between dwells?)");
+    throw CalibrationError("inconsistent: the opposite pairs give accelerometer biases " +
+                           fmt(r.bias_disagreement_m_s2) + " m/s^2 apart (vehicle not level or moved between dwells?)");
   r.accel_bias_m_s2 = 0.5 * (bias_a + bias_b);
 
   std::array<Vec3, 4> f_b, f_r;
@@ -93,8 +103,9 @@ InstallCalibrationResult calibrate_installation(const std::array<CalibrationDwel
   }
   r.magnitude_spread = (mag_max - mag_min) / (mag_sum / 4.0);
   if (!(mag_sum > 0.0) || r.magnitude_spread > s.max_magnitude_spread)
-    throw CalibrationError("inconsistent: bias-free specific force magnitudes differ by " + fmt(r.magnitude_spread * 100.0) +
-                           " % (limit " + fmt(s.max_magnitude_spread * 100.0) + " %)");
+    throw CalibrationError("inconsistent: bias-free specific force magnitudes differ by " +
+                           fmt(r.magnitude_spread * 100.0) + " % (limit " + fmt(s.max_magnitude_spread * 100.0) +
+                           " %)");
 
   // Wahba: maximise tr(C_r_b^T B) with B = sum f_b f_r^T.
   Mat3 B = Mat3::Zero();
@@ -103,7 +114,8 @@ InstallCalibrationResult calibrate_installation(const std::array<CalibrationDwel
   const Vec3 sv = svd.singularValues();
   r.singular_ratio = sv[0] > 0.0 ? sv[1] / sv[0] : 0.0;
   if (r.singular_ratio < s.rank_ratio_min)
-    throw CalibrationError("degenerate: the directions span less than a plane (singular value ratio " + fmt(r.singular_ratio) + ")");
+    throw CalibrationError("degenerate: the directions span less than a plane (singular value ratio " +
+                           fmt(r.singular_ratio) + ")");
   const Mat3 U = svd.matrixU(), V = svd.matrixV();
   const Vec3 M(1.0, 1.0, U.determinant() * V.determinant());
   const Mat3 C_r_b = U * M.asDiagonal() * V.transpose();
@@ -117,8 +129,8 @@ InstallCalibrationResult calibrate_installation(const std::array<CalibrationDwel
     worst = std::max(worst, r.residual_deg[i]);
   }
   r.good = worst <= s.good_residual_deg;
-  r.verdict = (r.good ? "good: " : "poor: ") + std::string("largest residual ") + fmt(worst, 3) + " deg, magnitude spread " +
-              fmt(r.magnitude_spread * 100.0, 3) + " %";
+  r.verdict = (r.good ? "good: " : "poor: ") + std::string("largest residual ") + fmt(worst, 3) +
+              " deg, magnitude spread " + fmt(r.magnitude_spread * 100.0, 3) + " %";
   return r;
 }
 

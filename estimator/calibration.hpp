@@ -14,18 +14,18 @@
 #include <stdexcept>
 #include <string>
 
-#include "estimator/frames.hpp"
+#include "core/frames.hpp"
 
 namespace rotahrs {
 
 // What the table reports about one dwell.
 struct CalibrationDwell {
-  TableAngles table;                 // encoder angles during the dwell, rad
-  TableAngles commanded;             // where the procedure sent the table, rad
-  Vec3 mean_accel_m_s2;              // mean specific force f_b
-  Vec3 mean_gyro_rad_s;              // mean body rate (table still: Earth rate + bias)
-  double accel_std_m_s2 = 0.0;       // RMS deviation of f_b samples from their mean
-  double averaged_s = 0.0;           // dwell length used, s
+  TableAngles table;            // encoder angles during the dwell, rad
+  TableAngles commanded;        // where the procedure sent the table, rad
+  Vec3 mean_accel_m_s2;         // mean specific force f_b
+  Vec3 mean_gyro_rad_s;         // mean body rate (table still: Earth rate + bias)
+  double accel_std_m_s2 = 0.0;  // RMS deviation of f_b samples from their mean
+  double averaged_s = 0.0;      // dwell length used, s
 };
 
 struct InstallCalibrationSettings {
@@ -42,14 +42,14 @@ struct InstallCalibrationSettings {
 
 struct InstallCalibrationResult {
   Mat3 C_b_r = Mat3::Identity();
-  Euler euler;                            // C_b_r as 3-1-2 angles (rad)
-  Vec3 accel_bias_m_s2 = Vec3::Zero();    // estimated accelerometer bias, b frame
-  std::array<double, 4> residual_deg{};   // angle between bias-free f_b and C_r_b f_r per dwell
-  double magnitude_spread = 0.0;          // (max - min) / mean of bias-free |f_b|
-  double bias_disagreement_m_s2 = 0.0;    // |b(0,180) - b(90,270)|
-  double singular_ratio = 0.0;            // s2 / s1 of B
-  bool good = false;                      // every residual below the setting
-  std::string verdict;                    // one line for a human
+  Euler euler;                           // C_b_r as 3-1-2 angles (rad)
+  Vec3 accel_bias_m_s2 = Vec3::Zero();   // estimated accelerometer bias, b frame
+  std::array<double, 4> residual_deg{};  // angle between bias-free f_b and C_r_b f_r per dwell
+  double magnitude_spread = 0.0;         // (max - min) / mean of bias-free |f_b|
+  double bias_disagreement_m_s2 = 0.0;   // |b(0,180) - b(90,270)|
+  double singular_ratio = 0.0;           // s2 / s1 of B
+  bool good = false;                     // every residual below the setting
+  std::string verdict;                   // one line for a human
 };
 
 // Throws CalibrationError with the reason when the data cannot give a sound

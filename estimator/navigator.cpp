@@ -16,9 +16,12 @@ bool finite(const Vec3& v) { return std::isfinite(v.x()) && std::isfinite(v.y())
 
 const char* to_string(NavState s) {
   switch (s) {
-    case NavState::kWaiting: return "waiting";
-    case NavState::kAligning: return "aligning";
-    case NavState::kNavigating: return "navigating";
+    case NavState::kWaiting:
+      return "waiting";
+    case NavState::kAligning:
+      return "aligning";
+    case NavState::kNavigating:
+      return "navigating";
   }
   return "?";
 }
@@ -88,11 +91,18 @@ void Navigator::add_encoder(const EncoderSample& s) {
 bool Navigator::add_imu(const ImuSample& in) {
   flags_.sample_rejected = true;
   switch (check_imu_sample(in, s_)) {
-    case SampleFault::kNonFinite: ++counters_.rejected_nonfinite; return false;
-    case SampleFault::kOutOfRange: ++counters_.rejected_out_of_range; return false;
-    case SampleFault::kSaturated: ++counters_.rejected_saturated; return false;
+    case SampleFault::kNonFinite:
+      ++counters_.rejected_nonfinite;
+      return false;
+    case SampleFault::kOutOfRange:
+      ++counters_.rejected_out_of_range;
+      return false;
+    case SampleFault::kSaturated:
+      ++counters_.rejected_saturated;
+      return false;
     case SampleFault::kNonMonotonic:
-    case SampleFault::kNone: break;
+    case SampleFault::kNone:
+      break;
   }
 
   Pending p{in, false, false};
@@ -106,7 +116,10 @@ bool Navigator::add_imu(const ImuSample& in) {
       // delay and the transport lag).
       const bool encoder_known = enc_count_ > 0;
       const double disagreement_s =
-          encoder_known ? std::abs(static_cast<double>(p.sample.t_ns + std::llround(s_.encoder_delay_s * 1e9) - encoder(0).t_ns)) * kNsToS : 0.0;
+          encoder_known ? std::abs(static_cast<double>(p.sample.t_ns + std::llround(s_.encoder_delay_s * 1e9) -
+                                                       encoder(0).t_ns)) *
+                              kNsToS
+                        : 0.0;
       const bool jumped = encoder_known && disagreement_s > s_.clock_jump_tolerance_s;
       if (jumped) {
         const std::int64_t corrected = newest_imu_t_ns_ + nominal_dt_ns_;
@@ -200,8 +213,8 @@ void Navigator::process(const Pending& p, NavOutput& out) {
     if (leveller_.averaged_s() >= s_.level_window_s - 0.5 * nominal_dt_s) {
       const LevelEstimate level = leveller_.estimate();
       ahrs_.set_vehicle_attitude(C_d_n_from_level(level, s_.heading_deg), table.angles);
-      const LevelAccuracy acc = expected_level_accuracy(s_.accel_noise_m_s2_rthz, s_.accel_bias_m_s2,
-                                                        level.averaged_s, s_.level_whole_cycles);
+      const LevelAccuracy acc = expected_level_accuracy(s_.accel_noise_m_s2_rthz, s_.accel_bias_m_s2, level.averaged_s,
+                                                        s_.level_whole_cycles);
       level_sigma_deg_ = acc.total_deg;
       aligned_t_ns_ = s.t_ns;
       state_ = NavState::kNavigating;
@@ -220,11 +233,14 @@ void Navigator::process(const Pending& p, NavOutput& out) {
   }
   // The gyro gives the mean rate over the interval: take the table's the same way.
   Lookup over_interval = table;
-  const TableAngles before = p.after_gap || counters_.imu_accepted == 1 ? table_at(s.t_ns - nominal_dt_ns_).angles : last_table_;
-  const double interval_s = p.after_gap || counters_.imu_accepted == 1 ? nominal_dt_s : static_cast<double>(s.t_ns - last_imu_t_ns_) * kNsToS;
+  const TableAngles before =
+      p.after_gap || counters_.imu_accepted == 1 ? table_at(s.t_ns - nominal_dt_ns_).angles : last_table_;
+  const double interval_s =
+      p.after_gap || counters_.imu_accepted == 1 ? nominal_dt_s : static_cast<double>(s.t_ns - last_imu_t_ns_) * kNsToS;
   over_interval.rates_rad_s = Vec3(wrap_rad_pi(table.angles.outer_z_rad - before.outer_z_rad) / interval_s,
                                    wrap_rad_pi(table.angles.inner_y_rad - before.inner_y_rad) / interval_s, 0.0);
-  over_interval.angles.inner_y_rad = before.inner_y_rad + 0.5 * wrap_rad_pi(table.angles.inner_y_rad - before.inner_y_rad);
+  over_interval.angles.inner_y_rad =
+      before.inner_y_rad + 0.5 * wrap_rad_pi(table.angles.inner_y_rad - before.inner_y_rad);
   last_imu_t_ns_ = s.t_ns;
   last_table_ = table.angles;
   fill_output(s, table, over_interval, out);
@@ -277,9 +293,10 @@ std::array<double, 3> Navigator::sigma_deg(double since_align_s) const {
     const double stopped_s = static_cast<double>(last_imu_t_ns_ - rotation_stopped_t_ns_) * kNsToS;
     systematic_deg += s_.gyro_bias_rad_s * std::max(0.0, stopped_s) * kRadToDeg;
   }
-  const double tilt = std::sqrt(level_sigma_deg_ * level_sigma_deg_ + arw_deg * arw_deg + systematic_deg * systematic_deg);
-  const double heading = std::sqrt(s_.heading_sigma_deg * s_.heading_sigma_deg + arw_deg * arw_deg +
-                                   systematic_deg * systematic_deg);
+  const double tilt =
+      std::sqrt(level_sigma_deg_ * level_sigma_deg_ + arw_deg * arw_deg + systematic_deg * systematic_deg);
+  const double heading =
+      std::sqrt(s_.heading_sigma_deg * s_.heading_sigma_deg + arw_deg * arw_deg + systematic_deg * systematic_deg);
   return {tilt, tilt, heading};
 }
 

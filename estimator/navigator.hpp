@@ -13,25 +13,25 @@
 
 #include "estimator/ahrs.hpp"
 #include "estimator/alignment.hpp"
-#include "sensors/samples.hpp"
+#include "core/samples.hpp"
 
 namespace rotahrs {
 
 struct NavigatorSettings {
   // --- sensor ---
-  double imu_rate_hz = 200.0;              // nominal IMU sample rate, Hz
-  double gyro_range_rad_s = 34.9;          // gyro full scale, rad/s (2000 deg/s)
-  double accel_range_m_s2 = 156.9;         // accelerometer full scale, m/s^2 (16 g)
-  double saturation_fraction = 0.999;      // |x| >= this * full scale counts as saturated, -
+  double imu_rate_hz = 200.0;          // nominal IMU sample rate, Hz
+  double gyro_range_rad_s = 34.9;      // gyro full scale, rad/s (2000 deg/s)
+  double accel_range_m_s2 = 156.9;     // accelerometer full scale, m/s^2 (16 g)
+  double saturation_fraction = 0.999;  // |x| >= this * full scale counts as saturated, -
   // --- timing ---
-  double encoder_delay_s = 0.0;            // encoder stamps are late by this: the angle stamped t was true at t - delay, s
-  double max_encoder_wait_s = 0.02;        // hold an IMU sample at most this long (IMU time) for a later encoder sample, s
-  double gap_factor = 2.5;                 // an interval above gap_factor / imu_rate_hz is a gap, -
-  double clock_jump_tolerance_s = 0.25;    // IMU and encoder clocks disagreeing by more than this is a clock jump, s
+  double encoder_delay_s = 0.0;      // encoder stamps are late by this: the angle stamped t was true at t - delay, s
+  double max_encoder_wait_s = 0.02;  // hold an IMU sample at most this long (IMU time) for a later encoder sample, s
+  double gap_factor = 2.5;           // an interval above gap_factor / imu_rate_hz is a gap, -
+  double clock_jump_tolerance_s = 0.25;  // IMU and encoder clocks disagreeing by more than this is a clock jump, s
   // --- alignment ---
-  double level_window_s = 128.0;           // levelling averages this much data, s (one rotation cycle: bias cancels)
-  bool level_whole_cycles = true;          // the window spans whole rotation cycles (for the sigma model)
-  double heading_deg = 0.0;                // heading from the external heading source, deg compass
+  double level_window_s = 128.0;   // levelling averages this much data, s (one rotation cycle: bias cancels)
+  bool level_whole_cycles = true;  // the window spans whole rotation cycles (for the sigma model)
+  double heading_deg = 0.0;        // heading from the external heading source, deg compass
   // --- 1-sigma model, per angle ---
   double heading_sigma_deg = 0.5;          // heading source accuracy, deg
   double gyro_noise_rad_s_rthz = 1.57e-4;  // angle random walk N, rad/s/sqrt(Hz) (0.009 deg/s/sqrt(Hz))
@@ -64,8 +64,8 @@ struct NavCounters {
   std::uint64_t gaps = 0;                    // gaps bridged
   std::uint64_t clock_jumps = 0;
   std::uint64_t encoder_extrapolated = 0;
-  std::uint64_t encoder_rejected = 0;        // non-finite or non-monotonic encoder samples
-  std::uint64_t pending_overflow = 0;        // IMU samples processed early because the hold queue was full
+  std::uint64_t encoder_rejected = 0;  // non-finite or non-monotonic encoder samples
+  std::uint64_t pending_overflow = 0;  // IMU samples processed early because the hold queue was full
   std::uint64_t rejected() const {
     return rejected_nonfinite + rejected_out_of_range + rejected_saturated + rejected_non_monotonic;
   }
@@ -73,15 +73,15 @@ struct NavCounters {
 
 // One output record: fixed size, trivially copyable (rings, shared memory).
 struct NavOutput {
-  std::int64_t t_ns = 0;                      // IMU sample time, CLOCK_MONOTONIC ns (IMU clock offset removed)
-  std::array<double, 4> q_d_n{1, 0, 0, 0};    // vehicle attitude quaternion d -> n, (w, x, y, z)
+  std::int64_t t_ns = 0;                    // IMU sample time, CLOCK_MONOTONIC ns (IMU clock offset removed)
+  std::array<double, 4> q_d_n{1, 0, 0, 0};  // vehicle attitude quaternion d -> n, (w, x, y, z)
   double pitch_deg = 0.0, roll_deg = 0.0, heading_deg = 0.0;
-  std::array<double, 3> sigma_deg{};          // 1-sigma estimate: pitch, roll, heading, deg
-  std::array<double, 3> w_nd_d_rad_s{};       // vehicle angular rate (Earth rate removed) in d, rad/s
-  std::array<double, 3> f_d_m_s2{};           // specific force in d, m/s^2
-  std::array<double, 3> gyro_b_rad_s{};       // the IMU sample as measured, b frame, rad/s
-  std::array<double, 3> accel_b_m_s2{};       // the IMU sample as measured, b frame, m/s^2
-  TableAngles table;                          // encoder angles at the IMU time, rad
+  std::array<double, 3> sigma_deg{};     // 1-sigma estimate: pitch, roll, heading, deg
+  std::array<double, 3> w_nd_d_rad_s{};  // vehicle angular rate (Earth rate removed) in d, rad/s
+  std::array<double, 3> f_d_m_s2{};      // specific force in d, m/s^2
+  std::array<double, 3> gyro_b_rad_s{};  // the IMU sample as measured, b frame, rad/s
+  std::array<double, 3> accel_b_m_s2{};  // the IMU sample as measured, b frame, m/s^2
+  TableAngles table;                     // encoder angles at the IMU time, rad
   NavState state = NavState::kWaiting;
   NavFlags flags;
   NavCounters counters;
@@ -158,13 +158,13 @@ class Navigator {
   std::array<Pending, kPending> pending_{};
   std::size_t pending_count_ = 0, pending_head_ = 0;  // head: oldest
 
-  std::int64_t last_imu_t_ns_ = 0;      // last accepted (corrected) IMU time
-  std::int64_t newest_imu_t_ns_ = 0;    // newest queued (corrected) IMU time
+  std::int64_t last_imu_t_ns_ = 0;    // last accepted (corrected) IMU time
+  std::int64_t newest_imu_t_ns_ = 0;  // newest queued (corrected) IMU time
   bool have_imu_ = false;
   std::int64_t imu_clock_offset_ns_ = 0;  // subtracted from IMU stamps after a clock jump
   std::int64_t aligned_t_ns_ = 0;
   std::int64_t rotation_stopped_t_ns_ = -1;  // when rotation stopped, -1 while rotating
-  TableAngles last_table_;                    // table angles at the last accepted IMU time
+  TableAngles last_table_;                   // table angles at the last accepted IMU time
   double level_sigma_deg_ = 0.0;
 };
 

@@ -3,7 +3,7 @@
 //   q_b_n(k) = q(-w_in_n T) (x) q_b_n(k-1) (x) q(phi_k)
 // with the one-sample-plus-previous-sample coning correction
 //   phi_k = dth_k + (1/12) dth_(k-1) x dth_k.
-#include "estimator/frames.hpp"
+#include "core/frames.hpp"
 
 namespace rotahrs {
 

@@ -18,7 +18,7 @@
 // Pure computation, no allocation after construction.
 #include <cstdint>
 
-#include "estimator/frames.hpp"
+#include "core/frames.hpp"
 
 namespace rotahrs {
 

@@ -17,7 +17,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const std::size_t n = rotahrs::record::encode_record(*r, buf);
     if (n == 0) std::abort();
     std::vector<std::uint8_t> file(rotahrs::record::kFileHeaderBytes);
-    rotahrs::record::encode_file_header({}, std::span<std::uint8_t, rotahrs::record::kFileHeaderBytes>(file.data(), file.size()));
+    rotahrs::record::encode_file_header(
+        {}, std::span<std::uint8_t, rotahrs::record::kFileHeaderBytes>(file.data(), file.size()));
     file.insert(file.end(), buf.begin(), buf.begin() + static_cast<std::ptrdiff_t>(n));
     rotahrs::record::LogReader again(file, "re-encoded");
     const auto back = again.next();

@@ -16,23 +16,34 @@ CommandVerdict wrong_state(const Command& command, const DaemonStateView& daemon
 
 const char* to_string(CommandKind kind) {
   switch (kind) {
-    case CommandKind::kSetHeading: return "set-heading";
-    case CommandKind::kStartCalibration: return "calibrate";
-    case CommandKind::kPark: return "park";
-    case CommandKind::kResume: return "resume";
+    case CommandKind::kSetHeading:
+      return "set-heading";
+    case CommandKind::kStartCalibration:
+      return "calibrate";
+    case CommandKind::kPark:
+      return "park";
+    case CommandKind::kResume:
+      return "resume";
   }
   return "unknown";
 }
 
 const char* state_name(std::uint64_t state) {
   switch (state) {
-    case ROTAHRS_STATE_STARTING: return "starting";
-    case ROTAHRS_STATE_ALIGNING: return "aligning";
-    case ROTAHRS_STATE_RUNNING: return "running";
-    case ROTAHRS_STATE_CALIBRATING: return "calibrating";
-    case ROTAHRS_STATE_PARKED: return "parked";
-    case ROTAHRS_STATE_FAULT: return "fault";
-    default: return "unknown";
+    case ROTAHRS_STATE_STARTING:
+      return "starting";
+    case ROTAHRS_STATE_ALIGNING:
+      return "aligning";
+    case ROTAHRS_STATE_RUNNING:
+      return "running";
+    case ROTAHRS_STATE_CALIBRATING:
+      return "calibrating";
+    case ROTAHRS_STATE_PARKED:
+      return "parked";
+    case ROTAHRS_STATE_FAULT:
+      return "fault";
+    default:
+      return "unknown";
   }
 }
 

@@ -17,7 +17,7 @@ struct Command {
   std::string client_id;         // who asked; echoed in the reply
   std::uint64_t request_id = 0;  // != 0, fresh per request
   CommandKind kind = CommandKind::kPark;
-  double heading_deg = 0.0;      // kSetHeading only
+  double heading_deg = 0.0;  // kSetHeading only
 };
 
 // The part of the daemon's state a command's preconditions depend on.
@@ -35,7 +35,7 @@ inline constexpr std::size_t kMaxClientIdLength = 64;  // string<64> in the IDL
 
 CommandVerdict validate_command(const Command& command, const DaemonStateView& daemon);
 
-const char* to_string(CommandKind kind);    // "set-heading", ...; "unknown" if malformed
+const char* to_string(CommandKind kind);      // "set-heading", ...; "unknown" if malformed
 const char* state_name(std::uint64_t state);  // "running", ...; "unknown" if out of range
 
 }  // namespace rotahrs::ipc

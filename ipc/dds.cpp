@@ -28,12 +28,18 @@ struct Qos {
 
 const dds_topic_descriptor_t* descriptor(Topic topic) {
   switch (topic) {
-    case Topic::kAttitude: return &rotahrs_dds_Attitude_desc;
-    case Topic::kImuRaw: return &rotahrs_dds_ImuRaw_desc;
-    case Topic::kStatus: return &rotahrs_dds_Status_desc;
-    case Topic::kCommand: return &rotahrs_dds_Command_desc;
-    case Topic::kCommandReply: return &rotahrs_dds_CommandReply_desc;
-    case Topic::kRosImu: return &sensor_msgs_msg_dds__Imu__desc;
+    case Topic::kAttitude:
+      return &rotahrs_dds_Attitude_desc;
+    case Topic::kImuRaw:
+      return &rotahrs_dds_ImuRaw_desc;
+    case Topic::kStatus:
+      return &rotahrs_dds_Status_desc;
+    case Topic::kCommand:
+      return &rotahrs_dds_Command_desc;
+    case Topic::kCommandReply:
+      return &rotahrs_dds_CommandReply_desc;
+    case Topic::kRosImu:
+      return &sensor_msgs_msg_dds__Imu__desc;
   }
   throw DdsError("DDS: unknown topic");
 }
@@ -82,15 +88,23 @@ dds_qos_t* topic_qos(Topic topic) {
   dds_qset_reliability(qos, DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
   dds_qset_durability(qos, DDS_DURABILITY_VOLATILE);
   switch (topic) {
-    case Topic::kAttitude: dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, 1); break;
-    case Topic::kImuRaw: dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, 16); break;
-    case Topic::kRosImu: dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, 10); break;  // ROS default depth
+    case Topic::kAttitude:
+      dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, 1);
+      break;
+    case Topic::kImuRaw:
+      dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, 16);
+      break;
+    case Topic::kRosImu:
+      dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, 10);
+      break;  // ROS default depth
     case Topic::kStatus:
       dds_qset_durability(qos, DDS_DURABILITY_TRANSIENT_LOCAL);
       dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, 1);
       break;
     case Topic::kCommand:
-    case Topic::kCommandReply: dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, 16); break;
+    case Topic::kCommandReply:
+      dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, 16);
+      break;
   }
   return qos;
 }
@@ -170,12 +184,18 @@ DdsNode::~DdsNode() { dds_delete(participant_); }  // the one teardown: children
 
 std::string DdsNode::topic_name(Topic topic) const {
   switch (topic) {
-    case Topic::kAttitude: return "rotahrs/attitude";
-    case Topic::kImuRaw: return "rotahrs/imu_raw";
-    case Topic::kStatus: return "rotahrs/status";
-    case Topic::kCommand: return "rotahrs/command";
-    case Topic::kCommandReply: return "rotahrs/command_reply";
-    case Topic::kRosImu: return ros_topic_to_dds(settings_.ros_imu_topic);
+    case Topic::kAttitude:
+      return "rotahrs/attitude";
+    case Topic::kImuRaw:
+      return "rotahrs/imu_raw";
+    case Topic::kStatus:
+      return "rotahrs/status";
+    case Topic::kCommand:
+      return "rotahrs/command";
+    case Topic::kCommandReply:
+      return "rotahrs/command_reply";
+    case Topic::kRosImu:
+      return ros_topic_to_dds(settings_.ros_imu_topic);
   }
   throw DdsError("DDS: unknown topic");
 }
@@ -217,12 +237,18 @@ DdsPublisher::DdsPublisher(DdsNode& node, bool with_imu_raw) : node_(node) {
 
 dds_entity_t DdsPublisher::writer(Topic topic) const {
   switch (topic) {
-    case Topic::kAttitude: return attitude_;
-    case Topic::kRosImu: return ros_imu_;
-    case Topic::kStatus: return status_;
-    case Topic::kCommandReply: return reply_;
-    case Topic::kImuRaw: return imu_raw_;
-    case Topic::kCommand: break;
+    case Topic::kAttitude:
+      return attitude_;
+    case Topic::kRosImu:
+      return ros_imu_;
+    case Topic::kStatus:
+      return status_;
+    case Topic::kCommandReply:
+      return reply_;
+    case Topic::kImuRaw:
+      return imu_raw_;
+    case Topic::kCommand:
+      break;
   }
   throw DdsError("DDS: the publisher has no writer for " + node_.topic_name(topic));
 }
@@ -256,8 +282,8 @@ std::optional<Command> DdsPublisher::take_command() {
     const dds_return_t n = check(dds_take(command_reader_, samples, &info, 1, 1), "take(rotahrs/command)");
     if (n == 0) return std::nullopt;
     if (!info.valid_data) continue;  // a disposal/unregistration notice, not a command
-    return Command{std::string(sample.client_id, strnlen(sample.client_id, sizeof sample.client_id)),
-                   sample.request_id, static_cast<CommandKind>(sample.kind), sample.heading_deg};
+    return Command{std::string(sample.client_id, strnlen(sample.client_id, sizeof sample.client_id)), sample.request_id,
+                   static_cast<CommandKind>(sample.kind), sample.heading_deg};
   }
 }
 
@@ -276,8 +302,8 @@ void DdsPublisher::reply(const Command& command, const CommandVerdict& verdict, 
 DdsSubscriber::DdsSubscriber(DdsNode& node, Topic topic) : topic_(topic) {
   Qos qos(topic);
   const std::string name = node.topic_name(topic);
-  reader_ = check(dds_create_reader(node.participant(), node.topic(topic), qos.qos, nullptr),
-                  "create_reader(" + name + ")");
+  reader_ =
+      check(dds_create_reader(node.participant(), node.topic(topic), qos.qos, nullptr), "create_reader(" + name + ")");
   waitset_ = check(dds_create_waitset(node.participant()), "create_waitset");
   check(dds_set_status_mask(reader_, DDS_DATA_AVAILABLE_STATUS), "set_status_mask(" + name + ")");
   check(dds_waitset_attach(waitset_, reader_, reader_), "waitset_attach(" + name + ")");

@@ -97,12 +97,28 @@ class DdsPublisher {
   dds_entity_t command_reader_ = 0;
 };
 
-template <class T> struct TopicOf;
-template <> struct TopicOf<rotahrs_dds_Attitude> { static constexpr Topic value = Topic::kAttitude; };
-template <> struct TopicOf<rotahrs_dds_ImuRaw> { static constexpr Topic value = Topic::kImuRaw; };
-template <> struct TopicOf<rotahrs_dds_Status> { static constexpr Topic value = Topic::kStatus; };
-template <> struct TopicOf<rotahrs_dds_Command> { static constexpr Topic value = Topic::kCommand; };
-template <> struct TopicOf<rotahrs_dds_CommandReply> { static constexpr Topic value = Topic::kCommandReply; };
+template <class T>
+struct TopicOf;
+template <>
+struct TopicOf<rotahrs_dds_Attitude> {
+  static constexpr Topic value = Topic::kAttitude;
+};
+template <>
+struct TopicOf<rotahrs_dds_ImuRaw> {
+  static constexpr Topic value = Topic::kImuRaw;
+};
+template <>
+struct TopicOf<rotahrs_dds_Status> {
+  static constexpr Topic value = Topic::kStatus;
+};
+template <>
+struct TopicOf<rotahrs_dds_Command> {
+  static constexpr Topic value = Topic::kCommand;
+};
+template <>
+struct TopicOf<rotahrs_dds_CommandReply> {
+  static constexpr Topic value = Topic::kCommandReply;
+};
 
 struct RosImu {
   sensor_msgs_msg_dds__Imu_ msg{};  // msg.header.frame_id is null: use frame_id
@@ -126,7 +142,8 @@ class DdsSubscriber {
     static_assert(std::is_trivially_copyable_v<T>, "rotahrs types have bounded strings only");
     check_topic(TopicOf<T>::value);
     std::vector<T> out;
-    take_raw([](const void* sample, void* vec) { static_cast<std::vector<T>*>(vec)->push_back(*static_cast<const T*>(sample)); },
+    take_raw([](const void* sample,
+                void* vec) { static_cast<std::vector<T>*>(vec)->push_back(*static_cast<const T*>(sample)); },
              &out);
     return out;
   }

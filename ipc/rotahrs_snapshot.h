@@ -24,45 +24,48 @@ extern "C" {
 
 /* ---- segment header: byte offsets from the start of the mapping ---- */
 #define ROTAHRS_SHM_MAGIC 0x3153524841544F52ull /* bytes "ROTAHRS1" */
-#define ROTAHRS_SHM_LAYOUT_VERSION 2u /* 2: table activity, calibration progress, topic counters */
+#define ROTAHRS_SHM_LAYOUT_VERSION 2u           /* 2: table activity, calibration progress, topic counters */
 #define ROTAHRS_SHM_DEFAULT_NAME "rotahrs"
 
 enum {
-  ROTAHRS_SHM_OFF_MAGIC = 0,           /* u64, written last by the writer (release) */
-  ROTAHRS_SHM_OFF_LAYOUT_VERSION = 8,  /* u64 */
-  ROTAHRS_SHM_OFF_SEGMENT_SIZE = 16,   /* u64, bytes of the whole segment */
-  ROTAHRS_SHM_OFF_SNAPSHOT_SIZE = 24,  /* u64, bytes of the snapshot block */
-  ROTAHRS_SHM_OFF_WRITER_PID = 32,     /* u64 */
-  ROTAHRS_SHM_OFF_WRITER_START = 40,   /* i64, CLOCK_REALTIME ns at writer start */
-  ROTAHRS_SHM_OFF_GENERATION = 48,     /* u64, previous segment's + 1, first is 1 */
-  ROTAHRS_SHM_OFF_HEARTBEAT = 56,      /* i64, CLOCK_MONOTONIC ns, updated while alive */
-  ROTAHRS_SHM_OFF_SEQ = 64,            /* u64 seqlock counter: odd = write in progress */
-  ROTAHRS_SHM_OFF_SNAPSHOT = 128       /* rotahrs_snapshot, see below */
+  ROTAHRS_SHM_OFF_MAGIC = 0,          /* u64, written last by the writer (release) */
+  ROTAHRS_SHM_OFF_LAYOUT_VERSION = 8, /* u64 */
+  ROTAHRS_SHM_OFF_SEGMENT_SIZE = 16,  /* u64, bytes of the whole segment */
+  ROTAHRS_SHM_OFF_SNAPSHOT_SIZE = 24, /* u64, bytes of the snapshot block */
+  ROTAHRS_SHM_OFF_WRITER_PID = 32,    /* u64 */
+  ROTAHRS_SHM_OFF_WRITER_START = 40,  /* i64, CLOCK_REALTIME ns at writer start */
+  ROTAHRS_SHM_OFF_GENERATION = 48,    /* u64, previous segment's + 1, first is 1 */
+  ROTAHRS_SHM_OFF_HEARTBEAT = 56,     /* i64, CLOCK_MONOTONIC ns, updated while alive */
+  ROTAHRS_SHM_OFF_SEQ = 64,           /* u64 seqlock counter: odd = write in progress */
+  ROTAHRS_SHM_OFF_SNAPSHOT = 128      /* rotahrs_snapshot, see below */
 };
 
 /* ---- enumerations carried in the snapshot (as u64) ---- */
 enum rotahrs_state { /* same values as rotahrs::dds::SystemState (idl/rotahrs.idl) */
-  ROTAHRS_STATE_STARTING = 0,
-  ROTAHRS_STATE_ALIGNING = 1,
-  ROTAHRS_STATE_RUNNING = 2,
-  ROTAHRS_STATE_CALIBRATING = 3,
-  ROTAHRS_STATE_PARKED = 4,
-  ROTAHRS_STATE_FAULT = 5
+                     ROTAHRS_STATE_STARTING = 0,
+                     ROTAHRS_STATE_ALIGNING = 1,
+                     ROTAHRS_STATE_RUNNING = 2,
+                     ROTAHRS_STATE_CALIBRATING = 3,
+                     ROTAHRS_STATE_PARKED = 4,
+                     ROTAHRS_STATE_FAULT = 5
 };
 enum rotahrs_mode { /* table operation (the paper's AHWR / AHNR) */
-  ROTAHRS_MODE_ROTATING = 0,
-  ROTAHRS_MODE_FIXED = 1
+                    ROTAHRS_MODE_ROTATING = 0,
+                    ROTAHRS_MODE_FIXED = 1
 };
 enum rotahrs_calibration_state { /* same values as rotahrs::dds::CalibrationState */
-  ROTAHRS_CAL_NONE = 0,
-  ROTAHRS_CAL_RUNNING = 1,
-  ROTAHRS_CAL_DONE = 2,
-  ROTAHRS_CAL_FAILED = 3
+                                 ROTAHRS_CAL_NONE = 0,
+                                 ROTAHRS_CAL_RUNNING = 1,
+                                 ROTAHRS_CAL_DONE = 2,
+                                 ROTAHRS_CAL_FAILED = 3
 };
 enum rotahrs_table_activity { /* what the table is commanded to do */
-  ROTAHRS_TABLE_HOLDING = 0, /* standing still (before the scheme, parked, calibration dwell, stall) */
-  ROTAHRS_TABLE_SCHEME = 1,  /* running the rotary scheme: scheme_step and step_phase apply */
-  ROTAHRS_TABLE_MOVING = 2   /* a point-to-point move (homing, parking, calibration): step_phase applies */
+                              ROTAHRS_TABLE_HOLDING =
+                                  0, /* standing still (before the scheme, parked, calibration dwell, stall) */
+                              ROTAHRS_TABLE_SCHEME =
+                                  1, /* running the rotary scheme: scheme_step and step_phase apply */
+                              ROTAHRS_TABLE_MOVING =
+                                  2 /* a point-to-point move (homing, parking, calibration): step_phase applies */
 };
 /* status_flags bits; unassigned bits are zero and reserved */
 #define ROTAHRS_FLAG_ALIGNED (1ull << 0)          /* attitude initialised */
@@ -99,12 +102,12 @@ typedef struct rotahrs_snapshot {
   uint64_t commands_accepted; /* 216 */
   uint64_t commands_rejected; /* 224 */
   /* version 2: the table's operation, as of the latest motor period */
-  uint64_t table_activity;      /* 232 enum rotahrs_table_activity */
-  uint64_t scheme_step;         /* 240 index of the scheme step being turned or dwelt after, 0-based */
-  uint64_t scheme_steps;        /* 248 steps in one cycle of the scheme */
-  uint64_t scheme_cycles;       /* 256 cycles completed since the scheme last started from home */
-  double step_phase;            /* 264 0..1 through the current turn or move; 1 while dwelling after it */
-  double calibration_progress;  /* 272 0..1 through the installation calibration procedure */
+  uint64_t table_activity;     /* 232 enum rotahrs_table_activity */
+  uint64_t scheme_step;        /* 240 index of the scheme step being turned or dwelt after, 0-based */
+  uint64_t scheme_steps;       /* 248 steps in one cycle of the scheme */
+  uint64_t scheme_cycles;      /* 256 cycles completed since the scheme last started from home */
+  double step_phase;           /* 264 0..1 through the current turn or move; 1 while dwelling after it */
+  double calibration_progress; /* 272 0..1 through the installation calibration procedure */
   /* version 2: samples written to each DDS topic since writer start (0 without DDS); rates by difference */
   uint64_t dds_attitude_samples; /* 280 rotahrs/attitude */
   uint64_t dds_ros_imu_samples;  /* 288 the ROS 2 Imu topic (outputs.ros_imu_topic) */
@@ -160,8 +163,7 @@ void rotahrs_reader_destroy(rotahrs_reader* reader);
  * layout_version alone on VERSION_MISMATCH.
  * Re-attaches by itself after a writer restart. Not thread-safe per reader:
  * use one reader per thread. */
-rotahrs_read_result rotahrs_reader_read(rotahrs_reader* reader, rotahrs_snapshot* out,
-                                        rotahrs_writer_info* info);
+rotahrs_read_result rotahrs_reader_read(rotahrs_reader* reader, rotahrs_snapshot* out, rotahrs_writer_info* info);
 
 /* "ok", "stale", "no writer", "version mismatch", "busy". */
 const char* rotahrs_read_result_name(rotahrs_read_result result);

@@ -52,13 +52,12 @@ void cpu_relax() noexcept {
 }
 
 [[noreturn]] void fail_errno(const std::string& name, const char* what) {
-  throw std::system_error(errno, std::generic_category(),
-                          "rotahrs snapshot '" + name + "': " + what);
+  throw std::system_error(errno, std::generic_category(), "rotahrs snapshot '" + name + "': " + what);
 }
 
 gid_t group_id(const std::string& name, const std::string& group_name) {
   std::vector<char> buf(4096);
-  struct group entry{};
+  struct group entry {};
   struct group* found = nullptr;
   int rc = 0;
   while ((rc = getgrnam_r(group_name.c_str(), &entry, buf.data(), buf.size(), &found)) == ERANGE) {
@@ -96,14 +95,11 @@ std::uint64_t previous_generation(const std::string& name) {
 
 }  // namespace
 
-const char* to_string(ReadResult result) {
-  return rotahrs_read_result_name(static_cast<rotahrs_read_result>(result));
-}
+const char* to_string(ReadResult result) { return rotahrs_read_result_name(static_cast<rotahrs_read_result>(result)); }
 
 void check_segment_name(const std::string& name) {
   if (name.empty() || name.size() > 200 || name.find('/') != std::string::npos) {
-    throw std::invalid_argument("rotahrs snapshot: segment name '" + name +
-                                "' must be 1..200 characters without '/'");
+    throw std::invalid_argument("rotahrs snapshot: segment name '" + name + "' must be 1..200 characters without '/'");
   }
 }
 
@@ -135,7 +131,8 @@ SnapshotWriter::SnapshotWriter(const WriterOptions& options) : name_(options.nam
   // 3. Lock before anything is visible, and hold it for life: readers take
   //    a free lock as "writer gone".
   if (flock(fd, LOCK_EX | LOCK_NB) != 0) fail_errno(name_, "flock");
-  if (gid != kKeepGroup && fchown(fd, static_cast<uid_t>(-1), gid) != 0) fail_errno(name_, "fchown to the configured group");
+  if (gid != kKeepGroup && fchown(fd, static_cast<uid_t>(-1), gid) != 0)
+    fail_errno(name_, "fchown to the configured group");
   // Boost applies the mode with fchmod after creation; restate it in case
   // fchown cleared anything.
   if (fchmod(fd, options.mode) != 0) fail_errno(name_, "fchmod");
@@ -163,9 +160,7 @@ SnapshotWriter::SnapshotWriter(const WriterOptions& options) : name_(options.nam
 
 // The segment stays behind, unlocked, so the next writer continues its
 // generation count. A zero heartbeat makes readers probe the lock at once.
-SnapshotWriter::~SnapshotWriter() {
-  at(words_, word(ROTAHRS_SHM_OFF_HEARTBEAT)).store(0, std::memory_order_release);
-}
+SnapshotWriter::~SnapshotWriter() { at(words_, word(ROTAHRS_SHM_OFF_HEARTBEAT)).store(0, std::memory_order_release); }
 
 bool SnapshotWriter::remove(const std::string& name) {
   check_segment_name(name);
@@ -226,7 +221,7 @@ ReadResult SnapshotReader::attach() {
     return ReadResult::kNoWriter;
   }
   m->words = static_cast<const std::uint64_t*>(m->region.get_address());
-  struct stat st{};
+  struct stat st {};
   if (fstat(m->fd(), &st) != 0) return ReadResult::kNoWriter;
   m->dev = st.st_dev;
   m->ino = st.st_ino;
@@ -258,7 +253,7 @@ bool SnapshotReader::writer_alive() const {
 bool SnapshotReader::name_still_ours() const {
   const int fd = shm_open(shm_path_.c_str(), O_RDONLY, 0);
   if (fd < 0) return false;
-  struct stat st{};
+  struct stat st {};
   const bool same = fstat(fd, &st) == 0 && st.st_dev == mapping_->dev && st.st_ino == mapping_->ino;
   close(fd);
   return same;
@@ -311,8 +306,8 @@ ReadResult SnapshotReader::read(Snapshot& out, WriterInfo* info) {
   if (info != nullptr) {
     info->generation = at(mapping_->words, word(ROTAHRS_SHM_OFF_GENERATION)).load(std::memory_order_relaxed);
     info->writer_pid = at(mapping_->words, word(ROTAHRS_SHM_OFF_WRITER_PID)).load(std::memory_order_relaxed);
-    info->writer_start_realtime_ns =
-        static_cast<std::int64_t>(at(mapping_->words, word(ROTAHRS_SHM_OFF_WRITER_START)).load(std::memory_order_relaxed));
+    info->writer_start_realtime_ns = static_cast<std::int64_t>(
+        at(mapping_->words, word(ROTAHRS_SHM_OFF_WRITER_START)).load(std::memory_order_relaxed));
     info->heartbeat_age_ns = now_ns(CLOCK_MONOTONIC) - heartbeat_ns;
     info->layout_version = found_version_;
   }

@@ -35,11 +35,16 @@ rotahrs_read_result rotahrs_reader_read(rotahrs_reader* reader, rotahrs_snapshot
 
 const char* rotahrs_read_result_name(rotahrs_read_result result) {
   switch (result) {
-    case ROTAHRS_READ_OK: return "ok";
-    case ROTAHRS_READ_STALE: return "stale";
-    case ROTAHRS_READ_NO_WRITER: return "no writer";
-    case ROTAHRS_READ_VERSION_MISMATCH: return "version mismatch";
-    case ROTAHRS_READ_BUSY: return "busy";
+    case ROTAHRS_READ_OK:
+      return "ok";
+    case ROTAHRS_READ_STALE:
+      return "stale";
+    case ROTAHRS_READ_NO_WRITER:
+      return "no writer";
+    case ROTAHRS_READ_VERSION_MISMATCH:
+      return "version mismatch";
+    case ROTAHRS_READ_BUSY:
+      return "busy";
   }
   return "unknown result";
 }

@@ -5,7 +5,7 @@ add_library(rotahrs_motor
   kinematics.cpp
   scheme_analysis.cpp
   moves.cpp)
-target_link_libraries(rotahrs_motor PUBLIC rotahrs_estimator)
+target_link_libraries(rotahrs_motor PUBLIC rotahrs_core)
 
 # Stepper step timing and the axis executor (pure: clock and lines are
 # interfaces), plus a fake clock/line set for tests and dry runs.

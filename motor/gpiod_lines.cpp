@@ -117,7 +117,7 @@ GpiodQuadratureEdges::~GpiodQuadratureEdges() {
 bool GpiodQuadratureEdges::a_level() const { return a_.get_value() != 0; }
 bool GpiodQuadratureEdges::b_level() const { return b_.get_value() != 0; }
 
-std::size_t GpiodQuadratureEdges::read(std::span<sensors::EdgeEvent> out, int timeout_ms) {
+std::size_t GpiodQuadratureEdges::read(std::span<EdgeEvent> out, int timeout_ms) {
   // poll() on the two event descriptors directly: line_bulk::event_wait
   // allocates a bulk per call.
   pollfd pfd[2] = {{a_.event_get_fd(), POLLIN, 0}, {b_.event_get_fd(), POLLIN, 0}};
@@ -132,13 +132,14 @@ std::size_t GpiodQuadratureEdges::read(std::span<sensors::EdgeEvent> out, int ti
     for (int i = 0; i < 2 && n < out.size(); ++i) {
       if ((pfd[i].revents & POLLIN) == 0) continue;
       const gpiod::line_event ev = (i == 0 ? a_ : b_).event_read();
-      out[n++] = {static_cast<std::int64_t>(ev.timestamp.count()), i == 0 ? sensors::QuadLine::kA : sensors::QuadLine::kB,
+      out[n++] = {static_cast<std::int64_t>(ev.timestamp.count()),
+                  i == 0 ? QuadLine::kA : QuadLine::kB,
                   ev.event_type == gpiod::line_event::RISING_EDGE};
     }
   }
   // The two lines queue separately; the decoder needs one time order.
   std::sort(out.begin(), out.begin() + static_cast<std::ptrdiff_t>(n),
-            [](const sensors::EdgeEvent& x, const sensors::EdgeEvent& y) { return x.t_ns < y.t_ns; });
+            [](const EdgeEvent& x, const EdgeEvent& y) { return x.t_ns < y.t_ns; });
   return n;
 }
 

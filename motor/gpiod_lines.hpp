@@ -11,14 +11,14 @@
 #include <vector>
 
 #include "motor/stepper_lines.hpp"
-#include "sensors/encoder_quadrature.hpp"
+#include "core/samples.hpp"
 
 namespace rotahrs::motor {
 
 struct GpioLineSettings {
-  int offset = -1;           // line offset on the chip, or
-  std::string name;          // line name (from the device tree); used when offset < 0
-  bool active_low = false;   // asserted = electrically low
+  int offset = -1;          // line offset on the chip, or
+  std::string name;         // line name (from the device tree); used when offset < 0
+  bool active_low = false;  // asserted = electrically low
   bool wired() const { return offset >= 0 || !name.empty(); }
 };
 
@@ -26,8 +26,8 @@ struct GpiodStepLinesSettings {
   std::string chip = "gpiochip0";  // chip name, path (/dev/gpiochipN), number or label
   GpioLineSettings step;
   GpioLineSettings direction;
-  GpioLineSettings enable;         // optional: unwired = driver always enabled
-  GpioLineSettings home_switch;    // optional input
+  GpioLineSettings enable;       // optional: unwired = driver always enabled
+  GpioLineSettings home_switch;  // optional input
   std::string consumer = "rotahrsd";
 };
 
@@ -88,7 +88,7 @@ class GpiodQuadratureEdges {
   bool b_level() const;
   // Waits up to timeout_ms, then reads pending events into out in time
   // order; returns how many. Throws std::system_error if a read fails.
-  std::size_t read(std::span<sensors::EdgeEvent> out, int timeout_ms);
+  std::size_t read(std::span<EdgeEvent> out, int timeout_ms);
 
  private:
   gpiod::chip chip_;

@@ -1,6 +1,6 @@
 #pragma once
 // Table kinematics: the body rate the table imposes on the IMU.
-#include "estimator/frames.hpp"
+#include "core/frames.hpp"
 #include "motor/scheme.hpp"
 
 namespace rotahrs::motor {

@@ -46,7 +46,8 @@ GimbalState MovePlan::at(double t_s) const {
 }
 
 double move_duration_s(const TableAngles& from, const TableAngles& to, double peak_rate_rad_s, double min_s) {
-  const double travel = std::max(std::abs(to.outer_z_rad - from.outer_z_rad), std::abs(to.inner_y_rad - from.inner_y_rad));
+  const double travel =
+      std::max(std::abs(to.outer_z_rad - from.outer_z_rad), std::abs(to.inner_y_rad - from.inner_y_rad));
   // Raised cosine: peak rate = 2 * travel / duration.
   return std::max(min_s, 2.0 * travel / peak_rate_rad_s);
 }
@@ -67,7 +68,8 @@ CalibrationPlan make_calibration_plan(const std::vector<TableAngles>& directions
     at = d;
   }
   const TableAngles home{};
-  if (std::abs(at.outer_z_rad) + std::abs(at.inner_y_rad) > 0.0) c.plan.move_to(home, move_duration_s(at, home, peak_rate_rad_s));
+  if (std::abs(at.outer_z_rad) + std::abs(at.inner_y_rad) > 0.0)
+    c.plan.move_to(home, move_duration_s(at, home, peak_rate_rad_s));
   return c;
 }
 

@@ -5,7 +5,7 @@
 // values say (never the "short way" through +-180: cables only unwind).
 #include <vector>
 
-#include "estimator/frames.hpp"
+#include "core/frames.hpp"
 #include "motor/scheme.hpp"
 
 namespace rotahrs::motor {

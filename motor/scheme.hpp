@@ -7,7 +7,7 @@
 #include <string_view>
 #include <vector>
 
-#include "estimator/frames.hpp"
+#include "core/frames.hpp"
 
 namespace rotahrs::motor {
 
@@ -49,7 +49,7 @@ struct ProfilePoint {
 ProfilePoint raised_cosine(double u);
 
 struct GimbalState {
-  TableAngles angles;          // commanded angles, rad
+  TableAngles angles;  // commanded angles, rad
   double outer_z_rate_rad_s = 0.0;
   double inner_y_rate_rad_s = 0.0;
   std::size_t step_index = 0;  // step being executed (or dwelt after)
@@ -70,7 +70,7 @@ class Sequencer {
 
  private:
   RotaryScheme scheme_;
-  std::vector<double> step_start_s_;       // within a cycle
+  std::vector<double> step_start_s_;        // within a cycle
   std::vector<TableAngles> angles_before_;  // at each step start
   double cycle_s_ = 0.0;
 };

@@ -64,8 +64,8 @@ SchemeAnalysis analyse_scheme(const RotaryScheme& scheme, int n) {
   integrate(scheme, Vec3::Zero(), Mat3::Zero(), n, &a.integral_C_r_d_s);
   for (int j = 0; j < 3; ++j) {
     const Vec3 b = Vec3::Unit(j) * kDegPerHourToRadPerSec;  // 1 deg/h
-    a.bias.push_back(summarise(std::string("bias ") + axis[j], integrate(scheme, b, Mat3::Zero(), n, nullptr),
-                               kRadToDeg));
+    a.bias.push_back(
+        summarise(std::string("bias ") + axis[j], integrate(scheme, b, Mat3::Zero(), n, nullptr), kRadToDeg));
   }
   for (int i = 0; i < 3; ++i) {
     for (int j = 0; j < 3; ++j) {

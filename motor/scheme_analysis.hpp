@@ -8,22 +8,22 @@
 #include <string>
 #include <vector>
 
-#include "estimator/frames.hpp"
+#include "core/frames.hpp"
 #include "motor/scheme.hpp"
 
 namespace rotahrs::motor {
 
 struct ErrorResponse {
-  std::string source;   // e.g. "bias x", "dK[y][z]"
-  Vec3 peak_abs;        // largest |phi| per n axis over the cycle, in deg per unit error
-  Vec3 end_of_cycle;    // phi at the cycle end, deg per unit error
+  std::string source;  // e.g. "bias x", "dK[y][z]"
+  Vec3 peak_abs;       // largest |phi| per n axis over the cycle, in deg per unit error
+  Vec3 end_of_cycle;   // phi at the cycle end, deg per unit error
 };
 
 struct SchemeAnalysis {
   double cycle_s = 0.0;
-  Mat3 integral_C_r_d_s;               // integral of C_b_n over one cycle, s
-  std::vector<ErrorResponse> bias;     // per 1 deg/h about each body axis
-  std::vector<ErrorResponse> dK;       // per 1e-3 (0.1 % or 0.057 deg) in each dK[i][j]
+  Mat3 integral_C_r_d_s;            // integral of C_b_n over one cycle, s
+  std::vector<ErrorResponse> bias;  // per 1 deg/h about each body axis
+  std::vector<ErrorResponse> dK;    // per 1e-3 (0.1 % or 0.057 deg) in each dK[i][j]
 };
 
 // intervals_per_step: Simpson intervals (even) per scheme step.

@@ -90,8 +90,9 @@ std::int64_t StepperAxis::step_at(std::int64_t deadline_ns, int sense) {
 HomingResult StepperAxis::home(const std::atomic<bool>* stop) {
   HomingResult r;
   if (!lines_.has_home_switch()) return r;
-  const auto max_pulses = static_cast<std::uint64_t>(
-      std::ceil(settings_.homing_max_rev * settings_.mechanics.microsteps_per_table_rev() - 1e-6));  // 1.1 * 3200 is 3520.0000000000005
+  const auto max_pulses =
+      static_cast<std::uint64_t>(std::ceil(settings_.homing_max_rev * settings_.mechanics.microsteps_per_table_rev() -
+                                           1e-6));  // 1.1 * 3200 is 3520.0000000000005
   const auto period_ns = static_cast<std::int64_t>(std::llround(1e9 / settings_.homing_rate_microsteps_s));
   std::int64_t deadline = clock_.now_ns();
   const auto stopped = [&] { return stop != nullptr && stop->load(std::memory_order_relaxed); };

@@ -12,14 +12,14 @@ namespace rotahrs::motor {
 
 struct StepperAxisSettings {
   StepperMechanics mechanics;
-  bool invert_direction = false;          // dir asserted means negative table rotation
-  std::int64_t pulse_width_ns = 5'000;    // step asserted time; also the minimum gap after it
-  std::int64_t dir_setup_ns = 20'000;     // dir stable before the next step edge
+  bool invert_direction = false;             // dir asserted means negative table rotation
+  std::int64_t pulse_width_ns = 5'000;       // step asserted time; also the minimum gap after it
+  std::int64_t dir_setup_ns = 20'000;        // dir stable before the next step edge
   std::int64_t late_threshold_ns = 200'000;  // a pulse this much after its deadline is late
   // Homing (only with a home switch).
-  int homing_sense = -1;                  // table sense to search the switch in
+  int homing_sense = -1;  // table sense to search the switch in
   double homing_rate_microsteps_s = 800.0;
-  double homing_max_rev = 1.1;            // table revolutions searched before giving up
+  double homing_max_rev = 1.1;                // table revolutions searched before giving up
   std::int64_t home_position_microsteps = 0;  // position at the switch's active edge
 };
 

@@ -26,11 +26,11 @@ struct StepperMechanics {
 double raised_cosine_inverse(double fraction);
 
 struct StepPlan {
-  int sense = +1;                 // table rotation sense of every pulse (+1 / -1)
-  std::int64_t start_position = 0;  // microsteps before the turn (round(start angle))
-  std::int64_t duration_ns = 0;   // the turn's duration; all pulses fall inside it
+  int sense = +1;                              // table rotation sense of every pulse (+1 / -1)
+  std::int64_t start_position = 0;             // microsteps before the turn (round(start angle))
+  std::int64_t duration_ns = 0;                // the turn's duration; all pulses fall inside it
   std::vector<std::int64_t> pulse_offsets_ns;  // from the turn's start, non-decreasing
-  std::int64_t min_interval_ns = 0;  // shortest gap between pulses (0 if < 2 pulses)
+  std::int64_t min_interval_ns = 0;            // shortest gap between pulses (0 if < 2 pulses)
   std::int64_t end_position() const {
     return start_position + sense * static_cast<std::int64_t>(pulse_offsets_ns.size());
   }

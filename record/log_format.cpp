@@ -115,7 +115,8 @@ void for_each_counter(C& c, F&& f) {
 
 template <typename Fl, typename F>
 void for_each_flag(Fl& fl, F&& f) {
-  f(fl.aligned), f(fl.rotation_active), f(fl.imu_gap), f(fl.clock_jump), f(fl.encoder_extrapolated), f(fl.sample_rejected);
+  f(fl.aligned), f(fl.rotation_active), f(fl.imu_gap), f(fl.clock_jump), f(fl.encoder_extrapolated),
+      f(fl.sample_rejected);
 }
 
 std::size_t payload_size(const Record& r) {
@@ -123,7 +124,9 @@ std::size_t payload_size(const Record& r) {
     std::size_t operator()(const ImuSample&) const { return 7 * 8; }
     std::size_t operator()(const EncoderSample&) const { return 2 * 8; }
     std::size_t operator()(const CommandRecord& c) const { return 2 + 2 + std::min(c.argument.size(), kMaxTextBytes); }
-    std::size_t operator()(const StateChangeRecord& s) const { return 4 + 2 + std::min(s.reason.size(), kMaxTextBytes); }
+    std::size_t operator()(const StateChangeRecord& s) const {
+      return 4 + 2 + std::min(s.reason.size(), kMaxTextBytes);
+    }
     std::size_t operator()(const EstimateRecord&) const { return 9 * 8; }
     std::size_t operator()(const EstimatorStepRecord&) const { return 1; }
     std::size_t operator()(const NavSettingsRecord&) const { return 2 + kNavSettingsFields * 8; }
@@ -195,26 +198,33 @@ std::int64_t record_time_ns(const Record& r) {
 }
 
 RecordType record_type(const Record& r) {
-  constexpr RecordType kByIndex[] = {RecordType::kImu,           RecordType::kEncoder,
-                                     RecordType::kCommand,       RecordType::kStateChange,
-                                     RecordType::kEstimate,      RecordType::kEstimatorStep,
-                                     RecordType::kNavSettings,   RecordType::kNavOutput,
-                                     RecordType::kNavRequest};
+  constexpr RecordType kByIndex[] = {RecordType::kImu,         RecordType::kEncoder,   RecordType::kCommand,
+                                     RecordType::kStateChange, RecordType::kEstimate,  RecordType::kEstimatorStep,
+                                     RecordType::kNavSettings, RecordType::kNavOutput, RecordType::kNavRequest};
   static_assert(std::size(kByIndex) == std::variant_size_v<Record>);
   return kByIndex[r.index()];
 }
 
 const char* record_type_name(std::uint16_t type) {
   switch (static_cast<RecordType>(type)) {
-    case RecordType::kImu: return "imu";
-    case RecordType::kEncoder: return "encoder";
-    case RecordType::kCommand: return "command";
-    case RecordType::kStateChange: return "state-change";
-    case RecordType::kEstimate: return "estimate";
-    case RecordType::kEstimatorStep: return "estimator-step";
-    case RecordType::kNavSettings: return "nav-settings";
-    case RecordType::kNavOutput: return "nav-output";
-    case RecordType::kNavRequest: return "nav-request";
+    case RecordType::kImu:
+      return "imu";
+    case RecordType::kEncoder:
+      return "encoder";
+    case RecordType::kCommand:
+      return "command";
+    case RecordType::kStateChange:
+      return "state-change";
+    case RecordType::kEstimate:
+      return "estimate";
+    case RecordType::kEstimatorStep:
+      return "estimator-step";
+    case RecordType::kNavSettings:
+      return "nav-settings";
+    case RecordType::kNavOutput:
+      return "nav-output";
+    case RecordType::kNavRequest:
+      return "nav-request";
   }
   return "unknown";
 }

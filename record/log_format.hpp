@@ -20,9 +20,9 @@
 #include <string>
 #include <variant>
 
-#include "estimator/frames.hpp"
+#include "core/frames.hpp"
 #include "estimator/navigator.hpp"
-#include "sensors/samples.hpp"
+#include "core/samples.hpp"
 
 namespace rotahrs::record {
 
@@ -67,7 +67,7 @@ struct StateChangeRecord {
   std::int64_t t_ns = 0;
   std::uint16_t from_state = 0;  // the daemon's state codes
   std::uint16_t to_state = 0;
-  std::string reason;            // at most kMaxTextBytes (longer is cut)
+  std::string reason;  // at most kMaxTextBytes (longer is cut)
   bool operator==(const StateChangeRecord&) const = default;
 };
 

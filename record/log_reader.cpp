@@ -88,14 +88,17 @@ std::size_t LogReader::valid_record_at(std::size_t pos, std::string* why) const 
   if (left < total) {
     return fail("truncated record (" + std::to_string(left) + " of " + std::to_string(total) + " bytes present)");
   }
-  const auto covered = std::span<const std::uint8_t>(p + kRecordSync.size(), kRecordHeaderBytes - kRecordSync.size() + payload);
-  if (static_cast<std::uint32_t>(le(p + kRecordHeaderBytes + payload, 4)) != crc32(covered)) return fail("CRC mismatch");
+  const auto covered =
+      std::span<const std::uint8_t>(p + kRecordSync.size(), kRecordHeaderBytes - kRecordSync.size() + payload);
+  if (static_cast<std::uint32_t>(le(p + kRecordHeaderBytes + payload, 4)) != crc32(covered))
+    return fail("CRC mismatch");
   return total;
 }
 
 std::size_t LogReader::resync(std::size_t from) const {
   for (std::size_t p = from + 1; p + kRecordSync.size() <= data_.size(); ++p) {
-    const auto it = std::search(data_.begin() + static_cast<std::ptrdiff_t>(p), data_.end(), kRecordSync.begin(), kRecordSync.end());
+    const auto it = std::search(data_.begin() + static_cast<std::ptrdiff_t>(p), data_.end(), kRecordSync.begin(),
+                                kRecordSync.end());
     if (it == data_.end()) break;
     p = static_cast<std::size_t>(it - data_.begin());
     if (valid_record_at(p, nullptr) > 0) return p;
@@ -114,16 +117,19 @@ std::optional<Record> LogReader::next() {
     const std::size_t n = valid_record_at(pos_, &why);
     if (n == 0) {
       const std::size_t to = resync(pos_);
-      report(pos_, why + (to < data_.size() ? "; skipped " + std::to_string(to - pos_) + " bytes to the next valid record at offset " + std::to_string(to)
-                                            : "; no valid record follows (" + std::to_string(data_.size() - pos_) + " bytes skipped)"));
+      report(pos_, why + (to < data_.size() ? "; skipped " + std::to_string(to - pos_) +
+                                                  " bytes to the next valid record at offset " + std::to_string(to)
+                                            : "; no valid record follows (" + std::to_string(data_.size() - pos_) +
+                                                  " bytes skipped)"));
       pos_ = to;
       continue;
     }
     const std::uint8_t* p = data_.data() + pos_;
     const auto type = static_cast<std::uint16_t>(le(p + 4, 2));
     const auto t_ns = static_cast<std::int64_t>(le(p + 8, 8));
-    std::optional<Record> r =
-        decode_payload(type, t_ns, std::span<const std::uint8_t>(p + kRecordHeaderBytes, n - kRecordHeaderBytes - kRecordCrcBytes), why);
+    std::optional<Record> r = decode_payload(
+        type, t_ns, std::span<const std::uint8_t>(p + kRecordHeaderBytes, n - kRecordHeaderBytes - kRecordCrcBytes),
+        why);
     const std::size_t at = pos_;
     pos_ += n;
     if (!r) {

@@ -49,9 +49,8 @@ void LogWriter::open_next() {
   if (fd_ < 0) throw LogError(path_.string() + ": cannot create log file: " + std::strerror(errno));
   FileHeader h;
   h.file_index = index_;
-  h.created_unix_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
-                          std::chrono::system_clock::now().time_since_epoch())
-                          .count();
+  h.created_unix_ns =
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
   std::array<std::uint8_t, kFileHeaderBytes> hb{};
   encode_file_header(h, hb);
   buf_.insert(buf_.end(), hb.begin(), hb.end());

@@ -14,4 +14,4 @@ add_library(rotahrs_sensors_hw
   iio_imu.cpp
   encoder_counter.cpp
   encoder_quadrature.cpp)
-target_link_libraries(rotahrs_sensors_hw PUBLIC rotahrs_estimator rotahrs_flags)
+target_link_libraries(rotahrs_sensors_hw PUBLIC rotahrs_core)

@@ -10,15 +10,12 @@
 // suspect and re-reference.
 #include <cstdint>
 
+#include "core/samples.hpp"
+
 namespace rotahrs::sensors {
 
-enum class QuadLine : std::uint8_t { kA, kB };
-
-struct EdgeEvent {
-  std::int64_t t_ns = 0;  // kernel timestamp of the edge, CLOCK_MONOTONIC ns
-  QuadLine line = QuadLine::kA;
-  bool rising = false;
-};
+using rotahrs::EdgeEvent;
+using rotahrs::QuadLine;
 
 struct QuadratureSettings {
   // Two edges on one line closer than this, the second undoing the first,

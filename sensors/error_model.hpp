@@ -9,7 +9,7 @@
 #include <boost/random/normal_distribution.hpp>
 #include <boost/random/uniform_real_distribution.hpp>
 
-#include "estimator/frames.hpp"
+#include "core/frames.hpp"
 
 namespace rotahrs::sensors {
 

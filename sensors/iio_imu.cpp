@@ -77,7 +77,8 @@ fs::path find_iio_device(const fs::path& sysfs_root, const std::string& name_or_
   const fs::path devices = sysfs_root / "bus/iio/devices";
   std::error_code ec;
   fs::directory_iterator it(devices, ec);
-  if (ec) throw HardwareError(devices.string() + ": cannot list IIO devices (" + ec.message() + "; is the driver loaded?)");
+  if (ec)
+    throw HardwareError(devices.string() + ": cannot list IIO devices (" + ec.message() + "; is the driver loaded?)");
   std::vector<fs::path> candidates;
   for (const auto& e : it) {
     if (e.path().filename().string().rfind("iio:device", 0) == 0) candidates.push_back(e.path());
@@ -94,8 +95,8 @@ fs::path find_iio_device(const fs::path& sysfs_root, const std::string& name_or_
     if (name == name_or_dir) return dir;
     seen += (seen.empty() ? "" : ", ") + name;
   }
-  throw HardwareError(devices.string() + ": no IIO device named '" + name_or_dir + "' (found: " +
-                      (seen.empty() ? "none" : seen) + ")");
+  throw HardwareError(devices.string() + ": no IIO device named '" + name_or_dir +
+                      "' (found: " + (seen.empty() ? "none" : seen) + ")");
 }
 
 IioImu::IioImu(IioImuSettings settings) : settings_(std::move(settings)) {
@@ -162,7 +163,8 @@ void IioImu::setup_stream(Stream& s, const std::string& name_or_dir, bool want_g
     const fs::path en = scan / (name + "_en");
     write_attr(en, want ? "1" : "0");
     const long long on = read_attr_int(en);
-    if (want && on != 1) throw HardwareError(en.string() + ": channel did not enable (reads " + std::to_string(on) + ")");
+    if (want && on != 1)
+      throw HardwareError(en.string() + ": channel did not enable (reads " + std::to_string(on) + ")");
     if (on == 0) continue;
     IioChannel c;
     c.name = name;
@@ -174,7 +176,8 @@ void IioImu::setup_stream(Stream& s, const std::string& name_or_dir, bool want_g
     c.type = parse_iio_scan_type(read_attr(type_file), type_file.string());
     if (q != IioQuantity::kTimestamp && q != IioQuantity::kOther) {
       const fs::path scale_file = channel_attr(dir, name, "scale");
-      if (scale_file.empty()) throw HardwareError((dir / (name + "_scale")).string() + ": no scale for channel " + name);
+      if (scale_file.empty())
+        throw HardwareError((dir / (name + "_scale")).string() + ": no scale for channel " + name);
       c.scale = read_attr_double(scale_file);
       if (!std::isfinite(c.scale) || c.scale == 0.0) throw HardwareError(scale_file.string() + ": unusable scale");
       if (const fs::path off = channel_attr(dir, name, "offset"); !off.empty()) c.offset = read_attr_double(off);
@@ -191,14 +194,14 @@ void IioImu::setup_stream(Stream& s, const std::string& name_or_dir, bool want_g
     bool needed;
   };
   const Required required[] = {
-      {IioQuantity::kTimestamp, "in_timestamp", true}, {IioQuantity::kGyroX, "in_anglvel_x", want_gyro},
+      {IioQuantity::kTimestamp, "in_timestamp", true},  {IioQuantity::kGyroX, "in_anglvel_x", want_gyro},
       {IioQuantity::kGyroY, "in_anglvel_y", want_gyro}, {IioQuantity::kGyroZ, "in_anglvel_z", want_gyro},
       {IioQuantity::kAccelX, "in_accel_x", want_accel}, {IioQuantity::kAccelY, "in_accel_y", want_accel},
       {IioQuantity::kAccelZ, "in_accel_z", want_accel}};
   for (const Required& r : required) {
     if (r.needed && !L.has(r.q)) {
-      throw HardwareError(scan.string() + ": layout does not match: no " + r.name + " channel (device offers: " +
-                          (offered.empty() ? "nothing" : offered) + ")");
+      throw HardwareError(scan.string() + ": layout does not match: no " + r.name +
+                          " channel (device offers: " + (offered.empty() ? "nothing" : offered) + ")");
     }
   }
   if (settings_.expected_record_bytes != 0 && L.record_bytes != settings_.expected_record_bytes) {
@@ -294,9 +297,11 @@ std::size_t IioImu::pair(std::span<ImuSample> out) {
       ++unpaired_;
     }
   }
-  std::copy(g.pending.begin() + static_cast<std::ptrdiff_t>(i), g.pending.begin() + static_cast<std::ptrdiff_t>(g.pending_count), g.pending.begin());
+  std::copy(g.pending.begin() + static_cast<std::ptrdiff_t>(i),
+            g.pending.begin() + static_cast<std::ptrdiff_t>(g.pending_count), g.pending.begin());
   g.pending_count -= i;
-  std::copy(a.pending.begin() + static_cast<std::ptrdiff_t>(j), a.pending.begin() + static_cast<std::ptrdiff_t>(a.pending_count), a.pending.begin());
+  std::copy(a.pending.begin() + static_cast<std::ptrdiff_t>(j),
+            a.pending.begin() + static_cast<std::ptrdiff_t>(a.pending_count), a.pending.begin());
   a.pending_count -= j;
   return produced;
 }
@@ -347,8 +352,8 @@ std::string IioImu::describe(const IioReadResult& r) const {
     case IioStatus::kSamples:
       return std::to_string(r.samples) + " samples";
     case IioStatus::kTimeout:
-      return streams_[0].info.node.string() + ": no complete record within " + std::to_string(settings_.poll_timeout_ms) +
-             " ms (is the sensor clocked and the buffer enabled?)";
+      return streams_[0].info.node.string() + ": no complete record within " +
+             std::to_string(settings_.poll_timeout_ms) + " ms (is the sensor clocked and the buffer enabled?)";
     case IioStatus::kVanished:
       return node + ": IIO device vanished (node closed, driver unbound or sensor unplugged)";
     case IioStatus::kReadError:

@@ -18,7 +18,7 @@
 #include <vector>
 
 #include "sensors/iio_layout.hpp"
-#include "sensors/samples.hpp"
+#include "core/samples.hpp"
 
 namespace rotahrs::sensors {
 
@@ -38,7 +38,7 @@ struct IioImuSettings {
   // Refuse to start unless a device's record has this many bytes; 0 = any.
   // A guard against a kernel or driver update silently changing the layout.
   std::size_t expected_record_bytes = 0;
-  std::size_t read_chunk_records = 64;        // user-space buffer per device, records
+  std::size_t read_chunk_records = 64;  // user-space buffer per device, records
 };
 
 enum class IioStatus {

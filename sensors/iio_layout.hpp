@@ -12,7 +12,7 @@
 #include <string_view>
 #include <vector>
 
-#include "sensors/samples.hpp"
+#include "core/samples.hpp"
 
 namespace rotahrs::sensors {
 
@@ -38,7 +38,7 @@ IioQuantity iio_quantity_from_name(std::string_view channel_name);
 struct IioChannel {
   std::string name;  // e.g. "in_anglvel_x" (scan element file prefix)
   IioQuantity quantity = IioQuantity::kOther;
-  int index = 0;     // scan index: order in the record
+  int index = 0;  // scan index: order in the record
   IioScanType type;
   // SI value = (raw + offset) * scale * unit; unit converts IIO's units
   // (rad/s, m/s^2, milli-degC, ns) to ours (rad/s, m/s^2, degC, ns).

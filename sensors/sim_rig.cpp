@@ -19,7 +19,8 @@ SimRig::SimRig(const RigSettings& settings, VehicleMotion vehicle, TableMotion t
       vehicle_(std::move(vehicle)),
       table_(std::move(table)),
       w_ie_n_rad_s_(earth_rate_n_rad_s(settings.latitude_deg * kDegToRad)),
-      g_m_s2_(settings.gravity_m_s2 > 0.0 ? settings.gravity_m_s2 : normal_gravity_m_s2(settings.latitude_deg * kDegToRad)) {}
+      g_m_s2_(settings.gravity_m_s2 > 0.0 ? settings.gravity_m_s2
+                                          : normal_gravity_m_s2(settings.latitude_deg * kDegToRad)) {}
 
 RigState SimRig::at(double t) const {
   const VehicleState v = vehicle_.at(t);

@@ -5,7 +5,7 @@
 // daemon (whatever its motor thread commanded) share one model.
 #include <functional>
 
-#include "estimator/frames.hpp"
+#include "core/frames.hpp"
 #include "motor/scheme.hpp"
 #include "sensors/error_model.hpp"
 #include "sensors/vehicle_motion.hpp"
@@ -13,9 +13,9 @@
 namespace rotahrs::sensors {
 
 struct RigSettings {
-  double latitude_deg = 30.0;        // deg
-  double gravity_m_s2 = 0.0;         // m/s^2; 0 means normal gravity at the latitude
-  Mat3 C_b_r = Mat3::Identity();     // true installation DCM
+  double latitude_deg = 30.0;     // deg
+  double gravity_m_s2 = 0.0;      // m/s^2; 0 means normal gravity at the latitude
+  Mat3 C_b_r = Mat3::Identity();  // true installation DCM
 };
 
 using TableMotion = std::function<motor::GimbalState(double t_s)>;
@@ -24,16 +24,16 @@ TableMotion table_held_at_zero();
 TableMotion table_following(const motor::Sequencer& seq);
 
 struct RigState {
-  Mat3 C_b_n;              // IMU attitude
-  Mat3 C_d_n;              // vehicle attitude
-  Vec3 w_ib_b_rad_s;       // inertial body rate
-  Vec3 f_b_m_s2;           // specific force
+  Mat3 C_b_n;         // IMU attitude
+  Mat3 C_d_n;         // vehicle attitude
+  Vec3 w_ib_b_rad_s;  // inertial body rate
+  Vec3 f_b_m_s2;      // specific force
   motor::GimbalState table;
 };
 
 struct IdealImu {
-  Vec3 gyro_rad_s;   // mean w_ib_b over the interval
-  Vec3 accel_m_s2;   // mean f_b over the interval
+  Vec3 gyro_rad_s;  // mean w_ib_b over the interval
+  Vec3 accel_m_s2;  // mean f_b over the interval
 };
 
 class SimRig {

@@ -18,7 +18,8 @@ std::string validate(const VehicleMotionSettings& s) {
       const auto& w = s.waypoints[i];
       if (!std::isfinite(w.t_s) || (i > 0 && !(w.t_s > s.waypoints[i - 1].t_s)))
         return "waypoints[" + std::to_string(i) + "].t_s must increase";
-      if (std::abs(w.attitude.pitch_deg) >= 80.0) return "waypoints[" + std::to_string(i) + "].pitch_deg must be within +-80";
+      if (std::abs(w.attitude.pitch_deg) >= 80.0)
+        return "waypoints[" + std::to_string(i) + "].pitch_deg must be within +-80";
     }
   }
   if (std::abs(s.initial.pitch_deg) >= 80.0) return "pitch_deg must be within +-80 (3-1-2 Euler angles)";
@@ -46,9 +47,16 @@ void VehicleMotion::euler_at(double t, Euler& e, Euler& rate) const {
     }
     case VehicleMotionSettings::Kind::kScript: {
       const auto& wp = s_.waypoints;
-      if (t <= wp.front().t_s) { e = to_euler(wp.front().attitude); return; }
-      if (t >= wp.back().t_s) { e = to_euler(wp.back().attitude); return; }
-      const auto it = std::upper_bound(wp.begin(), wp.end(), t, [](double x, const MotionWaypoint& w) { return x < w.t_s; });
+      if (t <= wp.front().t_s) {
+        e = to_euler(wp.front().attitude);
+        return;
+      }
+      if (t >= wp.back().t_s) {
+        e = to_euler(wp.back().attitude);
+        return;
+      }
+      const auto it =
+          std::upper_bound(wp.begin(), wp.end(), t, [](double x, const MotionWaypoint& w) { return x < w.t_s; });
       const MotionWaypoint& b = *it;
       const MotionWaypoint& a = *(it - 1);
       const double span = b.t_s - a.t_s;
@@ -74,8 +82,8 @@ VehicleState VehicleMotion::at(double t) const {
   const Mat3 Rx_p = Rx(e.pitch_rad), Ry_r = Ry(e.roll_rad);
   VehicleState s;
   s.C_d_n = Rz(e.yaw_rad) * Rx_p * Ry_r;
-  s.w_nd_d_rad_s = Ry_r.transpose() * (Rx_p.transpose() * Vec3(0, 0, r.yaw_rad) + Vec3(r.pitch_rad, 0, 0)) +
-                   Vec3(0, r.roll_rad, 0);
+  s.w_nd_d_rad_s =
+      Ry_r.transpose() * (Rx_p.transpose() * Vec3(0, 0, r.yaw_rad) + Vec3(r.pitch_rad, 0, 0)) + Vec3(0, r.roll_rad, 0);
   return s;
 }
 

@@ -4,7 +4,7 @@
 #include <string>
 #include <vector>
 
-#include "estimator/frames.hpp"
+#include "core/frames.hpp"
 
 namespace rotahrs::sensors {
 
@@ -16,10 +16,10 @@ struct MotionWaypoint {
 struct VehicleMotionSettings {
   enum class Kind { kStatic, kSwing, kScript };
   Kind kind = Kind::kStatic;
-  Attitude initial;                      // deg; static attitude, swing centre
-  double swing_amplitude_deg = 15.0;     // heading swing +-amplitude (deg)
-  double swing_frequency_hz = 0.1;       // heading swing frequency (Hz)
-  std::vector<MotionWaypoint> waypoints; // script: attitude at times, smooth in between
+  Attitude initial;                       // deg; static attitude, swing centre
+  double swing_amplitude_deg = 15.0;      // heading swing +-amplitude (deg)
+  double swing_frequency_hz = 0.1;        // heading swing frequency (Hz)
+  std::vector<MotionWaypoint> waypoints;  // script: attitude at times, smooth in between
 };
 
 // Empty when usable, else the reason naming the field.

@@ -13,7 +13,7 @@ struct SimLevelling {
   LevelEstimate estimate;
   double pitch_error_deg = 0.0;  // estimate - truth
   double roll_error_deg = 0.0;
-  LevelAccuracy expected;        // from the scenario's accelerometer noise and bias
+  LevelAccuracy expected;  // from the scenario's accelerometer noise and bias
 };
 
 // rotating: average over `cycles` whole cycles of the scheme; else a static

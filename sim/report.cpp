@@ -28,8 +28,9 @@ void print_table(std::ostream& out, const StudyResult& r) {
   os << "scenario " << sc.name << ": " << sc.description << "\n"
      << "  " << sc.duration_s << " s at " << sc.sample_rate_hz << " Hz, " << sc.runs << " run(s), seed " << sc.seed
      << ", latitude " << sc.rig.latitude_deg << " deg, cycle " << sc.scheme.cycle_s() << " s\n";
-  os << (sc.runs > 1 ? "  errors in deg; statistics over time of the mean of all runs; sigma = 1-sigma envelope across runs\n"
-                     : "  errors in deg; statistics over time\n");
+  os << (sc.runs > 1
+             ? "  errors in deg; statistics over time of the mean of all runs; sigma = 1-sigma envelope across runs\n"
+             : "  errors in deg; statistics over time\n");
   os << "  " << std::left << std::setw(9) << "angle" << std::setw(14) << "case" << std::right << std::setw(9) << "mean"
      << std::setw(9) << "STD" << std::setw(9) << "max" << std::setw(9) << "min" << std::setw(9) << "final"
      << std::setw(10) << "cyc1 pk" << std::setw(10) << "last pk";
@@ -103,9 +104,10 @@ nlohmann::json to_json(const StudyResult& r) {
   j["wall_runs_s"] = r.runs_s;
   if (r.calibration) {
     const InstallCalibrationResult& c = *r.calibration;
-    j["calibration"] = {{"euler_deg", {c.euler.pitch_rad * kRadToDeg, c.euler.roll_rad * kRadToDeg, c.euler.yaw_rad * kRadToDeg}},
-                        {"residual_deg", c.residual_deg},
-                        {"verdict", c.verdict}};
+    j["calibration"] = {
+        {"euler_deg", {c.euler.pitch_rad * kRadToDeg, c.euler.roll_rad * kRadToDeg, c.euler.yaw_rad * kRadToDeg}},
+        {"residual_deg", c.residual_deg},
+        {"verdict", c.verdict}};
   }
   auto num = [](double v) { return std::isnan(v) ? nlohmann::json(nullptr) : nlohmann::json(v); };
   for (const ModeResult& m : r.modes) {
@@ -133,7 +135,8 @@ void write_csv(const fs::path& file, const StudyResult& r) {
   if (!out) throw std::runtime_error("cannot write " + file.string());
   out << "t_s";
   for (const auto& m : r.modes)
-    for (const char* a : kAngleNames) out << "," << m.label << "_" << a << "_mean_deg," << m.label << "_" << a << "_sigma_deg";
+    for (const char* a : kAngleNames)
+      out << "," << m.label << "_" << a << "_mean_deg," << m.label << "_" << a << "_sigma_deg";
   out << "\n" << std::setprecision(9);
   const std::size_t n = r.modes.empty() ? 0 : r.modes.front().t_s.size();
   for (std::size_t i = 0; i < n; ++i) {
@@ -167,9 +170,11 @@ std::string write_plot(const fs::path& dir, const StudyResult& r, const fs::path
       for (const auto& m : r.modes) {
         const int c = col + 2 * a;
         const std::string& mode = m.label;
-        g << (first ? "" : ", ") << "'" << csv.string() << "' every ::1 using 1:" << c << " with lines lw 1.5 title '" << mode << "'";
+        g << (first ? "" : ", ") << "'" << csv.string() << "' every ::1 using 1:" << c << " with lines lw 1.5 title '"
+          << mode << "'";
         if (r.scenario.runs > 1) {
-          g << ", '' every ::1 using 1:($" << c << "+$" << c + 1 << ") with lines dt 2 lc rgb 'gray40' title '" << mode << " +1 sigma'"
+          g << ", '' every ::1 using 1:($" << c << "+$" << c + 1 << ") with lines dt 2 lc rgb 'gray40' title '" << mode
+            << " +1 sigma'"
             << ", '' every ::1 using 1:($" << c << "-$" << c + 1 << ") with lines dt 2 lc rgb 'gray40' notitle";
         }
         first = false;

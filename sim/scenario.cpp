@@ -53,9 +53,7 @@ class Reader {
     return "";
   }
 
-  const toml::node* find(const std::string& key) const {
-    return root_.at_path(key).node();
-  }
+  const toml::node* find(const std::string& key) const { return root_.at_path(key).node(); }
 
   double number(const std::string& key, double fallback) const {
     const toml::node* n = find(key);
@@ -98,7 +96,8 @@ class Reader {
     if (!n) return fallback;
     Eigen::Matrix<double, N, 1> v;
     if (const toml::array* a = n->as_array()) {
-      if (static_cast<int>(a->size()) != N) fail(key, "expected " + std::to_string(N) + " numbers, got " + std::to_string(a->size()));
+      if (static_cast<int>(a->size()) != N)
+        fail(key, "expected " + std::to_string(N) + " numbers, got " + std::to_string(a->size()));
       for (int i = 0; i < N; ++i) v[i] = as_number(key, *a->get(static_cast<std::size_t>(i)));
     } else {
       v.setConstant(as_number(key, *n));
@@ -220,7 +219,8 @@ Scenario build(toml::table& root, const std::string& source, const std::vector<s
   s.duration_s = r.positive("run.duration_s", s.duration_s);
   s.sample_rate_hz = r.positive("run.sample_rate_hz", s.sample_rate_hz);
   s.output_interval_s = r.positive("run.output_interval_s", s.output_interval_s);
-  if (s.output_interval_s * s.sample_rate_hz < 1.0 - 1e-9) r.fail("run.output_interval_s", "must be at least one sample period");
+  if (s.output_interval_s * s.sample_rate_hz < 1.0 - 1e-9)
+    r.fail("run.output_interval_s", "must be at least one sample period");
   const double runs = r.positive("run.runs", s.runs);
   if (runs != std::floor(runs) || runs > 100000) r.fail("run.runs", "must be a whole number from 1 to 100000");
   s.runs = static_cast<int>(runs);
@@ -231,9 +231,12 @@ Scenario build(toml::table& root, const std::string& source, const std::vector<s
   if (modes.empty()) r.fail("run.modes", "name at least one of \"rotating\", \"fixed\"");
   s.modes.clear();
   for (const auto& m : modes) {
-    if (m == "rotating") s.modes.push_back(TableMode::kRotating);
-    else if (m == "fixed") s.modes.push_back(TableMode::kFixed);
-    else r.fail("run.modes", "unknown mode '" + m + "' (use \"rotating\" or \"fixed\")");
+    if (m == "rotating")
+      s.modes.push_back(TableMode::kRotating);
+    else if (m == "fixed")
+      s.modes.push_back(TableMode::kFixed);
+    else
+      r.fail("run.modes", "unknown mode '" + m + "' (use \"rotating\" or \"fixed\")");
   }
 
   s.rig.latitude_deg = r.number("site.latitude_deg", 30.0);
@@ -284,20 +287,23 @@ Scenario build(toml::table& root, const std::string& source, const std::vector<s
   s.compensations.clear();
   // A single word or a list: every compensation listed is run side by side.
   const toml::node* comp = r.find("install.compensation");
-  const std::vector<std::string> comps =
-      comp && comp->is_string() ? std::vector<std::string>{r.string("install.compensation", "")}
-                                : r.strings("install.compensation", {"assumed"});
+  const std::vector<std::string> comps = comp && comp->is_string()
+                                             ? std::vector<std::string>{r.string("install.compensation", "")}
+                                             : r.strings("install.compensation", {"assumed"});
   if (comps.empty()) r.fail("install.compensation", "name at least one of \"assumed\", \"calibrated\"");
   for (const auto& c : comps) {
-    if (c == "assumed") s.compensations.push_back(Compensation::kAssumed);
-    else if (c == "calibrated") s.compensations.push_back(Compensation::kCalibrated);
-    else r.fail("install.compensation", "unknown compensation '" + c + "' (\"assumed\" or \"calibrated\")");
+    if (c == "assumed")
+      s.compensations.push_back(Compensation::kAssumed);
+    else if (c == "calibrated")
+      s.compensations.push_back(Compensation::kCalibrated);
+    else
+      r.fail("install.compensation", "unknown compensation '" + c + "' (\"assumed\" or \"calibrated\")");
   }
   s.gyro_cal.clear();
   const toml::node* gc = r.find("estimator.gyro_cal");
-  const std::vector<std::string> gcs =
-      gc && gc->is_string() ? std::vector<std::string>{r.string("estimator.gyro_cal", "")}
-                            : r.strings("estimator.gyro_cal", {"off"});
+  const std::vector<std::string> gcs = gc && gc->is_string()
+                                           ? std::vector<std::string>{r.string("estimator.gyro_cal", "")}
+                                           : r.strings("estimator.gyro_cal", {"off"});
   if (gcs.empty()) r.fail("estimator.gyro_cal", "name at least one of \"off\", \"on\"");
   for (const auto& g : gcs) {
     if (g != "off" && g != "on") r.fail("estimator.gyro_cal", "unknown value '" + g + "' (\"off\" or \"on\")");
@@ -308,14 +314,19 @@ Scenario build(toml::table& root, const std::string& source, const std::vector<s
   s.calibration.peak_rate_deg_s = r.positive("calibration.peak_rate_deg_s", s.calibration.peak_rate_deg_s);
   s.calibration.settings.max_magnitude_spread =
       r.positive("calibration.max_magnitude_spread", s.calibration.settings.max_magnitude_spread);
-  s.calibration.settings.good_residual_deg = r.positive("calibration.good_residual_deg", s.calibration.settings.good_residual_deg);
+  s.calibration.settings.good_residual_deg =
+      r.positive("calibration.good_residual_deg", s.calibration.settings.good_residual_deg);
 
   const std::string kind = r.string("motion.kind", "static");
   using K = sensors::VehicleMotionSettings::Kind;
-  if (kind == "static") s.motion.kind = K::kStatic;
-  else if (kind == "swing") s.motion.kind = K::kSwing;
-  else if (kind == "script") s.motion.kind = K::kScript;
-  else r.fail("motion.kind", "unknown kind '" + kind + "' (static, swing, script)");
+  if (kind == "static")
+    s.motion.kind = K::kStatic;
+  else if (kind == "swing")
+    s.motion.kind = K::kSwing;
+  else if (kind == "script")
+    s.motion.kind = K::kScript;
+  else
+    r.fail("motion.kind", "unknown kind '" + kind + "' (static, swing, script)");
   s.motion.initial = {r.number("motion.pitch_deg", 0.0), r.number("motion.roll_deg", 0.0),
                       r.number("motion.heading_deg", 0.0)};
   s.motion.swing_amplitude_deg = r.number("motion.swing_amplitude_deg", 15.0);
@@ -325,7 +336,8 @@ Scenario build(toml::table& root, const std::string& source, const std::vector<s
     if (!a) r.fail("motion.waypoints", "expected an array of [t_s, pitch_deg, roll_deg, heading_deg]");
     for (std::size_t i = 0; i < a->size(); ++i) {
       const toml::array* row = a->get(i)->as_array();
-      if (!row || row->size() != 4) r.fail("motion.waypoints", "row " + std::to_string(i) + ": expected [t_s, pitch_deg, roll_deg, heading_deg]");
+      if (!row || row->size() != 4)
+        r.fail("motion.waypoints", "row " + std::to_string(i) + ": expected [t_s, pitch_deg, roll_deg, heading_deg]");
       double v[4];
       for (std::size_t j = 0; j < 4; ++j) v[j] = r.as_number("motion.waypoints", *row->get(j));
       s.motion.waypoints.push_back({v[0], {v[1], v[2], v[3]}});
@@ -366,25 +378,28 @@ Scenario parse_scenario(const std::string& text, const std::string& source, cons
   try {
     root = toml::parse(text, source);
   } catch (const toml::parse_error& e) {
-    throw ScenarioError(source + " (line " + std::to_string(e.source().begin.line) + "): " + std::string(e.description()));
+    throw ScenarioError(source + " (line " + std::to_string(e.source().begin.line) +
+                        "): " + std::string(e.description()));
   }
   return build(root, source, overrides);
 }
 
-Scenario load_scenario(const std::string& name_or_path, const std::string& dir, const std::vector<std::string>& overrides) {
+Scenario load_scenario(const std::string& name_or_path, const std::string& dir,
+                       const std::vector<std::string>& overrides) {
   fs::path p(name_or_path);
   if (p.extension() != ".toml") p = fs::path(dir) / (name_or_path + ".toml");
   if (!fs::is_regular_file(p)) {
     std::string known;
     for (const auto& n : list_scenarios(dir)) known += (known.empty() ? "" : ", ") + n;
-    throw ScenarioError("unknown scenario '" + name_or_path + "' (looked for " + p.string() + "; known: " +
-                        (known.empty() ? "none" : known) + ")");
+    throw ScenarioError("unknown scenario '" + name_or_path + "' (looked for " + p.string() +
+                        "; known: " + (known.empty() ? "none" : known) + ")");
   }
   toml::table root;
   try {
     root = toml::parse_file(p.string());
   } catch (const toml::parse_error& e) {
-    throw ScenarioError(p.string() + " (line " + std::to_string(e.source().begin.line) + "): " + std::string(e.description()));
+    throw ScenarioError(p.string() + " (line " + std::to_string(e.source().begin.line) +
+                        "): " + std::string(e.description()));
   }
   return build(root, p.string(), overrides);
 }

@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "estimator/calibration.hpp"
-#include "estimator/frames.hpp"
+#include "core/frames.hpp"
 #include "motor/scheme.hpp"
 #include "sensors/error_model.hpp"
 #include "sensors/sim_rig.hpp"
@@ -59,13 +59,13 @@ struct Scenario {
   std::uint64_t seed = 1;
   std::vector<TableMode> modes{TableMode::kRotating, TableMode::kFixed};
 
-  sensors::RigSettings rig;                 // latitude, gravity, true C_b_r
+  sensors::RigSettings rig;  // latitude, gravity, true C_b_r
   sensors::VehicleMotionSettings motion;
   motor::RotaryScheme scheme = motor::RotaryScheme::paper16();
-  sensors::TriadErrorSettings gyro;         // rad/s
-  sensors::TriadErrorSettings accel;        // m/s^2
+  sensors::TriadErrorSettings gyro;   // rad/s
+  sensors::TriadErrorSettings accel;  // m/s^2
   sensors::EncoderSettings encoder;
-  Mat3 C_b_r_assumed = Mat3::Identity();    // installation DCM the estimator uses
+  Mat3 C_b_r_assumed = Mat3::Identity();  // installation DCM the estimator uses
   std::vector<Compensation> compensations{Compensation::kAssumed};
   // Online gyro scale-factor/misalignment estimation (estimator/table_gyro_cal.hpp):
   // each value listed is run side by side.

@@ -23,8 +23,8 @@ using Clock = std::chrono::steady_clock;
 struct Truth {
   std::vector<Vec3> gyro_rad_s;                // sample k covers (t_{k}, t_{k+1}]
   std::vector<TableAngles> encoder_at_sample;  // measured at the end of sample k (gyro calibration only)
-  std::vector<Attitude> attitude;    // at output j
-  std::vector<TableAngles> encoder;  // measured (quantised, delayed) at output j
+  std::vector<Attitude> attitude;              // at output j
+  std::vector<TableAngles> encoder;            // measured (quantised, delayed) at output j
   TableAngles encoder_start;
   Mat3 C_d_n_start;
   long samples_per_output = 1;

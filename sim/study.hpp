@@ -29,9 +29,9 @@ struct AngleSummary {
 struct ModeResult {
   TableMode mode = TableMode::kRotating;
   Compensation compensation = Compensation::kAssumed;
-  bool gyro_cal = false;  // online table-referenced gyro calibration
-  std::string label;  // "rotating", "fixed", "rotating+cal", ...
-  std::vector<double> t_s;                     // output times
+  bool gyro_cal = false;                         // online table-referenced gyro calibration
+  std::string label;                             // "rotating", "fixed", "rotating+cal", ...
+  std::vector<double> t_s;                       // output times
   std::array<std::vector<double>, 3> mean_deg;   // [angle][time], mean over runs
   std::array<std::vector<double>, 3> sigma_deg;  // [angle][time], 1-sigma over runs
   std::array<AngleSummary, 3> summary;
@@ -41,8 +41,8 @@ struct StudyResult {
   Scenario scenario;
   std::vector<ModeResult> modes;
   std::optional<InstallCalibrationResult> calibration;  // when a case used it
-  double truth_s = 0.0;  // wall time spent generating truth
-  double runs_s = 0.0;   // wall time of the runs
+  double truth_s = 0.0;                                 // wall time spent generating truth
+  double runs_s = 0.0;                                  // wall time of the runs
 };
 
 struct RunOptions {

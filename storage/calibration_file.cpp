@@ -41,12 +41,17 @@ Eigen::Matrix<double, N, 1> need_vector(const toml::table& t, const std::string&
   const toml::array* a = n ? n->as_array() : nullptr;
   if (!a) throw CalibrationFileError(Kind::kCorrupt, source + ": missing array '" + key + "' (truncated file?)");
   if (static_cast<int>(a->size()) != N)
-    throw CalibrationFileError(Kind::kCorrupt, source + ": '" + key + "' needs " + std::to_string(N) + " numbers, has " + std::to_string(a->size()));
+    throw CalibrationFileError(Kind::kCorrupt, source + ": '" + key + "' needs " + std::to_string(N) +
+                                                   " numbers, has " + std::to_string(a->size()));
   Eigen::Matrix<double, N, 1> v;
   for (int i = 0; i < N; ++i) {
     const std::optional<double> x = a->get(static_cast<std::size_t>(i))->value<double>();
-    if (!x) throw CalibrationFileError(Kind::kCorrupt, source + ": '" + key + "' element " + std::to_string(i) + " is not a number");
-    if (!std::isfinite(*x)) throw CalibrationFileError(Kind::kInvalid, source + ": '" + key + "' element " + std::to_string(i) + " is not finite");
+    if (!x)
+      throw CalibrationFileError(Kind::kCorrupt,
+                                 source + ": '" + key + "' element " + std::to_string(i) + " is not a number");
+    if (!std::isfinite(*x))
+      throw CalibrationFileError(Kind::kInvalid,
+                                 source + ": '" + key + "' element " + std::to_string(i) + " is not finite");
     v[i] = *x;
   }
   return v;
@@ -105,15 +110,17 @@ CalibrationRecord parse_calibration(const std::string& text, const std::string& 
     throw CalibrationFileError(Kind::kWrongFormat, source + ": not a calibration file (format '" + format + "')");
   const double version = need_number(t, "version", source);
   if (version != kCalibrationVersion)
-    throw CalibrationFileError(Kind::kWrongVersion, source + ": calibration file version " + std::to_string(static_cast<long>(version)) +
-                                                        ", this rotahrs reads version " + std::to_string(kCalibrationVersion) +
-                                                        " (calibrate again)");
+    throw CalibrationFileError(Kind::kWrongVersion, source + ": calibration file version " +
+                                                        std::to_string(static_cast<long>(version)) +
+                                                        ", this rotahrs reads version " +
+                                                        std::to_string(kCalibrationVersion) + " (calibrate again)");
   CalibrationRecord rec;
   rec.created_utc = need_string(t, "created_utc", source);
   rec.imu_id = need_string(t, "imu_id", source);
   rec.table_id = need_string(t, "table_id", source);
   InstallCalibrationResult& r = rec.result;
-  for (int i = 0; i < 3; ++i) r.C_b_r.row(i) = need_vector<3>(t, "installation.C_b_r_row" + std::to_string(i), source).transpose();
+  for (int i = 0; i < 3; ++i)
+    r.C_b_r.row(i) = need_vector<3>(t, "installation.C_b_r_row" + std::to_string(i), source).transpose();
   const Vec3 e = need_vector<3>(t, "installation.euler_deg", source) * kDegToRad;
   r.euler = {e.x(), e.y(), e.z()};
   r.accel_bias_m_s2 = need_vector<3>(t, "accel.bias_m_s2", source);
@@ -123,7 +130,8 @@ CalibrationRecord parse_calibration(const std::string& text, const std::string& 
   r.bias_disagreement_m_s2 = need_number(t, "quality.bias_disagreement_m_s2", source);
   r.singular_ratio = need_number(t, "quality.singular_ratio", source);
   const toml::node* good = t.at_path("quality.good").node();
-  if (!good || !good->is_boolean()) throw CalibrationFileError(Kind::kCorrupt, source + ": missing boolean 'quality.good'");
+  if (!good || !good->is_boolean())
+    throw CalibrationFileError(Kind::kCorrupt, source + ": missing boolean 'quality.good'");
   r.good = **good->as_boolean();
   r.verdict = need_string(t, "quality.verdict", source);
 
@@ -131,12 +139,16 @@ CalibrationRecord parse_calibration(const std::string& text, const std::string& 
   // file was damaged or edited: refuse rather than output a skewed attitude.
   const double ortho = (r.C_b_r * r.C_b_r.transpose() - Mat3::Identity()).cwiseAbs().maxCoeff();
   if (ortho > 1e-9 || r.C_b_r.determinant() < 0.0)
-    throw CalibrationFileError(Kind::kInvalid, source + ": installation.C_b_r is not a rotation matrix (orthogonality error " + std::to_string(ortho) + ")");
+    throw CalibrationFileError(
+        Kind::kInvalid,
+        source + ": installation.C_b_r is not a rotation matrix (orthogonality error " + std::to_string(ortho) + ")");
   if ((dcm_from_euler(r.euler) - r.C_b_r).cwiseAbs().maxCoeff() > 1e-9)
     throw CalibrationFileError(Kind::kInvalid, source + ": installation.euler_deg disagrees with installation.C_b_r");
-  const double largest_deg = Vec3(r.euler.pitch_rad, r.euler.roll_rad, r.euler.yaw_rad).cwiseAbs().maxCoeff() * kRadToDeg;
+  const double largest_deg =
+      Vec3(r.euler.pitch_rad, r.euler.roll_rad, r.euler.yaw_rad).cwiseAbs().maxCoeff() * kRadToDeg;
   if (largest_deg > 10.0)
-    throw CalibrationFileError(Kind::kInvalid, source + ": installation angles beyond 10 deg: the IMU is not mounted as the table expects");
+    throw CalibrationFileError(
+        Kind::kInvalid, source + ": installation angles beyond 10 deg: the IMU is not mounted as the table expects");
   return rec;
 }
 

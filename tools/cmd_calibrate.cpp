@@ -46,7 +46,8 @@ int run_calibrate(const CalibrateArgs& a) {
   std::cout << "installation calibration on the simulated rig (" << sc.name << ", seed " << seed << "), "
             << std::setprecision(1) << c.duration_s << " s procedure\n"
             << std::setprecision(5);
-  std::cout << "  dwell  inner(deg)  mean f_b (m/s^2)                      |w| (deg/s)  spread (m/s^2)  residual (deg)\n";
+  std::cout
+      << "  dwell  inner(deg)  mean f_b (m/s^2)                      |w| (deg/s)  spread (m/s^2)  residual (deg)\n";
   for (int i = 0; i < 4; ++i) {
     const CalibrationDwell& d = c.dwells[static_cast<std::size_t>(i)];
     std::cout << "  " << i + 1 << std::setw(12) << d.table.inner_y_rad * kRadToDeg << "  " << std::setw(11)
@@ -56,7 +57,8 @@ int run_calibrate(const CalibrateArgs& a) {
   }
   std::cout << "  C_b_r =\n";
   for (int i = 0; i < 3; ++i)
-    std::cout << "    " << std::setprecision(9) << r.C_b_r(i, 0) << "  " << r.C_b_r(i, 1) << "  " << r.C_b_r(i, 2) << "\n";
+    std::cout << "    " << std::setprecision(9) << r.C_b_r(i, 0) << "  " << r.C_b_r(i, 1) << "  " << r.C_b_r(i, 2)
+              << "\n";
   std::cout << std::setprecision(4);
   print_vec("C_b_r pitch, roll, yaw", Vec3(r.euler.pitch_rad, r.euler.roll_rad, r.euler.yaw_rad), kRadToDeg, "deg");
   const Euler truth = euler_from_dcm(sc.rig.C_b_r);
@@ -91,7 +93,8 @@ int run_calibrate(const CalibrateArgs& a) {
 
 Command add_calibrate_command(CLI::App& app) {
   auto a = std::make_shared<CalibrateArgs>();
-  auto* sub = app.add_subcommand("calibrate", "Installation calibration (simulated rig): C_b_r, accelerometer bias, file");
+  auto* sub =
+      app.add_subcommand("calibrate", "Installation calibration (simulated rig): C_b_r, accelerometer bias, file");
   sub->add_option("scenario", a->scenario, "Scenario giving the rig's true installation and sensor errors")
       ->capture_default_str();
   sub->add_option("--set", a->overrides, "Override a scenario key, e.g. install.true_euler_deg=[1,0,0]");

@@ -15,7 +15,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "estimator/frames.hpp"
+#include "core/frames.hpp"
 #include "ipc/commands.hpp"
 #include "ipc/snapshot.hpp"
 #include "tools/commands.hpp"

@@ -11,7 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "estimator/frames.hpp"
+#include "core/frames.hpp"
 #include "ipc/dds.hpp"
 #include "tools/commands.hpp"
 

@@ -30,7 +30,8 @@ int run_scheme_check(const SchemeArgs& a) {
   std::cout << "first-order attitude error in n (E, N, U), deg:\n"
             << "  per 1 deg/h bias; per 1e-3 of dK (0.1 % scale factor or 0.0573 deg misalignment)\n";
   std::cout << "  " << std::left << std::setw(10) << "source" << std::right << std::setw(28) << "peak |error| E N U"
-            << std::setw(34) << "end of cycle E N U" << "\n";
+            << std::setw(34) << "end of cycle E N U"
+            << "\n";
   auto row = [](const motor::ErrorResponse& e) {
     std::cout << "  " << std::left << std::setw(10) << e.source << std::right << std::setprecision(5);
     for (int i = 0; i < 3; ++i) std::cout << std::setw(10) << e.peak_abs[i];
@@ -47,8 +48,14 @@ int run_scheme_check(const SchemeArgs& a) {
   sf.diagonal() = sc.gyro.dK.diagonal();
   Mat3 mis = sc.gyro.dK;
   mis.diagonal().setZero();
-  const struct { const char* name; Vec3 b; Mat3 dK; } cases[] = {
-      {"bias", sc.gyro.bias, Mat3::Zero()}, {"scale", Vec3::Zero(), sf}, {"misalign", Vec3::Zero(), mis}, {"all", sc.gyro.bias, sc.gyro.dK}};
+  const struct {
+    const char* name;
+    Vec3 b;
+    Mat3 dK;
+  } cases[] = {{"bias", sc.gyro.bias, Mat3::Zero()},
+               {"scale", Vec3::Zero(), sf},
+               {"misalign", Vec3::Zero(), mis},
+               {"all", sc.gyro.bias, sc.gyro.dK}};
   for (const auto& c : cases) {
     const motor::ErrorTrajectory tr = motor::propagate_first_order(sc.scheme, c.b, c.dK);
     Vec3 peak = Vec3::Zero();
@@ -62,7 +69,8 @@ int run_scheme_check(const SchemeArgs& a) {
 
 Command add_scheme_check_command(CLI::App& app) {
   auto a = std::make_shared<SchemeArgs>();
-  auto* sub = app.add_subcommand("scheme-check", "Judge a rotary scheme: cycle integral and first-order error per error source");
+  auto* sub = app.add_subcommand("scheme-check",
+                                 "Judge a rotary scheme: cycle integral and first-order error per error source");
   sub->add_option("scenario", a->scenario, "Scenario whose scheme and gyro errors to use")->capture_default_str();
   sub->add_option("--set", a->overrides, "Override a scenario key, e.g. scheme.steps='[\"z+\",\"z-\"]'");
   sub->add_option("--scenario-dir", a->scenario_dir, "Folder of scenario files");

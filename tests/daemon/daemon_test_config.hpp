@@ -13,8 +13,10 @@ inline std::string short_daemon_config(const std::string& state_dir, const std::
   return "[daemon]\nstate_dir = \"" + state_dir +
          "\"\nlock_memory = false\nshutdown_bound_s = 10.0\n"
          "[imu]\npriority = 0\nstale_timeout_s = 0.5\n"
-         "[motor]\npriority = 0\nstep_duration_s = 2.0\nhome_rate_deg_s = 90.0\nstall_retry_s = 1.0\nencoder_resolution_deg = 0.0\n"
+         "[motor]\npriority = 0\nstep_duration_s = 2.0\nhome_rate_deg_s = 90.0\nstall_retry_s = "
+         "1.0\nencoder_resolution_deg = 0.0\n"
          "[estimator]\npriority = 0\nlevel_mode = \"static\"\nstatic_level_s = 1.0\n"
-         "[sim]\ngyro_bias_deg_h = 0.0\ngyro_scale_factor_ppm = 0.0\ngyro_misalignment_deg = 0.0\naccel_bias_mg = 0.0\n" +
+         "[sim]\ngyro_bias_deg_h = 0.0\ngyro_scale_factor_ppm = 0.0\ngyro_misalignment_deg = 0.0\naccel_bias_mg = "
+         "0.0\n" +
          extra + "\n[outputs]\n" + outputs;
 }

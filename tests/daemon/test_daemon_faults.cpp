@@ -17,10 +17,11 @@ using namespace rotahrs::daemon;
 namespace {
 
 constexpr double kTruthPitch = 2.0, kTruthRoll = -1.0, kTruthHeading = 30.0;  // the [sim] defaults
-constexpr auto kMaxWait = std::chrono::seconds(40);  // bounds each test's run time
+constexpr auto kMaxWait = std::chrono::seconds(40);                           // bounds each test's run time
 
 std::string temp_dir(const char* name) {
-  const auto d = std::filesystem::temp_directory_path() / (std::string("rotahrsd-test-") + name + "-" + std::to_string(::getpid()));
+  const auto d = std::filesystem::temp_directory_path() /
+                 (std::string("rotahrsd-test-") + name + "-" + std::to_string(::getpid()));
   std::filesystem::create_directories(d);
   return d.string();
 }
@@ -51,7 +52,8 @@ void expect_attitude_near_truth(const DaemonStatus& st, double tol_deg) {
 }  // namespace
 
 TEST(DaemonFaults, StallStopsRotationThenRecoversThroughHome) {
-  Daemon d(parse_config(short_daemon_config(temp_dir("stall"), "[fault]\nstall_at_s = 3.5\nstall_for_s = 2.0\n"), "stall"));
+  Daemon d(
+      parse_config(short_daemon_config(temp_dir("stall"), "[fault]\nstall_at_s = 3.5\nstall_for_s = 2.0\n"), "stall"));
   const int code = run_until(d, [](const DaemonStatus& st, const std::vector<Transition>& ts) {
     return saw(ts, DaemonState::kDegradedRotationStopped, DaemonState::kNavigating) && st.counters.outputs > 0 &&
            !st.flags.rotation_stopped && st.uptime_s > 12.0;
@@ -67,7 +69,8 @@ TEST(DaemonFaults, StallStopsRotationThenRecoversThroughHome) {
 }
 
 TEST(DaemonFaults, ImuGapMakesTheImuStaleThenRecovers) {
-  Daemon d(parse_config(short_daemon_config(temp_dir("gap"), "[fault]\nimu_gap_at_s = 4.0\nimu_gap_for_s = 1.5\n"), "gap"));
+  Daemon d(
+      parse_config(short_daemon_config(temp_dir("gap"), "[fault]\nimu_gap_at_s = 4.0\nimu_gap_for_s = 1.5\n"), "gap"));
   const int code = run_until(d, [](const DaemonStatus& st, const std::vector<Transition>& ts) {
     return saw(ts, DaemonState::kDegradedImuStale, DaemonState::kNavigating) && st.uptime_s > 7.0;
   });
@@ -82,7 +85,8 @@ TEST(DaemonFaults, ImuGapMakesTheImuStaleThenRecovers) {
 
 TEST(DaemonFaults, BadSampleBurstIsRejectedCountedAndRecovered) {
   // 300 bad samples at 200 Hz: 1.5 s without a usable one, beyond the 0.5 s stale timeout.
-  Daemon d(parse_config(short_daemon_config(temp_dir("bad"), "[fault]\nbad_samples_at_s = 4.0\nbad_samples_count = 300\n"), "bad"));
+  Daemon d(parse_config(
+      short_daemon_config(temp_dir("bad"), "[fault]\nbad_samples_at_s = 4.0\nbad_samples_count = 300\n"), "bad"));
   const int code = run_until(d, [](const DaemonStatus& st, const std::vector<Transition>& ts) {
     return saw(ts, DaemonState::kDegradedImuStale, DaemonState::kNavigating) && st.uptime_s > 7.0;
   });
@@ -96,8 +100,10 @@ TEST(DaemonFaults, BadSampleBurstIsRejectedCountedAndRecovered) {
 }
 
 TEST(DaemonFaults, ClockJumpIsAbsorbedWithoutLeavingNavigation) {
-  Daemon d(parse_config(short_daemon_config(temp_dir("jump"), "[fault]\nclock_jump_at_s = 4.0\nclock_jump_s = 5.0\n"), "jump"));
-  const int code = run_until(d, [](const DaemonStatus& st, const std::vector<Transition>&) { return st.uptime_s > 7.0; });
+  Daemon d(parse_config(short_daemon_config(temp_dir("jump"), "[fault]\nclock_jump_at_s = 4.0\nclock_jump_s = 5.0\n"),
+                        "jump"));
+  const int code =
+      run_until(d, [](const DaemonStatus& st, const std::vector<Transition>&) { return st.uptime_s > 7.0; });
   const DaemonStatus st = d.status();
   EXPECT_EQ(st.last.counters.clock_jumps, 1u);
   EXPECT_EQ(st.last.counters.gaps, 0u);

@@ -36,7 +36,7 @@ namespace ipc = rotahrs::ipc;
 namespace {
 
 constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
-constexpr double kTruthHeadingDeg = 30.0;  // [sim] heading_deg default; pitch 2, roll -1
+constexpr double kTruthHeadingDeg = 30.0;        // [sim] heading_deg default; pitch 2, roll -1
 constexpr double kOutputPeriodNs = 1e9 / 200.0;  // one record per IMU sample at imu.rate_hz 200
 
 struct RunningDaemon {
@@ -55,14 +55,16 @@ struct RunningDaemon {
     fs::create_directories(dir);
     const std::string outputs = "shm_name = \"" + shm_name + "\"\ndds_domain = " + std::to_string(domain) +
                                 "\nattitude_rate_hz = 20.0\nstatus_rate_hz = 2.0\n" + outputs_extra;
-    std::ofstream(dir / "rotahrsd.toml")
-        << short_daemon_config((dir / "state").string(), sim_extra + sections, outputs);
+    std::ofstream(dir / "rotahrsd.toml") << short_daemon_config((dir / "state").string(), sim_extra + sections,
+                                                                outputs);
     // A bounded run: the daemon stops by itself even if this test dies.
-    child = std::make_unique<ChildProcess>(std::vector<std::string>{
-        ROTAHRSD_PATH, "--config", (dir / "rotahrsd.toml").string(), "--run-for", "90"});
+    child = std::make_unique<ChildProcess>(
+        std::vector<std::string>{ROTAHRSD_PATH, "--config", (dir / "rotahrsd.toml").string(), "--run-for", "90"});
   }
   ~RunningDaemon() { stop(); }
-  ipc::DdsSettings dds() const { return {.domain_id = static_cast<dds_domainid_t>(domain), .ros_imu_topic = "/rotahrs/imu", .imu_frame_id = "x"}; }
+  ipc::DdsSettings dds() const {
+    return {.domain_id = static_cast<dds_domainid_t>(domain), .ros_imu_topic = "/rotahrs/imu", .imu_frame_id = "x"};
+  }
   void stop() {
     if (!child || child->pid() <= 0) return;
     kill(child->pid(), SIGTERM);  // our child's own PID
@@ -72,8 +74,8 @@ struct RunningDaemon {
 };
 
 // Reads until `pred` holds (or the bound passes); the last snapshot read in `out`.
-bool wait_snapshot(ipc::SnapshotReader& reader, ipc::Snapshot& out, const std::function<bool(const ipc::Snapshot&)>& pred,
-                   std::chrono::seconds bound) {
+bool wait_snapshot(ipc::SnapshotReader& reader, ipc::Snapshot& out,
+                   const std::function<bool(const ipc::Snapshot&)>& pred, std::chrono::seconds bound) {
   const auto until = std::chrono::steady_clock::now() + bound;
   while (std::chrono::steady_clock::now() < until) {
     ipc::Snapshot s{};
@@ -127,13 +129,14 @@ TEST(DaemonOutputs, DdsAttitudeMatchesTheSnapshotAndImuHasTheRos2NameAndType) {
     ++matched;
     const ipc::Snapshot& s = it->second;
     for (int i = 0; i < 4; ++i) EXPECT_NEAR(a.q_d_n[i], s.q_d_n[i], 1e-4);
-    worst_deg = std::max({worst_deg, std::abs(wrap_deg((a.heading_rad - s.heading_rad) * kRadToDeg)),
-                          std::abs((a.pitch_rad - s.pitch_rad) * kRadToDeg), std::abs((a.roll_rad - s.roll_rad) * kRadToDeg)});
+    worst_deg =
+        std::max({worst_deg, std::abs(wrap_deg((a.heading_rad - s.heading_rad) * kRadToDeg)),
+                  std::abs((a.pitch_rad - s.pitch_rad) * kRadToDeg), std::abs((a.roll_rad - s.roll_rad) * kRadToDeg)});
   }
   EXPECT_GE(matched, dds.size() / 2) << "most DDS samples have a snapshot within one output period";
   EXPECT_LT(worst_deg, 0.01);
-  std::printf("DDS vs snapshot: %zu of %zu attitude samples matched within one output period, worst %.2e deg\n", matched,
-              dds.size(), worst_deg);
+  std::printf("DDS vs snapshot: %zu of %zu attitude samples matched within one output period, worst %.2e deg\n",
+              matched, dds.size(), worst_deg);
 
   // The ROS 2 names on the wire: topic "rt/rotahrs/imu", type sensor_msgs::msg::dds_::Imu_.
   char name[128] = {}, type[128] = {};
@@ -166,7 +169,9 @@ TEST(DaemonOutputs, SnapshotCarriesTheSchemeStepPhaseAndTheRateOfEachTopic) {
   RunningDaemon d("activity", 45, "", "", "imu_raw_rate_hz = 10.0\n");
   ipc::SnapshotReader reader({.name = d.shm_name});
   ipc::Snapshot snap{};
-  ASSERT_TRUE(wait_snapshot(reader, snap, [](const ipc::Snapshot& s) { return is_running(s) && s.table_activity == ROTAHRS_TABLE_SCHEME; }, 30s));
+  ASSERT_TRUE(wait_snapshot(
+      reader, snap, [](const ipc::Snapshot& s) { return is_running(s) && s.table_activity == ROTAHRS_TABLE_SCHEME; },
+      30s));
 
   ipc::DdsNode node(d.dds());
   ipc::DdsSubscriber attitude(node, ipc::Topic::kAttitude);
@@ -190,7 +195,8 @@ TEST(DaemonOutputs, SnapshotCarriesTheSchemeStepPhaseAndTheRateOfEachTopic) {
     EXPECT_LE(snap.step_phase, 1.0);
     steps_seen.insert(snap.scheme_step);
     const auto [az, ay] = brief_scheme_angles_deg(snap.scheme_step, snap.step_phase);
-    const double e = std::max(std::abs(wrap_deg(snap.table_az_rad * kRadToDeg - az)), std::abs(wrap_deg(snap.table_ay_rad * kRadToDeg - ay)));
+    const double e = std::max(std::abs(wrap_deg(snap.table_az_rad * kRadToDeg - az)),
+                              std::abs(wrap_deg(snap.table_ay_rad * kRadToDeg - ay)));
     worst_deg = std::max(worst_deg, e);
     ++compared;
     std::this_thread::sleep_for(3ms);
@@ -211,10 +217,12 @@ TEST(DaemonOutputs, SnapshotCarriesTheSchemeStepPhaseAndTheRateOfEachTopic) {
   const double status_hz = rate(first.dds_status_samples, last.dds_status_samples);
   const double raw_hz = rate(first.dds_imu_raw_samples, last.dds_imu_raw_samples);
   const double imu_hz = rate(first.imu_samples, last.imu_samples);
-  std::printf("topic rates from the snapshot: attitude %.2f, ros imu %.2f, status %.2f, imu_raw %.2f, imu %.1f Hz; "
-              "%zu attitude samples received here vs %llu counted; step/phase vs the brief's scheme: worst %.2f deg over %zu snapshots\n",
-              attitude_hz, ros_hz, status_hz, raw_hz, imu_hz, received,
-              static_cast<unsigned long long>(last.dds_attitude_samples - first.dds_attitude_samples), worst_deg, compared);
+  std::printf(
+      "topic rates from the snapshot: attitude %.2f, ros imu %.2f, status %.2f, imu_raw %.2f, imu %.1f Hz; "
+      "%zu attitude samples received here vs %llu counted; step/phase vs the brief's scheme: worst %.2f deg over %zu "
+      "snapshots\n",
+      attitude_hz, ros_hz, status_hz, raw_hz, imu_hz, received,
+      static_cast<unsigned long long>(last.dds_attitude_samples - first.dds_attitude_samples), worst_deg, compared);
   EXPECT_NEAR(attitude_hz, 20.0, 2.0) << "outputs.attitude_rate_hz";
   EXPECT_NEAR(ros_hz, 20.0, 2.0);
   EXPECT_NEAR(status_hz, 2.0, 0.5) << "outputs.status_rate_hz (no state change here)";
@@ -262,38 +270,56 @@ TEST(DaemonOutputs, InvalidCommandsAreRejectedWithAReasonValidOnesApplied) {
 
   // Still running and producing, the rejections counted.
   const std::uint64_t count_before = snap.output_count;
-  ASSERT_TRUE(wait_snapshot(reader, snap, [&](const ipc::Snapshot& s) {
-    return is_running(s) && s.output_count > count_before + 100 && s.commands_rejected == 3;
-  }, 10s)) << "state " << snap.state << " rejected " << snap.commands_rejected;
+  ASSERT_TRUE(wait_snapshot(
+      reader, snap,
+      [&](const ipc::Snapshot& s) {
+        return is_running(s) && s.output_count > count_before + 100 && s.commands_rejected == 3;
+      },
+      10s))
+      << "state " << snap.state << " rejected " << snap.commands_rejected;
 
   // Park: home and hold, outputs go on.
   const auto park = ask(ipc::CommandKind::kPark, 0.0);
   ASSERT_TRUE(park && park->accepted) << (park ? park->reason : "no reply");
-  ASSERT_TRUE(wait_snapshot(reader, snap, [](const ipc::Snapshot& s) { return s.state == ROTAHRS_STATE_PARKED; }, 10s));
-  ASSERT_TRUE(wait_snapshot(reader, snap, [](const ipc::Snapshot& s) {
-    return std::abs(s.table_az_rad) * kRadToDeg < 0.3 && std::abs(s.table_ay_rad) * kRadToDeg < 0.3;
-  }, 15s)) << "table " << snap.table_az_rad * kRadToDeg << " " << snap.table_ay_rad * kRadToDeg;
+  ASSERT_TRUE(wait_snapshot(
+      reader, snap, [](const ipc::Snapshot& s) { return s.state == ROTAHRS_STATE_PARKED; }, 10s));
+  ASSERT_TRUE(wait_snapshot(
+      reader, snap,
+      [](const ipc::Snapshot& s) {
+        return std::abs(s.table_az_rad) * kRadToDeg < 0.3 && std::abs(s.table_ay_rad) * kRadToDeg < 0.3;
+      },
+      15s))
+      << "table " << snap.table_az_rad * kRadToDeg << " " << snap.table_ay_rad * kRadToDeg;
   std::this_thread::sleep_for(1s);
   const std::uint64_t parked_count = snap.output_count;
-  ASSERT_TRUE(wait_snapshot(reader, snap, [&](const ipc::Snapshot& s) { return s.output_count > parked_count + 100; }, 10s));
+  ASSERT_TRUE(wait_snapshot(
+      reader, snap, [&](const ipc::Snapshot& s) { return s.output_count > parked_count + 100; }, 10s));
   EXPECT_EQ(snap.state, std::uint64_t{ROTAHRS_STATE_PARKED});
-  EXPECT_LT(std::abs(snap.table_az_rad) * kRadToDeg + std::abs(snap.table_ay_rad) * kRadToDeg, 0.3) << "it holds at home";
+  EXPECT_LT(std::abs(snap.table_az_rad) * kRadToDeg + std::abs(snap.table_ay_rad) * kRadToDeg, 0.3)
+      << "it holds at home";
 
   // Resume: running again, the table turning.
   const auto resume = ask(ipc::CommandKind::kResume, 0.0);
   ASSERT_TRUE(resume && resume->accepted) << (resume ? resume->reason : "no reply");
-  ASSERT_TRUE(wait_snapshot(reader, snap, [](const ipc::Snapshot& s) {
-    return is_running(s) && std::abs(s.table_az_rad) * kRadToDeg + std::abs(s.table_ay_rad) * kRadToDeg > 5.0;
-  }, 15s));
+  ASSERT_TRUE(wait_snapshot(
+      reader, snap,
+      [](const ipc::Snapshot& s) {
+        return is_running(s) && std::abs(s.table_az_rad) * kRadToDeg + std::abs(s.table_ay_rad) * kRadToDeg > 5.0;
+      },
+      15s));
 
   // Set-heading: the attitude takes the value sent.
   constexpr double kHeadingSentDeg = 123.4;
   const auto heading = ask(ipc::CommandKind::kSetHeading, kHeadingSentDeg);
   ASSERT_TRUE(heading && heading->accepted) << (heading ? heading->reason : "no reply");
-  ASSERT_TRUE(wait_snapshot(reader, snap, [&](const ipc::Snapshot& s) {
-    return (s.status_flags & ROTAHRS_FLAG_HEADING_SET) != 0 &&
-           std::abs(wrap_deg(s.heading_rad * kRadToDeg - kHeadingSentDeg)) < 0.05;
-  }, 10s)) << "heading " << snap.heading_rad * kRadToDeg;
+  ASSERT_TRUE(wait_snapshot(
+      reader, snap,
+      [&](const ipc::Snapshot& s) {
+        return (s.status_flags & ROTAHRS_FLAG_HEADING_SET) != 0 &&
+               std::abs(wrap_deg(s.heading_rad * kRadToDeg - kHeadingSentDeg)) < 0.05;
+      },
+      10s))
+      << "heading " << snap.heading_rad * kRadToDeg;
   EXPECT_EQ(snap.commands_accepted, 3u);
   EXPECT_EQ(snap.commands_rejected, 3u);
   EXPECT_EQ(snap.state, std::uint64_t{ROTAHRS_STATE_RUNNING});
@@ -336,7 +362,8 @@ TEST(DaemonOutputs, CalibrateAgainstTheRunningDaemonRecoversTheInstallationAndWr
   // 3-1-2 installation error of about 1 deg, vehicle level on a stand; short dwells.
   constexpr double kPitchDeg = 0.8, kRollDeg = -0.5, kYawDeg = 0.3;
   const std::string sim = "pitch_deg = 0.0\nroll_deg = 0.0\ninstall_pitch_deg = " + std::to_string(kPitchDeg) +
-                          "\ninstall_roll_deg = " + std::to_string(kRollDeg) + "\ninstall_yaw_deg = " + std::to_string(kYawDeg) + "\n";
+                          "\ninstall_roll_deg = " + std::to_string(kRollDeg) +
+                          "\ninstall_yaw_deg = " + std::to_string(kYawDeg) + "\n";
   RunningDaemon d("cal", 44, sim, "[calibration]\nsettle_s = 0.5\ndwell_s = 2.0\npeak_rate_deg_s = 90.0\n");
   ipc::SnapshotReader reader({.name = d.shm_name});
   ipc::Snapshot snap{};
@@ -344,23 +371,30 @@ TEST(DaemonOutputs, CalibrateAgainstTheRunningDaemonRecoversTheInstallationAndWr
 
   ipc::DdsNode node(d.dds());
   ipc::DdsCommandClient client(node, "test-calibrate");
-  const auto reply = client.wait_reply(client.send(ipc::CommandKind::kStartCalibration, 0.0, DDS_SECS(10)), DDS_SECS(10));
+  const auto reply =
+      client.wait_reply(client.send(ipc::CommandKind::kStartCalibration, 0.0, DDS_SECS(10)), DDS_SECS(10));
   ASSERT_TRUE(reply && reply->accepted) << (reply ? reply->reason : "no reply");
-  ASSERT_TRUE(wait_snapshot(reader, snap, [](const ipc::Snapshot& s) { return s.state == ROTAHRS_STATE_CALIBRATING; }, 5s));
+  ASSERT_TRUE(wait_snapshot(
+      reader, snap, [](const ipc::Snapshot& s) { return s.state == ROTAHRS_STATE_CALIBRATING; }, 5s));
   // Progress while it runs: rising from 0 to 1, in the snapshot and on rotahrs/status.
   ipc::DdsSubscriber status(node, ipc::Topic::kStatus);
   double progress = 0.0, status_progress_max = 0.0;
   bool progress_monotonic = true, moves_seen = false;
-  ASSERT_TRUE(wait_snapshot(reader, snap, [&](const ipc::Snapshot& s) {
-    if (s.calibration_state == ROTAHRS_CAL_RUNNING) {
-      progress_monotonic = progress_monotonic && s.calibration_progress >= progress - 1e-9;
-      progress = s.calibration_progress;
-      moves_seen = moves_seen || s.table_activity == ROTAHRS_TABLE_MOVING;
-    }
-    for (const auto& st : status.take<rotahrs_dds_Status>())
-      if (st.calibration_state == rotahrs_dds_CAL_RUNNING) status_progress_max = std::max(status_progress_max, st.calibration_progress);
-    return s.calibration_state == ROTAHRS_CAL_DONE || s.calibration_state == ROTAHRS_CAL_FAILED;
-  }, 60s)) << "calibration state " << snap.calibration_state;
+  ASSERT_TRUE(wait_snapshot(
+      reader, snap,
+      [&](const ipc::Snapshot& s) {
+        if (s.calibration_state == ROTAHRS_CAL_RUNNING) {
+          progress_monotonic = progress_monotonic && s.calibration_progress >= progress - 1e-9;
+          progress = s.calibration_progress;
+          moves_seen = moves_seen || s.table_activity == ROTAHRS_TABLE_MOVING;
+        }
+        for (const auto& st : status.take<rotahrs_dds_Status>())
+          if (st.calibration_state == rotahrs_dds_CAL_RUNNING)
+            status_progress_max = std::max(status_progress_max, st.calibration_progress);
+        return s.calibration_state == ROTAHRS_CAL_DONE || s.calibration_state == ROTAHRS_CAL_FAILED;
+      },
+      60s))
+      << "calibration state " << snap.calibration_state;
   ASSERT_EQ(snap.calibration_state, std::uint64_t{ROTAHRS_CAL_DONE});
   EXPECT_TRUE(progress_monotonic);
   EXPECT_GT(progress, 0.9) << "the last progress seen while running";
@@ -373,7 +407,8 @@ TEST(DaemonOutputs, CalibrateAgainstTheRunningDaemonRecoversTheInstallationAndWr
   EXPECT_NEAR(snap.pitch_rad * kRadToDeg, 0.0, 0.05);
   EXPECT_NEAR(snap.roll_rad * kRadToDeg, 0.0, 0.05);
 
-  const rotahrs::storage::CalibrationRecord rec = rotahrs::storage::load_calibration(d.dir / "state" / "calibration.toml");
+  const rotahrs::storage::CalibrationRecord rec =
+      rotahrs::storage::load_calibration(d.dir / "state" / "calibration.toml");
   const double k = 3.14159265358979323846 / 180.0;
   const Eigen::Matrix3d truth = (Eigen::AngleAxisd(kYawDeg * k, Eigen::Vector3d::UnitZ()) *
                                  Eigen::AngleAxisd(kPitchDeg * k, Eigen::Vector3d::UnitX()) *

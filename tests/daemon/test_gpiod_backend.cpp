@@ -102,9 +102,9 @@ TEST(GpiodBackend, HalfTurnGivesTheExactMicrostepCountAndOpenLoopReadsTheCommand
   const Pulses po = pulses(*r.outer), pi = pulses(*r.inner);
   EXPECT_EQ(po.count, static_cast<std::size_t>(kMicrostepsPerRev / 2));  // 1600
   EXPECT_EQ(pi.count, static_cast<std::size_t>(kMicrostepsPerRev / 4));  // 800
-  EXPECT_TRUE(po.dir_asserted_at_every_pulse);    // positive sense: dir asserted (not inverted)
-  EXPECT_TRUE(pi.dir_deasserted_at_every_pulse);  // negative sense
-  EXPECT_EQ(po.min_high_ns, 5'000);  // motor.gpiod.pulse_width_us
+  EXPECT_TRUE(po.dir_asserted_at_every_pulse);                           // positive sense: dir asserted (not inverted)
+  EXPECT_TRUE(pi.dir_deasserted_at_every_pulse);                         // negative sense
+  EXPECT_EQ(po.min_high_ns, 5'000);                                      // motor.gpiod.pulse_width_us
   EXPECT_EQ(po.max_high_ns, 5'000);
   EXPECT_EQ(r.outer->position(), 1600);  // the driver's view, from the edges
   EXPECT_EQ(r.inner->position(), -800);
@@ -255,9 +255,10 @@ TEST(GpiodBackend, AChipThatDoesNotExistFailsTheDaemonStartNamingTheChip) {
 TEST(GpiodBackend, GpioSimChipRunsTheTable) {
   const std::optional<std::string> chip = rotahrs::testing::find_gpio_sim_chip();
   if (!chip) GTEST_SKIP() << rotahrs::testing::kNoGpioSimMessage;
-  DaemonConfig cfg = parse_config("[motor.gpiod]\nchip = \"" + *chip +
-                                      "\"\n[motor.gpiod.outer]\nstep = \"0\"\ndir = \"1\"\n[motor.gpiod.inner]\nstep = \"2\"\ndir = \"3\"\n",
-                                  "test");
+  DaemonConfig cfg = parse_config(
+      "[motor.gpiod]\nchip = \"" + *chip +
+          "\"\n[motor.gpiod.outer]\nstep = \"0\"\ndir = \"1\"\n[motor.gpiod.inner]\nstep = \"2\"\ndir = \"3\"\n",
+      "test");
   std::unique_ptr<TableDriver> table = make_gpiod_table(cfg.motor);
   motor::GimbalState cmd;
   cmd.angles = {4.0 * 2.0 * kPi / kMicrostepsPerRev, -3.0 * 2.0 * kPi / kMicrostepsPerRev};  // 4 and -3 microsteps

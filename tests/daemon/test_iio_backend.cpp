@@ -18,12 +18,17 @@ using namespace rotahrs::testing;
 TEST(IioBackend, DaemonImuSourceDeliversTheDecodedRecordsStampedByTheTimestampChannel) {
   TempTree t;
   const FakeIioDevice dev = make_adis(t);
-  const DaemonConfig cfg = parse_config("[imu]\nbackend = \"iio\"\nrate_hz = 200.0\n[imu.iio]\ndevice = \"adis16475\"\n"
-                                        "sysfs_root = \"" + (t.root() / "sys").string() + "\"\n"
-                                        "dev_root = \"" + (t.root() / "dev").string() + "\"\n"
-                                        "sampling_frequency_hz = 200.0\nwatermark = 4\nexpected_record_bytes = 40\n"
-                                        "poll_timeout_ms = 20\nread_chunk_records = 8\n",
-                                        "iio-test.toml");
+  const DaemonConfig cfg = parse_config(
+      "[imu]\nbackend = \"iio\"\nrate_hz = 200.0\n[imu.iio]\ndevice = \"adis16475\"\n"
+      "sysfs_root = \"" +
+          (t.root() / "sys").string() +
+          "\"\n"
+          "dev_root = \"" +
+          (t.root() / "dev").string() +
+          "\"\n"
+          "sampling_frequency_hz = 200.0\nwatermark = 4\nexpected_record_bytes = 40\n"
+          "poll_timeout_ms = 20\nread_chunk_records = 8\n",
+      "iio-test.toml");
   const motor::Sequencer seq(motor::RotaryScheme::paper16(cfg.motor.step_duration_s));
   SimWorld world(cfg, seq, 0);
   const Backends b = make_backends(cfg, world, 0);
@@ -40,7 +45,9 @@ TEST(IioBackend, DaemonImuSourceDeliversTheDecodedRecordsStampedByTheTimestampCh
   constexpr int kRecords = 20;
   constexpr std::int64_t kT0Ns = 5'000'000'017;
   const auto gyro = [](int k, int i) { return static_cast<std::int32_t>((k + 1) * 1'000'003 * (i == 1 ? -1 : 1) + i); };
-  const auto accel = [](int k, int i) { return static_cast<std::int32_t>(i == 2 ? -262'144'000 + k : 1'000 * k - 7 * i); };
+  const auto accel = [](int k, int i) {
+    return static_cast<std::int32_t>(i == 2 ? -262'144'000 + k : 1'000 * k - 7 * i);
+  };
   const auto temp = [](int k) { return static_cast<std::int16_t>(250 - 3 * k); };
   FifoWriter w(t.root() / dev.node);
   ASSERT_GE(w.fd, 0);
@@ -77,10 +84,14 @@ TEST(IioBackend, DaemonImuSourceDeliversTheDecodedRecordsStampedByTheTimestampCh
 TEST(IioBackend, ALayoutOtherThanExpectedFailsTheStartNamingTheDevice) {
   TempTree t;
   const FakeIioDevice dev = make_adis(t);
-  const DaemonConfig cfg = parse_config("[imu]\nbackend = \"iio\"\n[imu.iio]\ndevice = \"adis16475\"\n"
-                                        "sysfs_root = \"" + (t.root() / "sys").string() + "\"\n"
-                                        "dev_root = \"" + (t.root() / "dev").string() + "\"\nexpected_record_bytes = 48\n",
-                                        "iio-test.toml");
+  const DaemonConfig cfg = parse_config(
+      "[imu]\nbackend = \"iio\"\n[imu.iio]\ndevice = \"adis16475\"\n"
+      "sysfs_root = \"" +
+          (t.root() / "sys").string() +
+          "\"\n"
+          "dev_root = \"" +
+          (t.root() / "dev").string() + "\"\nexpected_record_bytes = 48\n",
+      "iio-test.toml");
   const motor::Sequencer seq(motor::RotaryScheme::paper16(cfg.motor.step_duration_s));
   SimWorld world(cfg, seq, 0);
   try {

@@ -86,8 +86,10 @@ TEST(MotorControl, ParkRequestedMidTurnWaitsForTheTurnToEndThenHomesSmoothly) {
     rig.motor.request_run();
     rig.run_until(2.7);  // 0.7 s into the second 2 s turn (inner y +, ends at az 180, ay 180)
     ASSERT_TRUE(rig.motor.rotation_active());
-    if (request == Request::kStop) rig.motor.request_park();
-    else rig.motor.request_hold(true);
+    if (request == Request::kStop)
+      rig.motor.request_park();
+    else
+      rig.motor.request_hold(true);
     if (request == Request::kParkCommandThenStop) {
       rig.run_until(3.2);  // the stop comes while the park still waits for the turn to end
       rig.motor.request_park();

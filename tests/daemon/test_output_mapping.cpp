@@ -46,7 +46,8 @@ TEST(OutputMapping, StatesModesAndFlagsAreTheDocumentedTable) {
   st.flags.stall = true;
   st.flags.imu_stale = true;
   st.flags.heading_set = true;
-  EXPECT_EQ(snapshot_status(st).status_flags, ROTAHRS_FLAG_TABLE_FAULT | ROTAHRS_FLAG_IMU_TIMEOUT | ROTAHRS_FLAG_HEADING_SET);
+  EXPECT_EQ(snapshot_status(st).status_flags,
+            ROTAHRS_FLAG_TABLE_FAULT | ROTAHRS_FLAG_IMU_TIMEOUT | ROTAHRS_FLAG_HEADING_SET);
 }
 
 TEST(OutputMapping, SnapshotCarriesAnglesInRadiansAndTheTableActivity) {

@@ -35,9 +35,9 @@ struct RunResult {
 RunResult record_run(const TempTree& t, double run_s, const std::string& record_extra, const std::string& name = "run",
                      const std::function<void(daemon::DaemonConfig&)>& backends = {},
                      const std::function<void(daemon::Daemon&)>& midway = {}) {
-  const std::string cfg_text = short_daemon_config((t.root() / "state").string(),
-                                                   "[record]\nenabled = true\nprefix = \"" + (t.root() / name).string() +
-                                                       "\"\nmax_file_bytes = 262144\n" + record_extra);
+  const std::string cfg_text = short_daemon_config(
+      (t.root() / "state").string(), "[record]\nenabled = true\nprefix = \"" + (t.root() / name).string() +
+                                         "\"\nmax_file_bytes = 262144\n" + record_extra);
   daemon::DaemonConfig cfg = daemon::parse_config(cfg_text + "", "test");
   cfg.daemon.run_for_s = run_s;
   if (backends) backends(cfg);

@@ -31,7 +31,8 @@ using namespace rotahrs::daemon;
 namespace {
 
 fs::path temp_dir(const char* name) {
-  const fs::path d = fs::temp_directory_path() / (std::string("rotahrsd-bin-") + name + "-" + std::to_string(::getpid()));
+  const fs::path d =
+      fs::temp_directory_path() / (std::string("rotahrsd-bin-") + name + "-" + std::to_string(::getpid()));
   fs::create_directories(d);
   return d;
 }
@@ -108,7 +109,9 @@ TEST(Rotahrsd, SigtermMidStepParksAtHomeAndExitsZeroWithinTheBound) {
   EXPECT_LE(took_s, bound_s);
   // It was away from home when told to stop ...
   std::smatch m;
-  ASSERT_TRUE(std::regex_search(text, m, std::regex(R"(table parking: homing once at rest, from \(deg\) \(([-0-9.]+), ([-0-9.]+)\))"))) << text;
+  ASSERT_TRUE(std::regex_search(
+      text, m, std::regex(R"(table parking: homing once at rest, from \(deg\) \(([-0-9.]+), ([-0-9.]+)\))")))
+      << text;
   EXPECT_GT(std::max(std::abs(std::stod(m[1])), std::abs(std::stod(m[2]))), 5.0);
   // ... and is at home now, as the state file it persisted says.
   const auto st = read_state_file((dir / "state").string());

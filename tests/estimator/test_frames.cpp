@@ -4,7 +4,7 @@
 #include <random>
 
 #include "estimator/ahrs.hpp"
-#include "estimator/frames.hpp"
+#include "core/frames.hpp"
 
 using namespace rotahrs;
 

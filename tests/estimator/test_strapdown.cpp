@@ -35,7 +35,7 @@ TEST(Strapdown, ConstantRateMatchesClosedFormWithEarthRate) {
   sd.reset(q0);
   const Vec3 w_b(0.3, -0.2, 0.5);  // rad/s
   const double dt = 0.01;
-  const int n = 100000;            // 1000 s
+  const int n = 100000;  // 1000 s
   for (int k = 0; k < n; ++k) sd.update(w_b, dt);
   const double t = n * dt;
   const Vec3 w_ie = earth_rate_n_rad_s(45.0 * kDegToRad);

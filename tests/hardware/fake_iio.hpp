@@ -27,7 +27,7 @@ struct Chan {
 // One IIO device directory as the kernel lays it out, plus its node (a FIFO).
 struct FakeIioDevice {
   const TempTree& tree;
-  std::string dir;  // relative: sys/bus/iio/devices/iio:deviceN
+  std::string dir;   // relative: sys/bus/iio/devices/iio:deviceN
   std::string node;  // relative: dev/iio:deviceN
 
   FakeIioDevice(const TempTree& t, int n, const std::string& name, const std::vector<Chan>& chans) : tree(t) {
@@ -61,7 +61,9 @@ struct FifoWriter {
     if (fd >= 0) ::close(fd);
     fd = -1;
   }
-  void put(const std::vector<std::uint8_t>& b) const { ASSERT_EQ(::write(fd, b.data(), b.size()), static_cast<ssize_t>(b.size())); }
+  void put(const std::vector<std::uint8_t>& b) const {
+    ASSERT_EQ(::write(fd, b.data(), b.size()), static_cast<ssize_t>(b.size()));
+  }
 };
 
 inline void be(std::vector<std::uint8_t>& b, std::uint64_t v, int bytes) {
@@ -98,7 +100,8 @@ inline FakeIioDevice make_adis(const TempTree& t, int n = 0) {
 }
 
 // ADIS16475 record: 6 x be32, be16 temp, pad to 8, le64 timestamp = 40 bytes.
-inline std::vector<std::uint8_t> adis_record(const std::int32_t g[3], const std::int32_t a[3], std::int16_t temp, std::int64_t t_ns) {
+inline std::vector<std::uint8_t> adis_record(const std::int32_t g[3], const std::int32_t a[3], std::int16_t temp,
+                                             std::int64_t t_ns) {
   std::vector<std::uint8_t> b;
   for (int i = 0; i < 3; ++i) be(b, static_cast<std::uint32_t>(g[i]), 4);
   for (int i = 0; i < 3; ++i) be(b, static_cast<std::uint32_t>(a[i]), 4);

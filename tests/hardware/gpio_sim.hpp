@@ -8,7 +8,8 @@
 namespace rotahrs::testing {
 
 inline constexpr const char* kNoGpioSimMessage =
-    "no gpio-sim chip with 4 lines present (modprobe gpio-sim and create a bank in /sys/kernel/config/gpio-sim to run this test)";
+    "no gpio-sim chip with 4 lines present (modprobe gpio-sim and create a bank in /sys/kernel/config/gpio-sim to run "
+    "this test)";
 
 inline std::optional<std::string> find_gpio_sim_chip(unsigned min_lines = 4) {
   try {

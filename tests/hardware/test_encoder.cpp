@@ -177,7 +177,9 @@ TEST(CounterEncoder, ReadsAndUnwrapsTheSysfsCount) {
   CounterRead r = enc.read();
   ASSERT_TRUE(r.ok);
   EXPECT_EQ(r.count, 10);
-  const auto set = [&](const char* v) { t.write("sys/bus/counter/devices/counter0/count0/count", std::string(v) + "\n"); };
+  const auto set = [&](const char* v) {
+    t.write("sys/bus/counter/devices/counter0/count0/count", std::string(v) + "\n");
+  };
   set("990");  // 10 -> 990: backwards through zero by 20
   r = enc.read();
   ASSERT_TRUE(r.ok);

@@ -69,8 +69,8 @@ TEST(IioScanType, ParsesTheKernelFormat) {
   EXPECT_EQ(b.storage_bytes, 2u);
   EXPECT_EQ(b.shift, 4u);
   EXPECT_EQ(parse_iio_scan_type("le:s64/64X1>>0", "f").storage_bytes, 8u);
-  for (const char* bad : {"xx:s16/16>>0", "be:q16/16>>0", "be:s17/16>>0", "be:s16/24>>0", "be:s16/16X2>>0",
-                          "be:s16/16", "be:s12/16>>5", "be:s16/16>>0junk", ""}) {
+  for (const char* bad : {"xx:s16/16>>0", "be:q16/16>>0", "be:s17/16>>0", "be:s16/24>>0", "be:s16/16X2>>0", "be:s16/16",
+                          "be:s12/16>>5", "be:s16/16>>0junk", ""}) {
     const std::string e = error_of([&] { parse_iio_scan_type(bad, "/sys/x/in_accel_x_type"); });
     EXPECT_NE(e.find("/sys/x/in_accel_x_type"), std::string::npos) << bad << " -> " << e;
   }
@@ -185,7 +185,8 @@ TEST(IioImu, Icm42688SplitDevicesArePairedByTimestamp) {
   const std::vector<std::uint8_t> gb = rec(-32768, 1, 0, 1000, 6'000'000);
   ga.insert(ga.end(), gb.begin(), gb.end());
   std::vector<std::uint8_t> aa = rec(9, 9, 9, 0, 4'000'000);
-  for (const auto& r : {rec(0, 0, -2048, 0, 5'000'000), rec(2048, 0, 0, 1000, 6'000'000)}) aa.insert(aa.end(), r.begin(), r.end());
+  for (const auto& r : {rec(0, 0, -2048, 0, 5'000'000), rec(2048, 0, 0, 1000, 6'000'000)})
+    aa.insert(aa.end(), r.begin(), r.end());
   wg.put(ga);
   wa.put(aa);
 
@@ -222,7 +223,8 @@ TEST(IioImu, PartialReadsKeepTheRestOfARecord) {
   std::vector<std::int64_t> times;
   ImuSample buf[4];
   for (std::size_t cut : cuts) {
-    w.put(std::vector<std::uint8_t>(all.begin() + static_cast<std::ptrdiff_t>(sent), all.begin() + static_cast<std::ptrdiff_t>(cut)));
+    w.put(std::vector<std::uint8_t>(all.begin() + static_cast<std::ptrdiff_t>(sent),
+                                    all.begin() + static_cast<std::ptrdiff_t>(cut)));
     sent = cut;
     for (int i = 0; i < 10; ++i) {
       const IioReadResult r = imu.read(buf);

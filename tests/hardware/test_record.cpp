@@ -71,9 +71,13 @@ TEST(RecordFormat, EveryRecordTypeRoundTripsBitExactly) {
   est.vehicle = {0.1, -0.2, 359.9};
   ImuSample no_temp = imu(7, 0.5);
   no_temp.temperature_degC = std::numeric_limits<double>::quiet_NaN();
-  const std::vector<Record> recs = {imu(-5, 1e-300), no_temp, EncoderSample{9, {1.0, -2.0}},
-                                    CommandRecord{10, 3, "set heading 90"}, StateChangeRecord{11, 1, 2, "aligned"},
-                                    CommandRecord{12, 4, ""}, est};
+  const std::vector<Record> recs = {imu(-5, 1e-300),
+                                    no_temp,
+                                    EncoderSample{9, {1.0, -2.0}},
+                                    CommandRecord{10, 3, "set heading 90"},
+                                    StateChangeRecord{11, 1, 2, "aligned"},
+                                    CommandRecord{12, 4, ""},
+                                    est};
   LogReader r(log_of(recs));
   const std::vector<Record> back = read_all(r);
   ASSERT_EQ(back.size(), recs.size());

@@ -165,7 +165,8 @@ TEST(StepperAxis, StopFlagEndsAMove) {
   FakeStepLines lines(clock);
   StepperAxis axis(axis_settings(), lines, clock);
   std::atomic<bool> stop{true};
-  const MoveStats st = axis.execute(plan_step({Gimbal::kOuterZ, +1, 180.0, 8.0, 0.0}, 0.0, axis.settings().mechanics), 0, &stop);
+  const MoveStats st =
+      axis.execute(plan_step({Gimbal::kOuterZ, +1, 180.0, 8.0, 0.0}, 0.0, axis.settings().mechanics), 0, &stop);
   EXPECT_TRUE(st.stopped);
   EXPECT_EQ(st.pulses, 0u);
 }

@@ -1,6 +1,6 @@
 // validate_command: every rule, with the reason checked to name the problem.
-#include <cmath>
 #include <gtest/gtest.h>
+#include <cmath>
 #include <limits>
 
 #include "ipc/commands.hpp"
@@ -23,7 +23,8 @@ TEST(ValidateCommand, AcceptsTheNormalCases) {
   EXPECT_TRUE(validate_command(cmd(CommandKind::kSetHeading, 10), in(ROTAHRS_STATE_ALIGNING)).accepted);
   EXPECT_TRUE(validate_command(cmd(CommandKind::kStartCalibration), in(ROTAHRS_STATE_PARKED)).accepted);
   EXPECT_TRUE(validate_command(cmd(CommandKind::kPark), in(ROTAHRS_STATE_RUNNING)).accepted);
-  EXPECT_TRUE(validate_command(cmd(CommandKind::kPark), in(ROTAHRS_STATE_FAULT)).accepted) << "parking is the safe action";
+  EXPECT_TRUE(validate_command(cmd(CommandKind::kPark), in(ROTAHRS_STATE_FAULT)).accepted)
+      << "parking is the safe action";
   EXPECT_TRUE(validate_command(cmd(CommandKind::kResume), in(ROTAHRS_STATE_PARKED)).accepted);
   EXPECT_TRUE(validate_command(cmd(CommandKind::kResume), in(ROTAHRS_STATE_PARKED)).reason.empty());
 }

@@ -3,14 +3,14 @@
 // Also the pure parts: ROS naming, the Imu conversion, command round trips.
 #include <unistd.h>
 
+#include <gtest/gtest.h>
 #include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstring>
-#include <gtest/gtest.h>
 #include <map>
-#include <vector>
 #include <thread>
+#include <vector>
 
 #include <dds/ddsi/ddsi_serdata.h>
 
@@ -27,9 +27,7 @@ using test::make_dds_snapshot;
 
 constexpr std::uint64_t kSamples = 50;
 
-std::string unique(const std::string& what) {
-  return "rotahrs_test_" + std::to_string(getpid()) + "_" + what;
-}
+std::string unique(const std::string& what) { return "rotahrs_test_" + std::to_string(getpid()) + "_" + what; }
 
 void expect_attitude_equals(const rotahrs_dds_Attitude& got, const Snapshot& s) {
   EXPECT_EQ(got.t_ns, s.t_ns);
@@ -178,8 +176,10 @@ TEST(DdsQos, AttitudeReliableKeepLastStatusTransientLocal) {
     dds_delete_qos(q);
     return std::tuple{rel, dur, hist, depth};
   };
-  EXPECT_EQ(get(Topic::kAttitude), std::tuple(DDS_RELIABILITY_RELIABLE, DDS_DURABILITY_VOLATILE, DDS_HISTORY_KEEP_LAST, 1));
-  EXPECT_EQ(get(Topic::kRosImu), std::tuple(DDS_RELIABILITY_RELIABLE, DDS_DURABILITY_VOLATILE, DDS_HISTORY_KEEP_LAST, 10));
+  EXPECT_EQ(get(Topic::kAttitude),
+            std::tuple(DDS_RELIABILITY_RELIABLE, DDS_DURABILITY_VOLATILE, DDS_HISTORY_KEEP_LAST, 1));
+  EXPECT_EQ(get(Topic::kRosImu),
+            std::tuple(DDS_RELIABILITY_RELIABLE, DDS_DURABILITY_VOLATILE, DDS_HISTORY_KEEP_LAST, 10));
   EXPECT_EQ(get(Topic::kStatus),
             std::tuple(DDS_RELIABILITY_RELIABLE, DDS_DURABILITY_TRANSIENT_LOCAL, DDS_HISTORY_KEEP_LAST, 1));
 }
@@ -228,7 +228,8 @@ class ClassicCdr {
 };
 
 TEST(DdsLoopback, ImuOnTheWireIsTheClassicCdrRos2Reads) {
-  DdsNode node({.domain_id = DDS_DOMAIN_DEFAULT, .ros_imu_topic = "/" + unique("cdr") + "/imu", .imu_frame_id = "imu_link"});
+  DdsNode node(
+      {.domain_id = DDS_DOMAIN_DEFAULT, .ros_imu_topic = "/" + unique("cdr") + "/imu", .imu_frame_id = "imu_link"});
   DdsPublisher publisher(node, false);
   DdsSubscriber imu(node, Topic::kRosImu);
   ASSERT_TRUE(wait_for_readers(publisher.writer(Topic::kRosImu), 1, DDS_SECS(10)));
@@ -263,13 +264,15 @@ TEST(DdsLoopback, ImuOnTheWireIsTheClassicCdrRos2Reads) {
   ASSERT_GE(wire.size(), expected.size());
   // Cyclone may pad the serialized size to a multiple of 4 (the options field says how much).
   EXPECT_LT(wire.size() - expected.size(), 4U);
-  EXPECT_EQ(std::vector<unsigned char>(wire.begin(), wire.begin() + static_cast<std::ptrdiff_t>(expected.size())), expected)
+  EXPECT_EQ(std::vector<unsigned char>(wire.begin(), wire.begin() + static_cast<std::ptrdiff_t>(expected.size())),
+            expected)
       << "encapsulation " << int{wire[0]} << " " << int{wire[1]} << " (0 1 = CDR_LE, 0 7 = XCDR2 LE)";
   EXPECT_NE(m.orientation.w, 0.0) << "a real sample, not zeros";
 }
 
 TEST(DdsStatus, LateSubscriberGetsTheLastStatus) {
-  DdsNode node({.domain_id = DDS_DOMAIN_DEFAULT, .ros_imu_topic = "/" + unique("status") + "/imu", .imu_frame_id = "f"});
+  DdsNode node(
+      {.domain_id = DDS_DOMAIN_DEFAULT, .ros_imu_topic = "/" + unique("status") + "/imu", .imu_frame_id = "f"});
   DdsPublisher publisher(node, false);
   Snapshot s = make_dds_snapshot(3);
   s.calibration_state = ROTAHRS_CAL_RUNNING;
@@ -291,7 +294,7 @@ TEST(DdsStatus, LateSubscriberGetsTheLastStatus) {
 
 TEST(DdsConversion, RosImuIsInRep103Axes) {
   Snapshot s{};
-  s.q_d_n[0] = 1.0;  // vehicle axes = ENU: facing north
+  s.q_d_n[0] = 1.0;         // vehicle axes = ENU: facing north
   s.gyro_d_rad_s[0] = 1.0;  // about the vehicle's right axis
   s.accel_d_m_s2[2] = 9.8;
   s.t_ns = 2'500'000'000;
@@ -341,8 +344,8 @@ TEST(DdsCommands, InvalidCommandsAreRejectedWithAReasonAndTheHandlerKeepsGoing) 
     // Cyclone will not serialise an out-of-range enum, so a client cannot send
     // one; a malformed request that does travel: request id 0, raw writer.
     EXPECT_THROW(client.send(static_cast<CommandKind>(17), 0.0, DDS_SECS(1)), std::invalid_argument);
-    const dds_entity_t raw = dds_create_writer(client_node.participant(), client_node.topic(Topic::kCommand),
-                                               nullptr, nullptr);
+    const dds_entity_t raw =
+        dds_create_writer(client_node.participant(), client_node.topic(Topic::kCommand), nullptr, nullptr);
     EXPECT_GT(raw, 0);
     EXPECT_TRUE(wait_for_readers(raw, 1, DDS_SECS(10)));
     rotahrs_dds_Command bad{};

@@ -7,13 +7,13 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <gtest/gtest.h>
 #include <atomic>
 #include <boost/interprocess/mapped_region.hpp>
 #include <boost/interprocess/shared_memory_object.hpp>
 #include <chrono>
 #include <cstdio>
 #include <fstream>
-#include <gtest/gtest.h>
 #include <thread>
 #include <vector>
 
@@ -25,8 +25,8 @@ namespace rotahrs::ipc {
 namespace {
 
 using namespace std::chrono_literals;
-using test::ChildProcess;
 using test::check_pattern;
+using test::ChildProcess;
 using test::make_pattern;
 using Clock = std::chrono::steady_clock;
 
@@ -46,7 +46,7 @@ class SegmentName {
 };
 
 struct stat stat_segment(const std::string& name) {
-  struct stat st{};
+  struct stat st {};
   const std::string path = "/dev/shm/" + name;  // where glibc's shm_open keeps names
   EXPECT_EQ(stat(path.c_str(), &st), 0) << path;
   return st;
@@ -317,8 +317,7 @@ TEST(Snapshot, NoTornReadsUnderAFlatOutWriter) {
     published = i;
   });
 
-  ChildProcess peer({ROTAHRS_SNAPSHOT_PEER, "read", name, std::to_string(kPeerReads),
-                     std::to_string(kCap.count())});
+  ChildProcess peer({ROTAHRS_SNAPSHOT_PEER, "read", name, std::to_string(kPeerReads), std::to_string(kCap.count())});
   struct Tally {
     std::uint64_t reads = 0, torn = 0, changes = 0, retries = 0;
   };
@@ -362,11 +361,12 @@ TEST(Snapshot, NoTornReadsUnderAFlatOutWriter) {
     retries += t.retries;
     changes += t.changes;
   }
-  std::printf("[ stress ] %llu verified reads (peer %llu), %llu torn, %llu seqlock retries, "
-              "%llu snapshots published, %llu seen changing in-process\n",
-              static_cast<unsigned long long>(total), peer_reads, static_cast<unsigned long long>(torn),
-              static_cast<unsigned long long>(retries), static_cast<unsigned long long>(published.load()),
-              static_cast<unsigned long long>(changes));
+  std::printf(
+      "[ stress ] %llu verified reads (peer %llu), %llu torn, %llu seqlock retries, "
+      "%llu snapshots published, %llu seen changing in-process\n",
+      static_cast<unsigned long long>(total), peer_reads, static_cast<unsigned long long>(torn),
+      static_cast<unsigned long long>(retries), static_cast<unsigned long long>(published.load()),
+      static_cast<unsigned long long>(changes));
   // Evidence that writes really overlapped copies; otherwise the test proves nothing.
   EXPECT_GT(retries, 0U);
   EXPECT_GT(changes, 2U * kThreads);

@@ -11,9 +11,8 @@ using namespace rotahrs::motor;
 
 TEST(Scheme, Paper16FollowsTheBriefsTable) {
   // (az, ay) after each step, deg: DESIGN-BRIEF.md sec. 4.
-  const double after[16][2] = {{180, 0},   {180, 180},   {0, 180},  {0, 0},    {0, 180},  {180, 180},
-                               {180, 0},   {0, 0},       {-180, 0}, {-180, -180}, {0, -180}, {0, 0},
-                               {0, -180},  {-180, -180}, {-180, 0}, {0, 0}};
+  const double after[16][2] = {{180, 0},  {180, 180},   {0, 180},  {0, 0}, {0, 180},  {180, 180},   {180, 0},  {0, 0},
+                               {-180, 0}, {-180, -180}, {0, -180}, {0, 0}, {0, -180}, {-180, -180}, {-180, 0}, {0, 0}};
   const Sequencer seq(RotaryScheme::paper16());
   EXPECT_DOUBLE_EQ(seq.cycle_s(), 128.0);
   for (int i = 0; i < 16; ++i) {

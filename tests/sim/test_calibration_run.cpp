@@ -18,7 +18,8 @@ TEST(SimCalibration, RecoversOneDegreeInstallationWithin005Deg) {
     for (std::uint64_t seed : {1u, 2u, 3u}) {
       const Scenario sc = parse_scenario(
           "[accel]\nbias_mg = [5, -5, 5]\nnoise_ug_rthz = 100\n[gyro]\nbias_deg_h = 15\nnoise_deg_s_rthz = 0.009\n"
-          "[encoder]\nresolution_deg = 0.03\n[install]\ntrue_euler_deg = " + truth + "\n",
+          "[encoder]\nresolution_deg = 0.03\n[install]\ntrue_euler_deg = " +
+              truth + "\n",
           "cal.toml");
       const SimCalibration c = simulate_installation_calibration(sc, seed);
       const Mat3 err = c.result.C_b_r * sc.rig.C_b_r.transpose();
@@ -51,7 +52,8 @@ TEST(Levelling, CycleAveragingCancelsAccelerometerBias) {
   // Static vehicle, 5 mg bias on every axis: averaged over one rotation cycle
   // the tilt error is <= 0.05 deg; a static window keeps atan(5e-3) = 0.29 deg.
   const Scenario sc = parse_scenario(
-      "[accel]\nbias_mg = 5\nnoise_ug_rthz = 100\n[motion]\npitch_deg = 2\nroll_deg = -3\nheading_deg = 40\n", "lv.toml");
+      "[accel]\nbias_mg = 5\nnoise_ug_rthz = 100\n[motion]\npitch_deg = 2\nroll_deg = -3\nheading_deg = 40\n",
+      "lv.toml");
   const SimLevelling cycle = simulate_levelling(sc, Mat3::Identity(), 77, true);
   EXPECT_LE(std::abs(cycle.pitch_error_deg), 0.05);
   EXPECT_LE(std::abs(cycle.roll_error_deg), 0.05);

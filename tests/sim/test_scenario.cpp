@@ -21,9 +21,10 @@ std::string error_of(const std::string& text, const std::vector<std::string>& ov
 }  // namespace
 
 TEST(Scenario, DefaultsAndUnits) {
-  const Scenario s = parse_scenario("[gyro]\nbias_deg_h = 15\nscale_factor_ppm = [2000, 0, 0]\n"
-                                    "misalignment_deg = [1, 0, 0, 0, 0, 0]\nnoise_deg_s_rthz = 0.009\n",
-                                    "x.toml");
+  const Scenario s = parse_scenario(
+      "[gyro]\nbias_deg_h = 15\nscale_factor_ppm = [2000, 0, 0]\n"
+      "misalignment_deg = [1, 0, 0, 0, 0, 0]\nnoise_deg_s_rthz = 0.009\n",
+      "x.toml");
   EXPECT_EQ(s.name, "x");
   EXPECT_DOUBLE_EQ(s.duration_s, 3600.0);
   EXPECT_EQ(s.modes.size(), 2u);
@@ -35,8 +36,9 @@ TEST(Scenario, DefaultsAndUnits) {
 }
 
 TEST(Scenario, OverridesReplaceAndAdd) {
-  const Scenario s = parse_scenario("[run]\nruns = 3\n", "x.toml",
-                                    {"run.runs=7", "run.modes=[\"fixed\"]", "motion.kind=swing", "gyro.bias_deg_h=[1,2,3]"});
+  const Scenario s =
+      parse_scenario("[run]\nruns = 3\n", "x.toml",
+                     {"run.runs=7", "run.modes=[\"fixed\"]", "motion.kind=swing", "gyro.bias_deg_h=[1,2,3]"});
   EXPECT_EQ(s.runs, 7);
   ASSERT_EQ(s.modes.size(), 1u);
   EXPECT_EQ(s.modes[0], TableMode::kFixed);
@@ -45,7 +47,8 @@ TEST(Scenario, OverridesReplaceAndAdd) {
 }
 
 TEST(Scenario, CustomSchemeFromTokens) {
-  const Scenario s = parse_scenario("[scheme]\nsteps = [\"z+\", \"z-\", \"y+\", \"y-\"]\nstep_duration_s = 4\n", "x.toml");
+  const Scenario s =
+      parse_scenario("[scheme]\nsteps = [\"z+\", \"z-\", \"y+\", \"y-\"]\nstep_duration_s = 4\n", "x.toml");
   EXPECT_EQ(s.scheme.steps.size(), 4u);
   EXPECT_DOUBLE_EQ(s.scheme.cycle_s(), 16.0);
 }
@@ -53,7 +56,8 @@ TEST(Scenario, CustomSchemeFromTokens) {
 TEST(Scenario, BadInputNamesTheKey) {
   EXPECT_NE(error_of("[run]\nduration_s = -5\n").find("'run.duration_s' (line 2): must be > 0"), std::string::npos);
   EXPECT_NE(error_of("[run]\nduration_s = 0\n").find("run.duration_s"), std::string::npos);
-  EXPECT_NE(error_of("[run]\nsample_rate_hz = nan\n").find("'run.sample_rate_hz' (line 2): must be finite"), std::string::npos);
+  EXPECT_NE(error_of("[run]\nsample_rate_hz = nan\n").find("'run.sample_rate_hz' (line 2): must be finite"),
+            std::string::npos);
   EXPECT_NE(error_of("[gyro]\nbais_deg_h = 1\n").find("'gyro.bais_deg_h' (line 2): unknown key"), std::string::npos);
   EXPECT_NE(error_of("[gyroscope]\nx = 1\n").find("'gyroscope'"), std::string::npos);
   EXPECT_NE(error_of("[run]\nmodes = [\"spinning\"]\n").find("unknown mode 'spinning'"), std::string::npos);
@@ -63,7 +67,8 @@ TEST(Scenario, BadInputNamesTheKey) {
   EXPECT_NE(error_of("[scheme]\nsteps = [\"z+\", \"q-\"]\n").find("scheme.steps"), std::string::npos);
   EXPECT_NE(error_of("[scheme]\nsteps = [\"z+\"]\n").find("does not return"), std::string::npos);
   EXPECT_NE(error_of("[motion]\nkind = \"orbit\"\n").find("motion.kind"), std::string::npos);
-  EXPECT_NE(error_of("[motion]\nkind = \"swing\"\nswing_frequency_hz = -1\n").find("swing_frequency_hz"), std::string::npos);
+  EXPECT_NE(error_of("[motion]\nkind = \"swing\"\nswing_frequency_hz = -1\n").find("swing_frequency_hz"),
+            std::string::npos);
   EXPECT_NE(error_of("[run\n").find("test.toml (line 1)"), std::string::npos);
   EXPECT_NE(error_of("", {"run.duration_s=-1"}).find("(from --set)"), std::string::npos);
   EXPECT_NE(error_of("", {"noequals"}).find("expected section.key=value"), std::string::npos);

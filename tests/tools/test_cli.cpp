@@ -4,10 +4,10 @@
 #include <unistd.h>
 
 #include <array>
-#include <cstdio>
-#include <filesystem>
 #include <atomic>
 #include <chrono>
+#include <cstdio>
+#include <filesystem>
 #include <regex>
 #include <string>
 #include <thread>
@@ -17,7 +17,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "estimator/frames.hpp"
+#include "core/frames.hpp"
 #include "ipc/snapshot.hpp"
 #include "storage/calibration_file.hpp"
 
@@ -176,7 +176,8 @@ TEST(Cli, WatchShowsTheSchemeStepPhaseAndTheRateOfEachTopic) {
   ASSERT_EQ(r.exit_code, 0) << r.out;
   EXPECT_NE(r.out.find("table scheme step 5/16, turning 40 %, cycle 3"), std::string::npos) << r.out;
   // The last frame's rates (the first frame is still measuring).
-  const std::regex rates(R"(rates /s: snapshot ([0-9.]+), imu ([0-9.]+), dds attitude ([0-9.]+), ros imu ([0-9.]+), status ([0-9.]+), imu_raw ([0-9.]+))");
+  const std::regex rates(
+      R"(rates /s: snapshot ([0-9.]+), imu ([0-9.]+), dds attitude ([0-9.]+), ros imu ([0-9.]+), status ([0-9.]+), imu_raw ([0-9.]+))");
   std::smatch m, last;
   for (auto it = r.out.cbegin(); std::regex_search(it, r.out.cend(), m, rates); it = m.suffix().first) last = m;
   ASSERT_FALSE(last.empty()) << r.out;

@@ -1,4 +1,4 @@
-#include "estimator/frames.hpp"
+#include "core/frames.hpp"
 
 #include <algorithm>
 #include <cmath>
