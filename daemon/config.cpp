@@ -319,7 +319,7 @@ const KeyTable& table() {
     k.number("sim.gyro_bias_deg_h", "deg/h", 0.0, 3600.0, "constant gyro bias, all axes", FIELD(sim.gyro_bias_deg_h));
     k.number("sim.gyro_scale_factor_ppm", "ppm", 0.0, 1e5, "gyro scale-factor error, all axes",
              FIELD(sim.gyro_scale_factor_ppm));
-    k.number("sim.gyro_misalignment_deg", "deg", 0.0, 10.0, "gyro misalignment, the brief's sign pattern",
+    k.number("sim.gyro_misalignment_deg", "deg", 0.0, 10.0, "gyro misalignment, signs of docs/design.md sec. 6.2",
              FIELD(sim.gyro_misalignment_deg));
     k.number("sim.gyro_noise_deg_s_rthz", "deg/s/sqrt(Hz)", 0.0, 10.0, "gyro white noise",
              FIELD(sim.gyro_noise_deg_s_rthz));

@@ -116,7 +116,7 @@ struct SimSettings {
   double pitch_deg = 2.0, roll_deg = -1.0, heading_deg = 30.0;  // static vehicle attitude, deg
   double gyro_bias_deg_h = 15.0;                                // constant gyro bias, deg/h (all axes)
   double gyro_scale_factor_ppm = 2000.0;                        // ppm (all axes)
-  double gyro_misalignment_deg = 0.6;                           // deg, the brief's sign pattern
+  double gyro_misalignment_deg = 0.6;                           // deg, signs of docs/design.md sec. 6.2
   double gyro_noise_deg_s_rthz = 0.0;                           // white noise, deg/s/sqrt(Hz)
   double accel_bias_mg = 5.0;                                   // constant accelerometer bias, mg (all axes)
   double accel_noise_ug_rthz = 0.0;                             // white noise, ug/sqrt(Hz)

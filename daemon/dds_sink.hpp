@@ -1,6 +1,6 @@
 #pragma once
 // DDS outputs and commands, on the daemon's publisher (housekeeping) thread,
-// where dds_write may serialise, allocate and block (DESIGN-BRIEF.md sec. 9):
+// where dds_write may serialise, allocate and block (docs/design.md sec. 13.2):
 // rotahrs/attitude and the ROS 2 Imu topic at outputs.attitude_rate_hz,
 // rotahrs/imu_raw at outputs.imu_raw_rate_hz (0 = off), rotahrs/status on
 // every state change and at outputs.status_rate_hz. Commands are taken each

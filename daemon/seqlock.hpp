@@ -1,6 +1,6 @@
 #pragma once
-// A value shared by one writer thread with lock-free readers (DESIGN-BRIEF.md
-// sec. 9): the writer makes the sequence odd, stores the value as 8-byte
+// A value shared by one writer thread with lock-free readers (docs/design.md
+// sec. 13.1): the writer makes the sequence odd, stores the value as 8-byte
 // atomic words (relaxed, between fences) and makes it even again; a reader
 // copies the words and keeps the copy only if the sequence was even and
 // unchanged around it. Never allocates, never blocks the writer.

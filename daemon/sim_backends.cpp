@@ -18,7 +18,7 @@ sensors::TriadErrorSettings gyro_errors(const SimSettings& s) {
   sensors::TriadErrorSettings e;
   e.bias = Vec3::Constant(s.gyro_bias_deg_h * kDegPerHourToRadPerSec);
   const double m = s.gyro_misalignment_deg * kDegToRad;
-  // The brief's sign pattern (xy, xz, yx, yz, zx, zy) = (-, -, -, -, -, +).
+  // The sign pattern of docs/design.md sec. 6.2 (xy, xz, yx, yz, zx, zy) = (-, -, -, -, -, +).
   e.dK << s.gyro_scale_factor_ppm * 1e-6, -m, -m, -m, s.gyro_scale_factor_ppm * 1e-6, -m, -m, m,
       s.gyro_scale_factor_ppm * 1e-6;
   e.noise_density = s.gyro_noise_deg_s_rthz * kDegToRad;

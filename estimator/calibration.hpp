@@ -1,5 +1,5 @@
 #pragma once
-// Installation-error calibration (DESIGN-BRIEF.md sec. 5, paper sec. 4.1).
+// Installation-error calibration (docs/design.md sec. 7, paper sec. 4.1).
 //
 // The table holds the IMU in four directions about the inner axis (outer
 // axis vertical). In each, the specific force is averaged. Opposite

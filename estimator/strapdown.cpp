@@ -16,7 +16,7 @@ void Strapdown::update(const Vec3& gyro_rad_s, double dt_s) {
   if (settings_.coning_correction) phi += prev_dtheta_rad_.cross(dtheta) / 12.0;
   prev_dtheta_rad_ = dtheta;
 
-  // The n frame turns with the Earth (transport rate neglected, brief sec. 2).
+  // The n frame turns with the Earth (transport rate neglected, docs/design.md sec. 2.4).
   // Sample periods repeat, so the turn is cached per period.
   if (dt_s != q_n_turn_dt_s_) {
     q_n_turn_ = quat_from_rotation_vector(-w_in_n_rad_s_ * dt_s);

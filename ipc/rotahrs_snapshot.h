@@ -76,7 +76,7 @@ enum rotahrs_table_activity { /* what the table is commanded to do */
 #define ROTAHRS_FLAG_SENSOR_SATURATED (1ull << 5) /* a gyro or accelerometer sample at full scale in the last 1 s */
 
 /* ---- the snapshot: one estimator output; offsets from ROTAHRS_SHM_OFF_SNAPSHOT ----
- * Frames as in DESIGN-BRIEF.md sec. 2: n = ENU, d = vehicle (x right, y
+ * Frames as in docs/design.md sec. 2: n = ENU, d = vehicle (x right, y
  * forward, z up). The estimator thread fills this and calls publish. */
 typedef struct rotahrs_snapshot {
   int64_t t_ns;               /*   0 IMU sample time, CLOCK_MONOTONIC ns */

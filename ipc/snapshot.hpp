@@ -3,7 +3,7 @@
 // daemon's estimator thread), any number of readers in other processes.
 // Layout: ipc/rotahrs_snapshot.h and docs/snapshot-layout.md.
 //
-// Consistency is a seqlock over 8-byte atomic words (DESIGN-BRIEF.md sec. 9):
+// Consistency is a seqlock over 8-byte atomic words (docs/design.md sec. 13.1):
 // the writer never waits for readers, readers retry a bounded number of times.
 // Liveness: the writer holds an exclusive flock on the segment for its whole
 // life and refreshes a CLOCK_MONOTONIC heartbeat; readers probe both.

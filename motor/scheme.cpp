@@ -8,7 +8,7 @@ namespace rotahrs::motor {
 
 RotaryScheme RotaryScheme::paper16(double step_duration_s) {
   using G = Gimbal;
-  // Steps 1-8 of the brief's table; 9-16 repeat the gimbals with every sense
+  // Steps 1-8 of the table in docs/design.md sec. 5.2; 9-16 repeat the gimbals with every sense
   // reversed, which cancels the scale-factor and misalignment terms.
   const std::pair<G, int> first_half[] = {{G::kOuterZ, +1}, {G::kInnerY, +1}, {G::kOuterZ, -1}, {G::kInnerY, -1},
                                           {G::kInnerY, +1}, {G::kOuterZ, +1}, {G::kInnerY, -1}, {G::kOuterZ, -1}};
@@ -70,7 +70,7 @@ std::string RotaryScheme::validate() const {
 }
 
 ProfilePoint raised_cosine(double u) {
-  // angle(t) = pi t/T - 0.5 sin(2 pi t/T) for a 180 deg step (brief sec. 4),
+  // angle(t) = pi t/T - 0.5 sin(2 pi t/T) for a 180 deg step (docs/design.md sec. 5.3),
   // i.e. fraction(u) = u - sin(2 pi u) / (2 pi).
   u = std::clamp(u, 0.0, 1.0);
   const double w = 2.0 * kPi * u;

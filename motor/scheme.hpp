@@ -1,5 +1,5 @@
 #pragma once
-// The rotary scheme as data (DESIGN-BRIEF.md sec. 4), the raised-cosine step
+// The rotary scheme as data (docs/design.md sec. 5), the raised-cosine step
 // profile, and a sequencer that gives commanded gimbal angles and rates at any
 // time. Pure computation; the stepper hardware lives elsewhere.
 #include <cstddef>
@@ -24,7 +24,7 @@ struct SchemeStep {
 struct RotaryScheme {
   std::vector<SchemeStep> steps;
 
-  // The brief's 16-step, 128 s scheme: 180 deg steps of step_duration_s.
+  // The 16-step, 128 s scheme of docs/design.md sec. 5.2: 180 deg steps of step_duration_s.
   static RotaryScheme paper16(double step_duration_s = 8.0);
   // A scheme from tokens such as "z+ y+ z- y-": gimbal letter, then sense.
   // Throws std::invalid_argument naming the bad token.

@@ -1,5 +1,5 @@
 #pragma once
-// Inertial sensor error model (DESIGN-BRIEF.md sec. 6), one triad:
+// Inertial sensor error model (docs/design.md sec. 6), one triad:
 //   out = (I + dK) truth + bias + drift + white noise + scale-factor noise
 // Units are the triad's own: rad/s for a gyro, m/s^2 for an accelerometer.
 // Seeded and reproducible: the same seed gives the same error sequence.

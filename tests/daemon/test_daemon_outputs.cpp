@@ -149,8 +149,8 @@ TEST(DaemonOutputs, DdsAttitudeMatchesTheSnapshotAndImuHasTheRos2NameAndType) {
   d.stop();
 }
 
-// The table angles (az, ay) in deg that DESIGN-BRIEF.md sec. 4 gives for step
-// `step` (0-based) of the 16-step scheme at phase u: the brief's table of
+// The table angles (az, ay) in deg that docs/design.md sec. 5.2-5.3 gives for step
+// `step` (0-based) of the 16-step scheme at phase u: the table of
 // angles after each step and its profile angle(u) = pi u - 0.5 sin(2 pi u).
 std::pair<double, double> brief_scheme_angles_deg(std::uint64_t step, double u) {
   constexpr double kAfter[8][2] = {{180, 0}, {180, 180}, {0, 180}, {0, 0}, {0, 180}, {180, 180}, {180, 0}, {0, 0}};
@@ -178,7 +178,7 @@ TEST(DaemonOutputs, SnapshotCarriesTheSchemeStepPhaseAndTheRateOfEachTopic) {
   ASSERT_TRUE(attitude.wait(DDS_SECS(10)));
   attitude.take<rotahrs_dds_Attitude>();  // count from here
 
-  // Step and phase against the brief's scheme, for every snapshot over 5 s (2 s steps: 2.5 steps).
+  // Step and phase against the scheme of docs/design.md sec. 5.2, for every snapshot over 5 s (2 s steps: 2.5 steps).
   ipc::Snapshot first{}, last{};
   ASSERT_EQ(reader.read(first), ipc::ReadResult::kOk);
   std::size_t received = 0, compared = 0;

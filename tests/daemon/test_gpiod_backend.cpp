@@ -147,7 +147,7 @@ TEST(GpiodBackend, ASchemeTurnIsSteppedAtTheProfilesOwnTimesNotInBursts) {
   ASSERT_EQ(rise_s.size(), 1600u);
   EXPECT_EQ(pulses(*r.inner).count, 0u);
 
-  // The brief's profile, angle(t) = pi (t/T - sin(2 pi t/T) / (2 pi)), enters
+  // The profile of docs/design.md sec. 5.3, angle(t) = pi (t/T - sin(2 pi t/T) / (2 pi)), enters
   // microstep m when it crosses m - 1/2 microsteps; that time by bisection.
   const double T = 8.0;
   const auto angle = [&](double t) { return kPi * (t / T - std::sin(2 * kPi * t / T) / (2 * kPi)); };

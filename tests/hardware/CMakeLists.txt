@@ -1,5 +1,5 @@
 # Hardware backends and the record log, tested through their interfaces and
-# file formats (DESIGN-BRIEF.md sec. 9): fake sysfs trees, FIFOs, synthetic
+# file formats (docs/design.md sec. 13.4): fake sysfs trees, FIFOs, synthetic
 # edge streams, fake step lines and clocks.
 rotahrs_test(test_hw_iio SOURCES test_iio.cpp LIBS rotahrs_sensors_hw LABELS unit hardware)
 rotahrs_test(test_hw_encoder SOURCES test_encoder.cpp LIBS rotahrs_sensors_hw LABELS unit hardware)

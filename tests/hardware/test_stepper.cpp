@@ -1,5 +1,5 @@
 // Stepper step timing and execution against the raised-cosine closed form
-// (DESIGN-BRIEF.md sec. 4), with a fake clock and line set: no real sleeping.
+// (docs/design.md sec. 5.3), with a fake clock and line set: no real sleeping.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -14,7 +14,7 @@ using namespace rotahrs::motor;
 
 namespace {
 
-// The brief's profile written out independently: fraction of the turn done
+// The profile of docs/design.md sec. 5.3 written out independently: fraction of the turn done
 // at u = t/T.
 double fraction_closed_form(double u) { return u - std::sin(2.0 * kPi * u) / (2.0 * kPi); }
 

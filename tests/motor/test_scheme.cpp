@@ -1,4 +1,4 @@
-// Rotary scheme, profile, sequencer and table kinematics against the brief's
+// Rotary scheme, profile, sequencer and table kinematics against docs/design.md sec. 4.2 and 5:
 // table, closed forms and numerical differentiation.
 #include <gtest/gtest.h>
 
@@ -10,7 +10,7 @@ using namespace rotahrs;
 using namespace rotahrs::motor;
 
 TEST(Scheme, Paper16FollowsTheBriefsTable) {
-  // (az, ay) after each step, deg: DESIGN-BRIEF.md sec. 4.
+  // (az, ay) after each step, deg: docs/design.md sec. 5.2.
   const double after[16][2] = {{180, 0},  {180, 180},   {0, 180},  {0, 0}, {0, 180},  {180, 180},   {180, 0},  {0, 0},
                                {-180, 0}, {-180, -180}, {0, -180}, {0, 0}, {0, -180}, {-180, -180}, {-180, 0}, {0, 0}};
   const Sequencer seq(RotaryScheme::paper16());
@@ -51,7 +51,7 @@ TEST(Sequencer, RatesMatchNumericalDifferentiation) {
 }
 
 TEST(Sequencer, TurnEndIsWhereTheRateReturnsToZero) {
-  // The brief's scheme: 8 s turns back to back, so every turn ends on a multiple of 8 s.
+  // The scheme of docs/design.md sec. 5.2: 8 s turns back to back, so every turn ends on a multiple of 8 s.
   const Sequencer seq(RotaryScheme::paper16());
   EXPECT_DOUBLE_EQ(seq.turn_end_s(3.0), 8.0);
   EXPECT_DOUBLE_EQ(seq.turn_end_s(8.0), 8.0) << "at a step boundary the table is at rest";

@@ -1,6 +1,6 @@
 // Online gyro calibration with the table as rate reference: it recovers the
 // true scale factor and misalignment of the simulated gyro, and removing them
-// shrinks the rotating AHRS's error (DESIGN-BRIEF.md sec. 8).
+// shrinks the rotating AHRS's error (docs/design.md sec. 9).
 #include <gtest/gtest.h>
 
 #include "estimator/ahrs.hpp"
