@@ -1,11 +1,13 @@
 #pragma once
-// Frames, rotations and the Euler/heading convention of DESIGN-BRIEF.md sec. 2.
+// Frames, rotations and the Euler/heading convention of docs/design.md sec. 2.
 //
 // n: local level East-North-Up. b: IMU body (x right, y forward, z up).
 // r: table inner platform, d: vehicle body (parallel to r at zero encoder
-// angles). C_a_b maps a vector from frame a into frame b (the brief's C_a^b).
+// angles). C_a_b maps a vector from frame a into frame b (the paper's C_a^b, docs/design.md sec. 2.2).
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <concepts>
+#include <type_traits>
 
 namespace rotahrs {
 
@@ -60,6 +62,24 @@ struct TableAngles {
   double inner_y_rad = 0.0;
 };
 Mat3 C_r_d(const TableAngles& a);
+
+// A type's one field list, for records: T is the type, possibly const.
+template <typename T, typename U>
+concept FieldsOf = std::same_as<std::remove_const_t<T>, U>;
+
+// Field lists: the record log encodes, decodes and compares through these.
+// Each binds every member by a structured binding, so a member added to the
+// struct without a line here fails to compile.
+template <FieldsOf<Attitude> T, typename F>
+void for_each_field(T& a, F&& f) {
+  auto& [pitch_deg, roll_deg, heading_deg] = a;
+  f("pitch_deg", pitch_deg), f("roll_deg", roll_deg), f("heading_deg", heading_deg);
+}
+template <FieldsOf<TableAngles> T, typename F>
+void for_each_field(T& a, F&& f) {
+  auto& [outer_z_rad, inner_y_rad] = a;
+  f("outer_z_rad", outer_z_rad), f("inner_y_rad", inner_y_rad);
+}
 
 // Earth rate in n (ENU) at a latitude.
 Vec3 earth_rate_n_rad_s(double latitude_rad);

@@ -21,6 +21,17 @@ struct EncoderSample {
   TableAngles angles;     // measured gimbal angles, rad
 };
 
+template <FieldsOf<ImuSample> T, typename F>
+void for_each_field(T& s, F&& f) {
+  auto& [t_ns, gyro_rad_s, accel_m_s2, temperature_degC] = s;
+  f("t_ns", t_ns), f("gyro_rad_s", gyro_rad_s), f("accel_m_s2", accel_m_s2), f("temperature_degC", temperature_degC);
+}
+template <FieldsOf<EncoderSample> T, typename F>
+void for_each_field(T& s, F&& f) {
+  auto& [t_ns, angles] = s;
+  f("t_ns", t_ns), f("angles", angles);
+}
+
 // Quadrature encoder edges (libgpiod line events) for software decoding.
 enum class QuadLine : std::uint8_t { kA, kB };
 struct EdgeEvent {

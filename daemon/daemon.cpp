@@ -353,6 +353,7 @@ void Daemon::estimator_thread() {
   bool stale = false;
   DwellCollector dwells;
   TableAngles table_now;  // latest encoder angles (the table holds still while a dwell is averaged)
+  TableStatus last_table;  // what the previous pass told the navigator
   const double imu_dt_s = 1.0 / cfg_.imu.rate_hz;
   while (!stop_threads_.load(std::memory_order_relaxed)) {
     const std::int64_t now_ns = loop.wait();
@@ -372,10 +373,13 @@ void Daemon::estimator_thread() {
     dwells.follow(m.motor.calibration_start_s());
     // The Navigator calls go through estimator_step(), as in `rotahrs replay`;
     // the recorder gets every input in the order consumed.
-    const bool rotating = m.motor.rotation_active();
-    PassRecorder rec(m.recorder.get(), now_ns, rotating, rotating != nav.flags().rotation_active);
+    const TableStatus table{m.motor.rotation_active(), m.motor.activity().cycles};
+    const bool table_changed =
+        table.rotation_active != last_table.rotation_active || table.cycles_completed != last_table.cycles_completed;
+    last_table = table;
+    PassRecorder rec(m.recorder.get(), now_ns, table, table_changed);
     estimator_step(
-        nav, rotating,
+        nav, table,
         [&](EncoderSample& e) {
           if (!m.encoder_ring.pop(e)) return false;
           table_now = e.angles;
@@ -396,8 +400,8 @@ void Daemon::estimator_thread() {
         },
         [&](const NavOutput& out) {
           m.latency.add(monotonic_ns() - out.t_ns);
-          const TableActivity table = m.motor.activity();
-          for (auto& sink : rt_sinks_) sink->on_output(out, table);
+          const TableActivity activity = m.motor.activity();
+          for (auto& sink : rt_sinks_) sink->on_output(out, activity);
           m.output_ring.push(out);
           m.outputs.fetch_add(1, std::memory_order_relaxed);
           rec.produced(out);

@@ -111,14 +111,14 @@ class Recorder {
 };
 
 // The estimator thread's side for one pass: the pass's step record goes in
-// before its first input (or alone when only the rotation flag changed),
+// before its first input (or alone when only the table status changed),
 // then each input as consumed and each output as produced. A no-op without
 // a recorder.
 class PassRecorder {
  public:
-  PassRecorder(Recorder* r, std::int64_t t_ns, bool rotation_active, bool rotation_changed)
-      : r_(r), t_ns_(t_ns), rotation_active_(rotation_active) {
-    if (rotation_changed) mark();
+  PassRecorder(Recorder* r, std::int64_t t_ns, const TableStatus& table, bool table_changed)
+      : r_(r), t_ns_(t_ns), table_(table) {
+    if (table_changed) mark();
   }
   // Returns true so that it chains after a ring pop.
   template <typename Sample>
@@ -137,11 +137,12 @@ class PassRecorder {
   void mark() {
     if (r_ == nullptr || marked_) return;
     marked_ = true;
-    r_->push(record::EstimatorStepRecord{t_ns_, rotation_active_});
+    r_->push(record::EstimatorStepRecord{t_ns_, table_});
   }
   Recorder* r_;
   std::int64_t t_ns_;
-  bool rotation_active_, marked_ = false;
+  TableStatus table_;
+  bool marked_ = false;
 };
 
 }  // namespace rotahrs::daemon

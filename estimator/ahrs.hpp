@@ -1,7 +1,7 @@
 #pragma once
 // The AHRS proper: IMU attitude by strapdown integration, vehicle attitude by
 // removing the table rotation and the installation error:
-//   C_d_n = C_b_n * C_b_r^T * C_r_d^T      (DESIGN-BRIEF.md sec. 2)
+//   C_d_n = C_b_n * C_b_r^T * C_r_d^T      (docs/design.md sec. 4.3)
 // Rotating (AHWR) and fixed-table (AHNR) operation run the same code: the
 // table angles simply stay at zero in AHNR.
 //
@@ -16,6 +16,11 @@ struct AhrsSettings {
   StrapdownSettings strapdown;
   Mat3 C_b_r = Mat3::Identity();  // installation DCM, IMU body -> table platform
 };
+template <FieldsOf<AhrsSettings> T, typename F>
+void for_each_field(T& s, F&& f) {
+  auto& [strapdown, C_b_r] = s;
+  f("strapdown", strapdown), f("C_b_r", C_b_r);
+}
 
 // Pitch and roll of the IMU from a specific force averaged at rest (m/s^2 or
 // any unit: only directions matter). ENU, right-forward-up body axes.

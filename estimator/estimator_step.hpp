@@ -4,7 +4,7 @@
 // `rotahrs replay` (from a record log) both call it, so live and replay make
 // the same Navigator calls in the same order and give bit-identical outputs.
 //
-// The order: set_rotation_active, every encoder sample of the pass, every IMU
+// The order: set_table_status, every encoder sample of the pass, every IMU
 // sample of the pass, then next() until it has nothing more. next() returning
 // false changes nothing, so a pass without samples needs no replaying.
 //
@@ -19,9 +19,9 @@ namespace rotahrs {
 // imu_added(const ImuSample&, bool accepted): after each add_imu.
 // on_output(const NavOutput&): each record the pass produced.
 template <typename NextEncoder, typename NextImu, typename ImuAdded, typename OnOutput>
-void estimator_step(Navigator& nav, bool rotation_active, NextEncoder&& next_encoder, NextImu&& next_imu,
+void estimator_step(Navigator& nav, const TableStatus& table, NextEncoder&& next_encoder, NextImu&& next_imu,
                     ImuAdded&& imu_added, OnOutput&& on_output) {
-  nav.set_rotation_active(rotation_active);
+  nav.set_table_status(table);
   for (EncoderSample e; next_encoder(e);) nav.add_encoder(e);
   for (ImuSample s; next_imu(s);) imu_added(s, nav.add_imu(s));
   for (NavOutput out; nav.next(out);) on_output(out);

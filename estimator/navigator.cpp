@@ -8,11 +8,30 @@ namespace {
 
 constexpr double kNsToS = 1e-9;
 
-double wrap_rad_pi(double a) { return std::remainder(a, 2.0 * kPi); }
+// Angle differences of neighbouring encoder samples are almost always
+// within +-pi already: skip the division then.
+double wrap_rad_pi(double a) { return std::abs(a) <= kPi ? a : std::remainder(a, 2.0 * kPi); }
+
+// C_r_d = Rz(az) Ry(ay) from the sines and cosines (docs/design.md sec. 4.1).
+Mat3 C_r_d_from(double cz, double sz, double cy, double sy) {
+  Mat3 m;
+  m << cz * cy, -sz, cz * sy, sz * cy, cz, sz * sy, -sy, 0.0, cy;
+  return m;
+}
 
 bool finite(const Vec3& v) { return std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z()); }
 
 }  // namespace
+
+const char* to_string(InitialAttitude a) {
+  switch (a) {
+    case InitialAttitude::kLevel:
+      return "level";
+    case InitialAttitude::kGiven:
+      return "given";
+  }
+  return "?";
+}
 
 const char* to_string(NavState s) {
   switch (s) {
@@ -43,7 +62,21 @@ Navigator::Navigator(const NavigatorSettings& settings)
       ahrs_(settings.ahrs),
       leveller_(settings.ahrs.C_b_r),
       w_ie_n_rad_s_(earth_rate_n_rad_s(settings.ahrs.strapdown.latitude_deg * kDegToRad)),
-      nominal_dt_ns_(std::llround(1e9 / settings.imu_rate_hz)) {}
+      gyro_cal_(settings.gyro_cal_settings, settings.ahrs.C_b_r, w_ie_n_rad_s_),
+      nominal_dt_ns_(std::llround(1e9 / settings.imu_rate_hz)),
+      encoder_delay_ns_(std::llround(settings.encoder_delay_s * 1e9)) {
+  flags_.heading_known = s_.heading_known;
+}
+
+void Navigator::set_table_status(const TableStatus& table) {
+  set_rotation_active(table.rotation_active);
+  if (table.cycles_completed == cycles_seen_) return;
+  cycles_seen_ = table.cycles_completed;
+  if (cycles_seen_ == 0 || !s_.gyro_cal) return;  // 0: the scheme restarted from home, no cycle ended
+  gyro_cal_.apply_at_cycle_end();
+  flags_.gyro_cal_valid = gyro_cal_.state().estimate_valid;
+  counters_.gyro_cal_updates = gyro_cal_.state().cycles;
+}
 
 void Navigator::restart_alignment() {
   leveller_.reset();
@@ -59,6 +92,7 @@ void Navigator::set_rotation_active(bool active) {
 
 void Navigator::set_heading(double heading_deg) {
   s_.heading_deg = heading_deg;
+  s_.heading_known = flags_.heading_known = true;
   if (state_ != NavState::kNavigating) return;
   Attitude a = ahrs_.vehicle_attitude(last_table_);
   a.heading_deg = heading_deg;
@@ -68,6 +102,7 @@ void Navigator::set_heading(double heading_deg) {
 void Navigator::set_installation(const Mat3& C_b_r) {
   s_.ahrs.C_b_r = C_b_r;
   ahrs_.set_installation(C_b_r);
+  gyro_cal_.set_installation(C_b_r);
   leveller_ = Leveller(C_b_r);  // a levelling in progress starts over with it
   if (state_ == NavState::kAligning) restart_alignment();
 }
@@ -116,7 +151,7 @@ bool Navigator::add_imu(const ImuSample& in) {
       // delay and the transport lag).
       const bool encoder_known = enc_count_ > 0;
       const double disagreement_s =
-          encoder_known ? std::abs(static_cast<double>(p.sample.t_ns + std::llround(s_.encoder_delay_s * 1e9) -
+          encoder_known ? std::abs(static_cast<double>(p.sample.t_ns + encoder_delay_ns_ -
                                                        encoder(0).t_ns)) *
                               kNsToS
                         : 0.0;
@@ -157,16 +192,18 @@ bool Navigator::add_imu(const ImuSample& in) {
 }
 
 bool Navigator::next(NavOutput& out) {
-  if (pending_count_ == 0) return false;
-  const Pending& p = pending_[pending_head_];
-  const std::int64_t t_query_ns = p.sample.t_ns + std::llround(s_.encoder_delay_s * 1e9);
-  const bool bracketed = enc_count_ > 0 && encoder(0).t_ns >= t_query_ns;
-  const bool waited_enough = static_cast<double>(newest_imu_t_ns_ - p.sample.t_ns) * kNsToS > s_.max_encoder_wait_s;
-  if (!bracketed && !waited_enough) return false;
-  process(p, out);
-  pending_head_ = (pending_head_ + 1) % kPending;
-  --pending_count_;
-  return true;
+  while (pending_count_ > 0) {
+    const Pending& p = pending_[pending_head_];
+    const std::int64_t t_query_ns = p.sample.t_ns + encoder_delay_ns_;
+    const bool bracketed = enc_count_ > 0 && encoder(0).t_ns >= t_query_ns;
+    const bool waited_enough = static_cast<double>(newest_imu_t_ns_ - p.sample.t_ns) * kNsToS > s_.max_encoder_wait_s;
+    if (!bracketed && !waited_enough) return false;
+    const bool wrote = process(p, out);
+    pending_head_ = (pending_head_ + 1) % kPending;
+    --pending_count_;
+    if (wrote) return true;
+  }
+  return false;
 }
 
 Navigator::Lookup Navigator::table_at(std::int64_t t_imu_ns) const {
@@ -175,7 +212,7 @@ Navigator::Lookup Navigator::table_at(std::int64_t t_imu_ns) const {
     r.extrapolated = true;
     return r;
   }
-  const std::int64_t t_ns = t_imu_ns + std::llround(s_.encoder_delay_s * 1e9);
+  const std::int64_t t_ns = t_imu_ns + encoder_delay_ns_;
   // Newest pair (a older, b newer) around t_ns, or the end pair to extrapolate from.
   std::size_t age = 0;
   while (age + 1 < enc_count_ && encoder(age + 1).t_ns >= t_ns) ++age;
@@ -191,13 +228,23 @@ Navigator::Lookup Navigator::table_at(std::int64_t t_imu_ns) const {
   const double u_s = static_cast<double>(t_ns - a.t_ns) * kNsToS;
   const double dz = wrap_rad_pi(b.angles.outer_z_rad - a.angles.outer_z_rad);
   const double dy = wrap_rad_pi(b.angles.inner_y_rad - a.angles.inner_y_rad);
-  r.rates_rad_s = Vec3(dz / span_s, dy / span_s, 0.0);
-  r.angles.outer_z_rad = a.angles.outer_z_rad + r.rates_rad_s.x() * u_s;
-  r.angles.inner_y_rad = a.angles.inner_y_rad + r.rates_rad_s.y() * u_s;
+  r.angles.outer_z_rad = a.angles.outer_z_rad + dz * (u_s / span_s);
+  r.angles.inner_y_rad = a.angles.inner_y_rad + dy * (u_s / span_s);
   return r;
 }
 
-void Navigator::process(const Pending& p, NavOutput& out) {
+void Navigator::start_navigating(std::int64_t t_ns, double level_sigma_deg) {
+  level_sigma_deg_ = level_sigma_deg;
+  aligned_t_ns_ = t_ns;
+  state_ = NavState::kNavigating;
+  flags_.aligned = true;
+}
+
+Mat3 Navigator::provisional_C_b_n(const TableAngles& table) const {
+  return C_d_n_from_level(leveller_.estimate(), s_.heading_deg) * C_r_d(table) * s_.ahrs.C_b_r;
+}
+
+bool Navigator::process(const Pending& p, NavOutput& out) {
   const ImuSample& s = p.sample;
   const double nominal_dt_s = static_cast<double>(nominal_dt_ns_) * kNsToS;
   const Lookup table = table_at(s.t_ns);
@@ -205,7 +252,30 @@ void Navigator::process(const Pending& p, NavOutput& out) {
   flags_.encoder_extrapolated = table.extrapolated;
   flags_.imu_gap = p.after_gap;
   flags_.clock_jump = p.after_jump;
+  // The gyro gives the mean rate over the interval since the previous
+  // sample; after a gap or at the first sample that interval is a nominal one.
+  const bool fresh_start = p.after_gap || counters_.imu_accepted == 0;
   ++counters_.imu_accepted;
+  const Interval iv{fresh_start ? table_at(s.t_ns - nominal_dt_ns_).angles : last_table_, table.angles,
+                    fresh_start ? nominal_dt_s : static_cast<double>(s.t_ns - last_imu_t_ns_) * kNsToS};
+
+  if (state_ == NavState::kAligning && s_.initial_attitude == InitialAttitude::kGiven) {
+    // Known at the start of this sample's interval: integrate the sample from there.
+    ahrs_.set_vehicle_attitude(dcm_from_attitude(s_.given_attitude), iv.start);
+    start_navigating(s.t_ns - nominal_dt_ns_, 0.0);
+  }
+
+  Vec3 gyro_rad_s = s.gyro_rad_s;
+  if (s_.gyro_cal) {
+    // The table is the rate reference in every state: a fit from the
+    // levelling cycle is ready when navigation starts (docs/design.md sec. 9).
+    const Mat3 C_b_n =
+        state_ == NavState::kNavigating ? ahrs_.q_b_n().toRotationMatrix() : provisional_C_b_n(iv.start);
+    gyro_cal_.add(s.gyro_rad_s, iv.length_s, table.angles, C_b_n);
+    gyro_rad_s = gyro_cal_.correct(s.gyro_rad_s);
+    counters_.gyro_cal_steps_used = gyro_cal_.state().steps_used;
+    counters_.gyro_cal_steps_rejected = gyro_cal_.state().steps_rejected;
+  }
 
   if (state_ == NavState::kAligning) {
     // The vehicle is at rest while it levels: the table moves, the vehicle does not.
@@ -213,12 +283,9 @@ void Navigator::process(const Pending& p, NavOutput& out) {
     if (leveller_.averaged_s() >= s_.level_window_s - 0.5 * nominal_dt_s) {
       const LevelEstimate level = leveller_.estimate();
       ahrs_.set_vehicle_attitude(C_d_n_from_level(level, s_.heading_deg), table.angles);
-      const LevelAccuracy acc = expected_level_accuracy(s_.accel_noise_m_s2_rthz, s_.accel_bias_m_s2, level.averaged_s,
-                                                        s_.level_whole_cycles);
-      level_sigma_deg_ = acc.total_deg;
-      aligned_t_ns_ = s.t_ns;
-      state_ = NavState::kNavigating;
-      flags_.aligned = true;
+      const LevelAccuracy acc = expected_level_accuracy(s_.accel_noise_m_s2_rthz, s_.accel_bias_m_s2,
+                                                        level.averaged_s, s_.level_whole_cycles);
+      start_navigating(s.t_ns, acc.total_deg);
     }
   } else if (state_ == NavState::kNavigating) {
     if (p.after_gap) {
@@ -226,40 +293,33 @@ void Navigator::process(const Pending& p, NavOutput& out) {
       // hardly turns in a gap, so carry its attitude across and let the
       // table angles give the IMU attitude at the start of this sample.
       const Mat3 C_d_n_before = ahrs_.C_d_n(last_table_);
-      ahrs_.set_vehicle_attitude(C_d_n_before, table_at(s.t_ns - nominal_dt_ns_).angles);
+      ahrs_.set_vehicle_attitude(C_d_n_before, iv.start);
     }
-    const double dt_s = p.after_gap ? nominal_dt_s : static_cast<double>(s.t_ns - last_imu_t_ns_) * kNsToS;
-    ahrs_.update(s.gyro_rad_s, std::clamp(dt_s, 0.5 * nominal_dt_s, s_.gap_factor * nominal_dt_s));
+    ahrs_.update(gyro_rad_s, std::clamp(iv.length_s, 0.5 * nominal_dt_s, s_.gap_factor * nominal_dt_s));
   }
-  // The gyro gives the mean rate over the interval: take the table's the same way.
-  Lookup over_interval = table;
-  const TableAngles before =
-      p.after_gap || counters_.imu_accepted == 1 ? table_at(s.t_ns - nominal_dt_ns_).angles : last_table_;
-  const double interval_s =
-      p.after_gap || counters_.imu_accepted == 1 ? nominal_dt_s : static_cast<double>(s.t_ns - last_imu_t_ns_) * kNsToS;
-  over_interval.rates_rad_s = Vec3(wrap_rad_pi(table.angles.outer_z_rad - before.outer_z_rad) / interval_s,
-                                   wrap_rad_pi(table.angles.inner_y_rad - before.inner_y_rad) / interval_s, 0.0);
-  over_interval.angles.inner_y_rad =
-      before.inner_y_rad + 0.5 * wrap_rad_pi(table.angles.inner_y_rad - before.inner_y_rad);
   last_imu_t_ns_ = s.t_ns;
   last_table_ = table.angles;
-  fill_output(s, table, over_interval, out);
+  if (++since_output_ < s_.output_decimation) return false;
+  since_output_ = 0;
+  fill_output(s, gyro_rad_s, iv, out);
+  return true;
 }
 
-void Navigator::fill_output(const ImuSample& s, const Lookup& table, const Lookup& mean_table, NavOutput& out) const {
+void Navigator::fill_output(const ImuSample& s, const Vec3& gyro_rad_s, const Interval& iv, NavOutput& out) const {
   out.t_ns = s.t_ns;
   out.state = state_;
   out.flags = flags_;
   out.counters = counters_;
-  out.table = table.angles;
+  out.table = iv.end;
 
-  const Mat3 C_b_d = C_r_d(table.angles) * s_.ahrs.C_b_r;
-  Mat3 C_d_n;
-  if (state_ == NavState::kNavigating) {
-    C_d_n = ahrs_.C_d_n(table.angles);
-  } else {
-    C_d_n = C_d_n_from_level(leveller_.estimate(), s_.heading_deg);  // provisional while levelling
-  }
+  // One sine and cosine per gimbal angle serve every rotation below.
+  const double cz = std::cos(iv.end.outer_z_rad), sz = std::sin(iv.end.outer_z_rad);
+  const double cy = std::cos(iv.end.inner_y_rad), sy = std::sin(iv.end.inner_y_rad);
+  const Mat3 C_r_d = C_r_d_from(cz, sz, cy, sy);
+  const Mat3 C_b_d = C_r_d * s_.ahrs.C_b_r;
+  const Mat3 C_d_n = state_ == NavState::kNavigating
+                         ? Mat3(ahrs_.q_b_n().toRotationMatrix() * C_b_d.transpose())
+                         : C_d_n_from_level(leveller_.estimate(), s_.heading_deg);  // provisional while levelling
   const Quat q(C_d_n);
   out.q_d_n = {q.w(), q.x(), q.y(), q.z()};
   const Attitude att = attitude_from_dcm(C_d_n);
@@ -267,17 +327,27 @@ void Navigator::fill_output(const ImuSample& s, const Lookup& table, const Looku
   out.roll_deg = att.roll_deg;
   out.heading_deg = att.heading_deg;
 
-  // Vehicle rate: gyro minus the table's own rate, in d, minus Earth rate.
-  const Vec3 w_dr_r = Ry(mean_table.angles.inner_y_rad).transpose() * Vec3(0.0, 0.0, mean_table.rates_rad_s.x()) +
-                      Vec3(0.0, mean_table.rates_rad_s.y(), 0.0);
-  const Vec3 w_id_d = C_b_d * s.gyro_rad_s - C_r_d(table.angles) * w_dr_r;
+  // Vehicle rate: gyro (calibrated) minus the table's own rate over the
+  // interval (docs/design.md sec. 4.2), in d, minus Earth rate. The outer
+  // axis seen from the platform uses the inner angle at mid-interval.
+  const double rate_z = wrap_rad_pi(iv.end.outer_z_rad - iv.start.outer_z_rad) / iv.length_s;
+  const double d_inner = wrap_rad_pi(iv.end.inner_y_rad - iv.start.inner_y_rad);
+  double c_mid = cy, s_mid = sy;
+  if (rate_z != 0.0 && d_inner != 0.0) {
+    const double mid = iv.start.inner_y_rad + 0.5 * d_inner;
+    c_mid = std::cos(mid);
+    s_mid = std::sin(mid);
+  }
+  const Vec3 w_dr_r(-s_mid * rate_z, d_inner / iv.length_s, c_mid * rate_z);  // Ry(mid)^T [0 0 rate_z] + [0 rate_y 0]
+  const Vec3 w_id_d = C_b_d * gyro_rad_s - C_r_d * w_dr_r;
   const Vec3 w_nd_d = w_id_d - C_d_n.transpose() * w_ie_n_rad_s_;
   const Vec3 f_d = C_b_d * s.accel_m_s2;
-  for (int i = 0; i < 3; ++i) {
-    out.w_nd_d_rad_s[static_cast<std::size_t>(i)] = w_nd_d[i];
-    out.f_d_m_s2[static_cast<std::size_t>(i)] = f_d[i];
-    out.gyro_b_rad_s[static_cast<std::size_t>(i)] = s.gyro_rad_s[i];
-    out.accel_b_m_s2[static_cast<std::size_t>(i)] = s.accel_m_s2[i];
+  for (std::size_t i = 0; i < 3; ++i) {
+    const auto k = static_cast<Eigen::Index>(i);
+    out.w_nd_d_rad_s[i] = w_nd_d[k];
+    out.f_d_m_s2[i] = f_d[k];
+    out.gyro_b_rad_s[i] = s.gyro_rad_s[k];
+    out.accel_b_m_s2[i] = s.accel_m_s2[k];
   }
   out.sigma_deg = sigma_deg(static_cast<double>(s.t_ns - aligned_t_ns_) * kNsToS);
 }

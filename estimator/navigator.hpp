@@ -13,9 +13,18 @@
 
 #include "estimator/ahrs.hpp"
 #include "estimator/alignment.hpp"
+#include "estimator/table_gyro_cal.hpp"
 #include "core/samples.hpp"
 
 namespace rotahrs {
+
+// How the navigator starts its attitude.
+enum class InitialAttitude : std::uint8_t {
+  kLevel,  // level the vehicle over level_window_s (at rest), heading from heading_deg
+  kGiven,  // given_attitude at the start of the first sample (the paper's calibrated turntable; simulator truth)
+};
+const char* to_string(InitialAttitude a);
+constexpr std::uint8_t enum_count(InitialAttitude) { return 2; }  // values, for decoders
 
 struct NavigatorSettings {
   // --- sensor ---
@@ -24,25 +33,69 @@ struct NavigatorSettings {
   double accel_range_m_s2 = 156.9;     // accelerometer full scale, m/s^2 (16 g)
   double saturation_fraction = 0.999;  // |x| >= this * full scale counts as saturated, -
   // --- timing ---
-  double encoder_delay_s = 0.0;      // encoder stamps are late by this: the angle stamped t was true at t - delay, s
-  double max_encoder_wait_s = 0.02;  // hold an IMU sample at most this long (IMU time) for a later encoder sample, s
-  double gap_factor = 2.5;           // an interval above gap_factor / imu_rate_hz is a gap, -
+  double encoder_delay_s = 0.0;  // encoder stamps are late by this: the angle stamped t was true at t - delay, s
+  double max_encoder_wait_s = 0.02;      // hold an IMU sample at most this long (IMU time) for a later encoder sample, s
+  double gap_factor = 2.5;               // an interval above gap_factor / imu_rate_hz is a gap, -
   double clock_jump_tolerance_s = 0.25;  // IMU and encoder clocks disagreeing by more than this is a clock jump, s
   // --- alignment ---
-  double level_window_s = 128.0;   // levelling averages this much data, s (one rotation cycle: bias cancels)
+  InitialAttitude initial_attitude = InitialAttitude::kLevel;
+  Attitude given_attitude;        // vehicle attitude for kGiven, deg
+  double level_window_s = 128.0;  // levelling averages this much data, s (one rotation cycle: bias cancels)
   bool level_whole_cycles = true;  // the window spans whole rotation cycles (for the sigma model)
   double heading_deg = 0.0;        // heading from the external heading source, deg compass
+  // False: no heading reference yet (a hardware run without one). The output
+  // then flags the heading not known and gives it a 1-sigma of 180 deg until
+  // set_heading() provides one; pitch and roll are unaffected.
+  bool heading_known = true;
+  // --- online gyro calibration (docs/design.md sec. 9) ---
+  bool gyro_cal = false;                  // fit scale factor and misalignment from the table's turns and remove them
+  TableGyroCalSettings gyro_cal_settings;  // its step detection, gates and forgetting
+  // --- output ---
+  int output_decimation = 1;  // a record for every Nth accepted IMU sample (the simulator's output interval), -
   // --- 1-sigma model, per angle ---
   double heading_sigma_deg = 0.5;          // heading source accuracy, deg
   double gyro_noise_rad_s_rthz = 1.57e-4;  // angle random walk N, rad/s/sqrt(Hz) (0.009 deg/s/sqrt(Hz))
   double accel_noise_m_s2_rthz = 0.0;      // accelerometer white noise, m/s^2/sqrt(Hz) (levelling sigma)
   double accel_bias_m_s2 = 0.049;          // accelerometer bias, m/s^2 (5 mg; static levelling sigma)
   double gyro_bias_rad_s = 7.27e-5;        // gyro bias, rad/s (15 deg/h): drift rate without rotation
-  double rotation_residual_deg = 2.0;      // bounded error left by scale factor and misalignment with rotation, deg
-  AhrsSettings ahrs;                       // latitude, coning, installation DCM C_b_r
+  double rotation_residual_deg = 2.0;  // bounded error left by scale factor and misalignment with rotation, deg
+  AhrsSettings ahrs;                   // latitude, coning, installation DCM C_b_r
 };
+template <FieldsOf<NavigatorSettings> T, typename F>
+void for_each_field(T& n, F&& f) {
+  auto& [imu_rate_hz, gyro_range_rad_s, accel_range_m_s2, saturation_fraction, encoder_delay_s, max_encoder_wait_s,
+         gap_factor, clock_jump_tolerance_s, initial_attitude, given_attitude, level_window_s, level_whole_cycles,
+         heading_deg, heading_known, gyro_cal, gyro_cal_settings, output_decimation, heading_sigma_deg,
+         gyro_noise_rad_s_rthz, accel_noise_m_s2_rthz, accel_bias_m_s2, gyro_bias_rad_s, rotation_residual_deg,
+         ahrs] = n;
+  f("imu_rate_hz", imu_rate_hz), f("gyro_range_rad_s", gyro_range_rad_s), f("accel_range_m_s2", accel_range_m_s2);
+  f("saturation_fraction", saturation_fraction), f("encoder_delay_s", encoder_delay_s);
+  f("max_encoder_wait_s", max_encoder_wait_s), f("gap_factor", gap_factor);
+  f("clock_jump_tolerance_s", clock_jump_tolerance_s), f("initial_attitude", initial_attitude);
+  f("given_attitude", given_attitude), f("level_window_s", level_window_s);
+  f("level_whole_cycles", level_whole_cycles), f("heading_deg", heading_deg), f("heading_known", heading_known);
+  f("gyro_cal", gyro_cal), f("gyro_cal_settings", gyro_cal_settings), f("output_decimation", output_decimation);
+  f("heading_sigma_deg", heading_sigma_deg), f("gyro_noise_rad_s_rthz", gyro_noise_rad_s_rthz);
+  f("accel_noise_m_s2_rthz", accel_noise_m_s2_rthz), f("accel_bias_m_s2", accel_bias_m_s2);
+  f("gyro_bias_rad_s", gyro_bias_rad_s), f("rotation_residual_deg", rotation_residual_deg), f("ahrs", ahrs);
+}
+
+// What the table side reports to the estimator at each pass.
+struct TableStatus {
+  bool rotation_active = true;  // the table runs the rotary scheme
+  // Scheme cycles completed since the scheme last started from home. A change
+  // to a nonzero value is a cycle end: the table is home at rest and every
+  // scale-factor and misalignment term has cancelled (docs/design.md sec. 5.4).
+  std::uint32_t cycles_completed = 0;
+};
+template <FieldsOf<TableStatus> T, typename F>
+void for_each_field(T& t, F&& f) {
+  auto& [rotation_active, cycles_completed] = t;
+  f("rotation_active", rotation_active), f("cycles_completed", cycles_completed);
+}
 
 enum class NavState : std::uint8_t { kWaiting, kAligning, kNavigating };
+constexpr std::uint8_t enum_count(NavState) { return 3; }  // values, for decoders
 const char* to_string(NavState s);
 
 // Conditions of the last record, PX4 EKF2 style: one named boolean each.
@@ -53,7 +106,17 @@ struct NavFlags {
   bool clock_jump = false;            // the IMU clock jumped; its offset was re-estimated
   bool encoder_extrapolated = false;  // no encoder sample after this IMU time: angles extrapolated
   bool sample_rejected = false;       // the last input sample was rejected
+  bool heading_known = true;          // the heading comes from a reference; false: its 1-sigma is 180 deg
+  bool gyro_cal_valid = false;        // a gyro scale-factor/misalignment fit is being removed
 };
+template <FieldsOf<NavFlags> T, typename F>
+void for_each_field(T& fl, F&& f) {
+  auto& [aligned, rotation_active, imu_gap, clock_jump, encoder_extrapolated, sample_rejected, heading_known,
+         gyro_cal_valid] = fl;
+  f("aligned", aligned), f("rotation_active", rotation_active), f("imu_gap", imu_gap), f("clock_jump", clock_jump);
+  f("encoder_extrapolated", encoder_extrapolated), f("sample_rejected", sample_rejected);
+  f("heading_known", heading_known), f("gyro_cal_valid", gyro_cal_valid);
+}
 
 struct NavCounters {
   std::uint64_t imu_accepted = 0;
@@ -64,28 +127,54 @@ struct NavCounters {
   std::uint64_t gaps = 0;                    // gaps bridged
   std::uint64_t clock_jumps = 0;
   std::uint64_t encoder_extrapolated = 0;
-  std::uint64_t encoder_rejected = 0;  // non-finite or non-monotonic encoder samples
-  std::uint64_t pending_overflow = 0;  // IMU samples processed early because the hold queue was full
+  std::uint64_t encoder_rejected = 0;        // non-finite or non-monotonic encoder samples
+  std::uint64_t pending_overflow = 0;        // IMU samples processed early because the hold queue was full
+  std::uint64_t gyro_cal_steps_used = 0;     // table steps taken as rate references
+  std::uint64_t gyro_cal_steps_rejected = 0;  // steps refused (too short, two gimbals, vehicle turning)
+  std::uint64_t gyro_cal_updates = 0;         // fits applied at cycle ends
   std::uint64_t rejected() const {
     return rejected_nonfinite + rejected_out_of_range + rejected_saturated + rejected_non_monotonic;
   }
 };
+template <FieldsOf<NavCounters> T, typename F>
+void for_each_field(T& c, F&& f) {
+  auto& [imu_accepted, rejected_nonfinite, rejected_out_of_range, rejected_saturated, rejected_non_monotonic, gaps,
+         clock_jumps, encoder_extrapolated, encoder_rejected, pending_overflow, gyro_cal_steps_used,
+         gyro_cal_steps_rejected, gyro_cal_updates] = c;
+  f("imu_accepted", imu_accepted), f("rejected_nonfinite", rejected_nonfinite);
+  f("rejected_out_of_range", rejected_out_of_range), f("rejected_saturated", rejected_saturated);
+  f("rejected_non_monotonic", rejected_non_monotonic), f("gaps", gaps), f("clock_jumps", clock_jumps);
+  f("encoder_extrapolated", encoder_extrapolated), f("encoder_rejected", encoder_rejected);
+  f("pending_overflow", pending_overflow), f("gyro_cal_steps_used", gyro_cal_steps_used);
+  f("gyro_cal_steps_rejected", gyro_cal_steps_rejected), f("gyro_cal_updates", gyro_cal_updates);
+}
 
 // One output record: fixed size, trivially copyable (rings, shared memory).
 struct NavOutput {
   std::int64_t t_ns = 0;                    // IMU sample time, CLOCK_MONOTONIC ns (IMU clock offset removed)
   std::array<double, 4> q_d_n{1, 0, 0, 0};  // vehicle attitude quaternion d -> n, (w, x, y, z)
-  double pitch_deg = 0.0, roll_deg = 0.0, heading_deg = 0.0;
-  std::array<double, 3> sigma_deg{};     // 1-sigma estimate: pitch, roll, heading, deg
-  std::array<double, 3> w_nd_d_rad_s{};  // vehicle angular rate (Earth rate removed) in d, rad/s
-  std::array<double, 3> f_d_m_s2{};      // specific force in d, m/s^2
-  std::array<double, 3> gyro_b_rad_s{};  // the IMU sample as measured, b frame, rad/s
-  std::array<double, 3> accel_b_m_s2{};  // the IMU sample as measured, b frame, m/s^2
-  TableAngles table;                     // encoder angles at the IMU time, rad
+  double pitch_deg = 0.0, roll_deg = 0.0, heading_deg = 0.0;  // vehicle attitude, 3-1-2, heading compass, deg
+  std::array<double, 3> sigma_deg{};        // 1-sigma estimate: pitch, roll, heading, deg
+  std::array<double, 3> w_nd_d_rad_s{};     // vehicle angular rate (Earth rate removed) in d, rad/s
+  std::array<double, 3> f_d_m_s2{};         // specific force in d, m/s^2
+  std::array<double, 3> gyro_b_rad_s{};     // the IMU sample as measured, b frame, rad/s
+  std::array<double, 3> accel_b_m_s2{};     // the IMU sample as measured, b frame, m/s^2
+  TableAngles table;                        // encoder angles at the IMU time, rad
   NavState state = NavState::kWaiting;
   NavFlags flags;
   NavCounters counters;
 };
+// The one list of NavOutput's fields: the record log's size, encoding,
+// decoding and bit-exact comparison (the replay check) all come from it.
+template <FieldsOf<NavOutput> T, typename F>
+void for_each_field(T& o, F&& f) {
+  auto& [t_ns, q_d_n, pitch_deg, roll_deg, heading_deg, sigma_deg, w_nd_d_rad_s, f_d_m_s2, gyro_b_rad_s,
+         accel_b_m_s2, table, state, flags, counters] = o;
+  f("t_ns", t_ns), f("q_d_n", q_d_n), f("pitch_deg", pitch_deg), f("roll_deg", roll_deg);
+  f("heading_deg", heading_deg), f("sigma_deg", sigma_deg);
+  f("w_nd_d_rad_s", w_nd_d_rad_s), f("f_d_m_s2", f_d_m_s2), f("gyro_b_rad_s", gyro_b_rad_s);
+  f("accel_b_m_s2", accel_b_m_s2), f("table", table), f("state", state), f("flags", flags), f("counters", counters);
+}
 
 // Why a sample was rejected (kNone: accepted).
 enum class SampleFault : std::uint8_t { kNone, kNonFinite, kOutOfRange, kSaturated, kNonMonotonic };
@@ -98,12 +187,15 @@ class Navigator {
 
   // Starts over: levelling again, counters kept.
   void restart_alignment();
-  // Whether the table runs the rotary scheme (it stops on a stall): changes
-  // the error model only, the integration is the same.
+  // What the table reports (estimator_step calls this first in each pass):
+  // whether it runs the scheme (it stops on a stall; this changes the error
+  // model only, the integration is the same) and the cycle count, whose
+  // changes are the moments the gyro calibration's fit may be applied.
+  void set_table_status(const TableStatus& table);
   void set_rotation_active(bool active);
   // A heading from outside (command): while aligning it becomes the initial
   // heading; while navigating the vehicle attitude is re-headed at once,
-  // pitch and roll kept.
+  // pitch and roll kept. Either way the heading is known from then on.
   void set_heading(double heading_deg);
   // A new installation calibration C_b_r: the IMU attitude is kept, so the
   // vehicle attitude takes the corrected installation from the next record.
@@ -112,14 +204,16 @@ class Navigator {
   void add_encoder(const EncoderSample& s);
   // Queues an IMU sample (rejected ones are counted and dropped). Returns false if rejected.
   bool add_imu(const ImuSample& s);
-  // Processes the oldest queued IMU sample whose encoder angles are known
-  // (or waited for long enough); true when `out` was written.
+  // Processes the queued IMU samples whose encoder angles are known (or
+  // waited for long enough), oldest first, up to the next one that makes a
+  // record (settings.output_decimation); true when `out` was written.
   bool next(NavOutput& out);
 
   NavState state() const { return state_; }
   const NavCounters& counters() const { return counters_; }
   const NavFlags& flags() const { return flags_; }
   const NavigatorSettings& settings() const { return s_; }
+  const TableGyroCalibrator& gyro_cal() const { return gyro_cal_; }
 
  private:
   static constexpr std::size_t kEncoderHistory = 64;
@@ -132,25 +226,35 @@ class Navigator {
   };
   struct Lookup {
     TableAngles angles;
-    Vec3 rates_rad_s = Vec3::Zero();  // (outer z, inner y, unused)
     bool extrapolated = false;
+  };
+  // The table over one IMU interval: angles at its start and end, length.
+  struct Interval {
+    TableAngles start, end;
+    double length_s = 0.0;
   };
   // Encoder angles true at IMU time t_ns (delay applied).
   Lookup table_at(std::int64_t t_ns) const;
   const EncoderSample& encoder(std::size_t age) const;  // 0 = newest
-  void process(const Pending& p, NavOutput& out);
-  // mean_table: table rates over the sample interval, angle at its middle.
-  void fill_output(const ImuSample& s, const Lookup& table, const Lookup& mean_table, NavOutput& out) const;
+  // Integrates one sample; true when it makes a record (written to out).
+  bool process(const Pending& p, NavOutput& out);
+  void start_navigating(std::int64_t t_ns, double level_sigma_deg);
+  // The IMU attitude while levelling, from the levelling so far (the gyro
+  // calibration needs it only to remove the Earth rate).
+  Mat3 provisional_C_b_n(const TableAngles& table) const;
+  void fill_output(const ImuSample& s, const Vec3& gyro_rad_s, const Interval& iv, NavOutput& out) const;
   std::array<double, 3> sigma_deg(double t_s) const;
 
   NavigatorSettings s_;
   Ahrs ahrs_;
   Leveller leveller_;
   Vec3 w_ie_n_rad_s_;
+  TableGyroCalibrator gyro_cal_;
   NavState state_ = NavState::kWaiting;
   NavFlags flags_;
   NavCounters counters_;
   std::int64_t nominal_dt_ns_;
+  std::int64_t encoder_delay_ns_;
 
   std::array<EncoderSample, kEncoderHistory> enc_{};
   std::size_t enc_count_ = 0, enc_head_ = 0;  // head: next write
@@ -164,7 +268,9 @@ class Navigator {
   std::int64_t imu_clock_offset_ns_ = 0;  // subtracted from IMU stamps after a clock jump
   std::int64_t aligned_t_ns_ = 0;
   std::int64_t rotation_stopped_t_ns_ = -1;  // when rotation stopped, -1 while rotating
-  TableAngles last_table_;                   // table angles at the last accepted IMU time
+  std::uint32_t cycles_seen_ = 0;             // TableStatus::cycles_completed at the last pass
+  int since_output_ = 0;                      // accepted samples since the last record
+  TableAngles last_table_;                    // table angles at the last accepted IMU time
   double level_sigma_deg_ = 0.0;
 };
 

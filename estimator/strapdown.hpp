@@ -1,5 +1,5 @@
 #pragma once
-// Quaternion strapdown attitude update (DESIGN-BRIEF.md sec. 3):
+// Quaternion strapdown attitude update (docs/design.md sec. 3):
 //   q_b_n(k) = q(-w_in_n T) (x) q_b_n(k-1) (x) q(phi_k)
 // with the one-sample-plus-previous-sample coning correction
 //   phi_k = dth_k + (1/12) dth_(k-1) x dth_k.
@@ -11,6 +11,11 @@ struct StrapdownSettings {
   double latitude_deg = 30.0;     // deg, north positive; sets the Earth rate
   bool coning_correction = true;  // off only to show what it buys
 };
+template <FieldsOf<StrapdownSettings> T, typename F>
+void for_each_field(T& s, F&& f) {
+  auto& [latitude_deg, coning_correction] = s;
+  f("latitude_deg", latitude_deg), f("coning_correction", coning_correction);
+}
 
 class Strapdown {
  public:

@@ -11,6 +11,10 @@ TableGyroCalibrator::TableGyroCalibrator(const TableGyroCalSettings& settings, c
                                          const Vec3& w_ie_n_rad_s)
     : s_(settings), C_b_r_(C_b_r), w_ie_n_(w_ie_n_rad_s) {}
 
+void TableGyroCalibrator::set_installation(const Mat3& C_b_r) {
+  *this = TableGyroCalibrator(s_, C_b_r, w_ie_n_);
+}
+
 void TableGyroCalibrator::add(const Vec3& raw_gyro_rad_s, double dt_s, const TableAngles& table, const Mat3& C_b_n) {
   if (!have_last_) {
     start_ = last_ = table;

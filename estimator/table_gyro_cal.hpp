@@ -1,6 +1,6 @@
 #pragma once
 // Online gyro scale-factor and misalignment estimation with the table as the
-// rate reference (DESIGN-BRIEF.md sec. 8, "beyond the paper").
+// rate reference (docs/design.md sec. 9, "beyond the paper").
 //
 // Over one table step the encoders give the turn exactly: Delta alpha about
 // an axis fixed in b (inner steps: r y; outer steps: Ry(ay)^T r z). The gyro
@@ -32,6 +32,15 @@ struct TableGyroCalSettings {
   int min_steps = 8;                              // steps needed before a first estimate
   double forget_per_cycle = 0.5;                  // weight kept of older steps at each cycle end, -
 };
+template <FieldsOf<TableGyroCalSettings> T, typename F>
+void for_each_field(T& s, F&& f) {
+  auto& [rest_rate_rad_s, rest_hold_s, min_step_rad, max_cross_gimbal_rad, max_residual_rad, max_residual_fraction,
+         min_steps, forget_per_cycle] = s;
+  f("rest_rate_rad_s", rest_rate_rad_s), f("rest_hold_s", rest_hold_s), f("min_step_rad", min_step_rad);
+  f("max_cross_gimbal_rad", max_cross_gimbal_rad), f("max_residual_rad", max_residual_rad);
+  f("max_residual_fraction", max_residual_fraction), f("min_steps", min_steps);
+  f("forget_per_cycle", forget_per_cycle);
+}
 
 struct TableGyroCalState {
   bool estimate_valid = false;  // dK is in use
@@ -49,6 +58,9 @@ class TableGyroCalibrator {
   void add(const Vec3& raw_gyro_rad_s, double dt_s, const TableAngles& table, const Mat3& C_b_n);
   // Applies the latest fit; call when the table is home at a cycle end.
   void apply_at_cycle_end();
+  // A new installation DCM: the turn axes in b change with it, so what was
+  // fitted with the old one starts over.
+  void set_installation(const Mat3& C_b_r);
 
   // (I + dK)^-1 * raw: the gyro with the estimated errors removed.
   Vec3 correct(const Vec3& raw_gyro_rad_s) const { return correction_ * raw_gyro_rad_s; }

@@ -5,6 +5,7 @@
 #include <boost/crc.hpp>
 #include <cstring>
 #include <iterator>
+#include <string_view>
 #include <type_traits>
 
 namespace rotahrs::record {
@@ -81,114 +82,173 @@ class In {
   bool ok_ = true;
 };
 
-constexpr std::size_t kNavOutputDoubles = 18, kNavOutputCounters = 10;
+template <typename T>
+concept HasFields = requires(T& t) { for_each_field(t, [](const char*, auto&) {}); };
+template <typename T>
+struct IsStdArray : std::false_type {};
+template <typename T, std::size_t N>
+struct IsStdArray<std::array<T, N>> : std::true_type {};
+template <typename>
+inline constexpr bool kUnsupported = false;
 
-// The NavigatorSettings values in payload order; bools as 0.0 / 1.0. Shared
-// by the encoder and the decoder so the two cannot disagree.
-template <typename S, typename F>
-void for_each_setting(S& n, F&& f) {
-  f(n.imu_rate_hz), f(n.gyro_range_rad_s), f(n.accel_range_m_s2), f(n.saturation_fraction);
-  f(n.encoder_delay_s), f(n.max_encoder_wait_s), f(n.gap_factor), f(n.clock_jump_tolerance_s);
-  f(n.level_window_s), f(n.level_whole_cycles), f(n.heading_deg), f(n.heading_sigma_deg);
-  f(n.gyro_noise_rad_s_rthz), f(n.accel_noise_m_s2_rthz), f(n.accel_bias_m_s2), f(n.gyro_bias_rad_s);
-  f(n.rotation_residual_deg), f(n.ahrs.strapdown.latitude_deg), f(n.ahrs.strapdown.coning_correction);
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) f(n.ahrs.C_b_r(i, j));
+// The payload fields of a record: all of its field list but t_ns, which the
+// record header carries.
+template <typename R, typename Fn>
+void payload_fields(R& r, Fn&& fn) {
+  for_each_field(r, [&](const char* name, auto& v) {
+    if (std::string_view(name) != "t_ns") fn(name, v);
+  });
 }
 
-template <typename O, typename F>
-void for_each_output_double(O& o, F&& f) {
-  for (auto& v : o.q_d_n) f(v);
-  f(o.pitch_deg), f(o.roll_deg), f(o.heading_deg);
-  for (auto& v : o.sigma_deg) f(v);
-  for (auto& v : o.w_nd_d_rad_s) f(v);
-  for (auto& v : o.f_d_m_s2) f(v);
-  f(o.table.outer_z_rad), f(o.table.inner_y_rad);
+// Bytes of one field, leaves in field-list order, little-endian: bools and
+// enums one byte each (enums as their value), integers by their width,
+// doubles by their bit pattern, Vec3/Mat3 (row-major)/Quat (w x y z) as
+// doubles, strings as u16 length + bytes.
+template <typename T>
+std::size_t field_bytes(const T& v) {
+  if constexpr (std::is_same_v<T, bool> || std::is_enum_v<T>) {
+    static_assert(sizeof(T) == 1, "enums in records are one byte");
+    return 1;
+  } else if constexpr (std::is_arithmetic_v<T>) {
+    return sizeof(T);
+  } else if constexpr (std::is_same_v<T, std::string>) {
+    return 2 + std::min(v.size(), kMaxTextBytes);
+  } else if constexpr (std::is_same_v<T, Vec3>) {
+    return 3 * 8;
+  } else if constexpr (std::is_same_v<T, Mat3>) {
+    return 9 * 8;
+  } else if constexpr (std::is_same_v<T, Quat>) {
+    return 4 * 8;
+  } else if constexpr (IsStdArray<T>::value) {
+    std::size_t n = 0;
+    for (const auto& x : v) n += field_bytes(x);
+    return n;
+  } else if constexpr (HasFields<const T>) {
+    std::size_t n = 0;
+    for_each_field(v, [&n](const char*, const auto& x) { n += field_bytes(x); });
+    return n;
+  } else {
+    static_assert(kUnsupported<T>, "no encoding for this field type");
+  }
 }
 
-template <typename C, typename F>
-void for_each_counter(C& c, F&& f) {
-  f(c.imu_accepted), f(c.rejected_nonfinite), f(c.rejected_out_of_range), f(c.rejected_saturated);
-  f(c.rejected_non_monotonic), f(c.gaps), f(c.clock_jumps), f(c.encoder_extrapolated), f(c.encoder_rejected);
-  f(c.pending_overflow);
+template <typename T>
+void put(Out& o, const T& v) {
+  if constexpr (std::is_same_v<T, bool>) {
+    o.u8(v ? 1 : 0);
+  } else if constexpr (std::is_enum_v<T>) {
+    o.u8(static_cast<std::uint8_t>(v));
+  } else if constexpr (std::is_same_v<T, double>) {
+    o.f64(v);
+  } else if constexpr (std::is_integral_v<T>) {
+    const auto u = static_cast<std::uint64_t>(v);
+    for (std::size_t i = 0; i < sizeof(T); ++i) o.u8(static_cast<std::uint8_t>(u >> (8 * i)));
+  } else if constexpr (std::is_same_v<T, std::string>) {
+    o.text(v);
+  } else if constexpr (std::is_same_v<T, Vec3>) {
+    for (int i = 0; i < 3; ++i) o.f64(v[i]);
+  } else if constexpr (std::is_same_v<T, Mat3>) {
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) o.f64(v(i, j));
+  } else if constexpr (std::is_same_v<T, Quat>) {
+    o.f64(v.w()), o.f64(v.x()), o.f64(v.y()), o.f64(v.z());
+  } else if constexpr (IsStdArray<T>::value) {
+    for (const auto& x : v) put(o, x);
+  } else {
+    for_each_field(v, [&o](const char*, const auto& x) { put(o, x); });
+  }
 }
 
-template <typename Fl, typename F>
-void for_each_flag(Fl& fl, F&& f) {
-  f(fl.aligned), f(fl.rotation_active), f(fl.imu_gap), f(fl.clock_jump), f(fl.encoder_extrapolated),
-      f(fl.sample_rejected);
+// Reads one field; false + why (naming the field) when a byte is no valid
+// value of its type. Reads past the end are caught by In::ok.
+template <typename T>
+bool get(In& in, T& v, const char* name, std::string& why) {
+  if constexpr (std::is_same_v<T, bool> || std::is_enum_v<T>) {
+    const std::uint8_t b = in.u8();
+    std::uint8_t count = 2;
+    if constexpr (std::is_enum_v<T>) count = enum_count(T{});
+    if (in.ok() && b >= count) {
+      why = std::string("field '") + name + "': value " + std::to_string(b) + " is not one of its " +
+            std::to_string(count);
+      return false;
+    }
+    if constexpr (std::is_same_v<T, bool>)
+      v = b == 1;
+    else
+      v = static_cast<T>(b);
+  } else if constexpr (std::is_same_v<T, double>) {
+    v = in.f64();
+  } else if constexpr (std::is_integral_v<T>) {
+    v = static_cast<T>(in.le(static_cast<int>(sizeof(T))));
+  } else if constexpr (std::is_same_v<T, std::string>) {
+    v = in.text();
+  } else if constexpr (std::is_same_v<T, Vec3>) {
+    for (int i = 0; i < 3; ++i) v[i] = in.f64();
+  } else if constexpr (std::is_same_v<T, Mat3>) {
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) v(i, j) = in.f64();
+  } else if constexpr (std::is_same_v<T, Quat>) {
+    const double w = in.f64(), x = in.f64(), y = in.f64(), z = in.f64();
+    v = Quat(w, x, y, z);
+  } else if constexpr (IsStdArray<T>::value) {
+    for (auto& x : v)
+      if (!get(in, x, name, why)) return false;
+  } else {
+    bool ok = true;
+    for_each_field(v, [&](const char* n, auto& x) { ok = ok && get(in, x, n, why); });
+    return ok;
+  }
+  return true;
 }
+
+// Leaf values of a type (the nav-settings record's build check).
+template <typename T>
+std::size_t leaf_count(const T& v) {
+  if constexpr (std::is_arithmetic_v<T> || std::is_enum_v<T> || std::is_same_v<T, std::string>) {
+    return 1;
+  } else if constexpr (std::is_same_v<T, Vec3> || std::is_same_v<T, Mat3> || std::is_same_v<T, Quat>) {
+    return field_bytes(v) / 8;
+  } else if constexpr (IsStdArray<T>::value) {
+    std::size_t n = 0;
+    for (const auto& x : v) n += leaf_count(x);
+    return n;
+  } else {
+    std::size_t n = 0;
+    for_each_field(v, [&n](const char*, const auto& x) { n += leaf_count(x); });
+    return n;
+  }
+}
+
+template <typename R>
+constexpr bool kIsNavSettings = std::is_same_v<std::decay_t<R>, NavSettingsRecord>;
 
 std::size_t payload_size(const Record& r) {
-  struct V {
-    std::size_t operator()(const ImuSample&) const { return 7 * 8; }
-    std::size_t operator()(const EncoderSample&) const { return 2 * 8; }
-    std::size_t operator()(const CommandRecord& c) const { return 2 + 2 + std::min(c.argument.size(), kMaxTextBytes); }
-    std::size_t operator()(const StateChangeRecord& s) const {
-      return 4 + 2 + std::min(s.reason.size(), kMaxTextBytes);
-    }
-    std::size_t operator()(const EstimateRecord&) const { return 9 * 8; }
-    std::size_t operator()(const EstimatorStepRecord&) const { return 1; }
-    std::size_t operator()(const NavSettingsRecord&) const { return 2 + kNavSettingsFields * 8; }
-    std::size_t operator()(const NavOutput&) const { return kNavOutputDoubles * 8 + 2 + kNavOutputCounters * 8; }
-    std::size_t operator()(const NavRequestRecord&) const { return 1 + 10 * 8; }
-  };
-  return std::visit(V{}, r);
+  return std::visit(
+      [](const auto& rec) {
+        std::size_t n = kIsNavSettings<decltype(rec)> ? 2 : 0;
+        payload_fields(rec, [&n](const char*, const auto& v) { n += field_bytes(v); });
+        return n;
+      },
+      r);
 }
 
 void encode_payload(const Record& r, Out& o) {
-  struct V {
-    Out& o;
-    void operator()(const ImuSample& s) const {
-      for (int i = 0; i < 3; ++i) o.f64(s.gyro_rad_s[i]);
-      for (int i = 0; i < 3; ++i) o.f64(s.accel_m_s2[i]);
-      o.f64(s.temperature_degC);
-    }
-    void operator()(const EncoderSample& s) const {
-      o.f64(s.angles.outer_z_rad);
-      o.f64(s.angles.inner_y_rad);
-    }
-    void operator()(const CommandRecord& c) const {
-      o.u16(c.code);
-      o.text(c.argument);
-    }
-    void operator()(const StateChangeRecord& s) const {
-      o.u16(s.from_state);
-      o.u16(s.to_state);
-      o.text(s.reason);
-    }
-    void operator()(const EstimateRecord& e) const {
-      o.f64(e.q_b_n.w());
-      o.f64(e.q_b_n.x());
-      o.f64(e.q_b_n.y());
-      o.f64(e.q_b_n.z());
-      o.f64(e.table.outer_z_rad);
-      o.f64(e.table.inner_y_rad);
-      o.f64(e.vehicle.pitch_deg);
-      o.f64(e.vehicle.roll_deg);
-      o.f64(e.vehicle.heading_deg);
-    }
-    void operator()(const EstimatorStepRecord& s) const { o.u8(s.rotation_active ? 1 : 0); }
-    void operator()(const NavSettingsRecord& s) const {
-      o.u16(kNavSettingsFields);
-      const auto put = [this](const auto& v) { o.f64(static_cast<double>(v)); };
-      for_each_setting(s.settings, put);
-    }
-    void operator()(const NavOutput& n) const {
-      for_each_output_double(n, [this](double v) { o.f64(v); });
-      o.u8(static_cast<std::uint8_t>(n.state));
-      std::uint8_t bits = 0, bit = 0;
-      for_each_flag(n.flags, [&](bool v) { bits = static_cast<std::uint8_t>(bits | (v ? 1u << bit : 0u)), ++bit; });
-      o.u8(bits);
-      for_each_counter(n.counters, [this](std::uint64_t v) { o.u64(v); });
-    }
-    void operator()(const NavRequestRecord& q) const {
-      o.u8(static_cast<std::uint8_t>(q.kind));
-      o.f64(q.heading_deg);
-      for (double v : q.C_b_r) o.f64(v);
-    }
-  };
-  std::visit(V{o}, r);
+  std::visit(
+      [&o](const auto& rec) {
+        if constexpr (kIsNavSettings<decltype(rec)>) o.u16(nav_settings_values());
+        payload_fields(rec, [&o](const char*, const auto& v) { put(o, v); });
+      },
+      r);
+}
+
+template <typename R>
+std::optional<Record> decode_fields(std::int64_t t_ns, In& in, std::string& why) {
+  R rec{};
+  rec.t_ns = t_ns;
+  bool ok = true;
+  payload_fields(rec, [&](const char* name, auto& v) { ok = ok && get(in, v, name, why); });
+  if (!ok) return std::nullopt;
+  return Record(std::move(rec));
 }
 
 }  // namespace
@@ -276,9 +336,10 @@ std::optional<FileHeader> decode_file_header(std::span<const std::uint8_t> in, s
     why = "header CRC mismatch";
     return std::nullopt;
   }
-  if (h.version > kFormatVersion || header_bytes != kFileHeaderBytes) {
-    why = "format version " + std::to_string(h.version) + " is newer than this reader's " +
-          std::to_string(kFormatVersion);
+  if (h.version != kFormatVersion || header_bytes != kFileHeaderBytes) {
+    why = "format version " + std::to_string(h.version) + " (" + std::to_string(header_bytes) +
+          "-byte header); this reader reads version " + std::to_string(kFormatVersion) +
+          (h.version < kFormatVersion ? " (the log comes from an older rotahrsd)" : "");
     return std::nullopt;
   }
   return h;
@@ -300,117 +361,57 @@ std::size_t encode_record(const Record& r, std::span<std::uint8_t> out) {
   return o.pos();
 }
 
+std::uint16_t nav_settings_values() {
+  static const auto n = static_cast<std::uint16_t>(leaf_count(NavigatorSettings{}));
+  return n;
+}
+
 std::optional<Record> decode_payload(std::uint16_t type, std::int64_t t_ns, std::span<const std::uint8_t> payload,
                                      std::string& why) {
   In in(payload);
   std::optional<Record> out;
   switch (static_cast<RecordType>(type)) {
-    case RecordType::kImu: {
-      ImuSample s;
-      s.t_ns = t_ns;
-      for (int i = 0; i < 3; ++i) s.gyro_rad_s[i] = in.f64();
-      for (int i = 0; i < 3; ++i) s.accel_m_s2[i] = in.f64();
-      s.temperature_degC = in.f64();
-      out = s;
+    case RecordType::kImu:
+      out = decode_fields<ImuSample>(t_ns, in, why);
       break;
-    }
-    case RecordType::kEncoder: {
-      EncoderSample s;
-      s.t_ns = t_ns;
-      s.angles.outer_z_rad = in.f64();
-      s.angles.inner_y_rad = in.f64();
-      out = s;
+    case RecordType::kEncoder:
+      out = decode_fields<EncoderSample>(t_ns, in, why);
       break;
-    }
-    case RecordType::kCommand: {
-      CommandRecord c;
-      c.t_ns = t_ns;
-      c.code = in.u16();
-      c.argument = in.text();
-      out = std::move(c);
+    case RecordType::kCommand:
+      out = decode_fields<CommandRecord>(t_ns, in, why);
       break;
-    }
-    case RecordType::kStateChange: {
-      StateChangeRecord s;
-      s.t_ns = t_ns;
-      s.from_state = in.u16();
-      s.to_state = in.u16();
-      s.reason = in.text();
-      out = std::move(s);
+    case RecordType::kStateChange:
+      out = decode_fields<StateChangeRecord>(t_ns, in, why);
       break;
-    }
-    case RecordType::kEstimate: {
-      EstimateRecord e;
-      e.t_ns = t_ns;
-      const double w = in.f64(), x = in.f64(), y = in.f64(), z = in.f64();
-      e.q_b_n = Quat(w, x, y, z);
-      e.table.outer_z_rad = in.f64();
-      e.table.inner_y_rad = in.f64();
-      e.vehicle.pitch_deg = in.f64();
-      e.vehicle.roll_deg = in.f64();
-      e.vehicle.heading_deg = in.f64();
-      out = e;
+    case RecordType::kEstimate:
+      out = decode_fields<EstimateRecord>(t_ns, in, why);
       break;
-    }
-    case RecordType::kEstimatorStep: {
-      EstimatorStepRecord s;
-      s.t_ns = t_ns;
-      const std::uint8_t v = in.u8();
-      if (v > 1) {
-        why = "estimator-step record: rotation_active byte " + std::to_string(v) + " is not 0 or 1";
-        return std::nullopt;
-      }
-      s.rotation_active = v == 1;
-      out = s;
+    case RecordType::kEstimatorStep:
+      out = decode_fields<EstimatorStepRecord>(t_ns, in, why);
       break;
-    }
     case RecordType::kNavSettings: {
-      NavSettingsRecord s;
-      s.t_ns = t_ns;
-      const std::uint16_t fields = in.u16();
-      if (in.ok() && fields != kNavSettingsFields) {
-        why = "nav-settings record has " + std::to_string(fields) + " fields, this build has " +
-              std::to_string(kNavSettingsFields) + " (a log from another version: replay it with --config)";
+      const std::uint16_t values = in.u16();
+      if (in.ok() && values != nav_settings_values()) {
+        why = "nav-settings record has " + std::to_string(values) + " values, this build has " +
+              std::to_string(nav_settings_values()) + " (a log from another version: replay it with --config)";
         return std::nullopt;
       }
-      for_each_setting(s.settings, [&in](auto& v) { v = static_cast<std::remove_reference_t<decltype(v)>>(in.f64()); });
-      out = s;
+      out = decode_fields<NavSettingsRecord>(t_ns, in, why);
       break;
     }
-    case RecordType::kNavOutput: {
-      NavOutput n;
-      n.t_ns = t_ns;
-      for_each_output_double(n, [&in](double& v) { v = in.f64(); });
-      const std::uint8_t state = in.u8();
-      if (state > static_cast<std::uint8_t>(NavState::kNavigating)) {
-        why = "nav-output record: state " + std::to_string(state) + " unknown";
-        return std::nullopt;
-      }
-      n.state = static_cast<NavState>(state);
-      const std::uint8_t bits = in.u8();
-      std::uint8_t bit = 0;
-      for_each_flag(n.flags, [&](bool& v) { v = ((bits >> bit++) & 1u) != 0; });
-      for_each_counter(n.counters, [&in](std::uint64_t& v) { v = static_cast<std::uint64_t>(in.le(8)); });
-      out = n;
+    case RecordType::kNavOutput:
+      out = decode_fields<NavOutput>(t_ns, in, why);
       break;
-    }
-    case RecordType::kNavRequest: {
-      NavRequestRecord q;
-      q.t_ns = t_ns;
-      const std::uint8_t kind = in.u8();
-      if (kind > static_cast<std::uint8_t>(NavRequestRecord::Kind::kSetInstallation)) {
-        why = "nav-request record: kind " + std::to_string(kind) + " unknown";
-        return std::nullopt;
-      }
-      q.kind = static_cast<NavRequestRecord::Kind>(kind);
-      q.heading_deg = in.f64();
-      for (double& v : q.C_b_r) v = in.f64();
-      out = q;
+    case RecordType::kNavRequest:
+      out = decode_fields<NavRequestRecord>(t_ns, in, why);
       break;
-    }
     default:
       why = "unknown record type " + std::to_string(type);
       return std::nullopt;
+  }
+  if (!out) {
+    why = std::string(record_type_name(type)) + " record: " + why;
+    return std::nullopt;
   }
   if (!in.done()) {
     why = std::string(record_type_name(type)) + " record payload of " + std::to_string(payload.size()) +

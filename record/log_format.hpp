@@ -27,7 +27,10 @@
 namespace rotahrs::record {
 
 inline constexpr std::array<std::uint8_t, 8> kFileMagic = {'R', 'O', 'T', 'A', 'H', 'R', 'S', 'L'};
-inline constexpr std::uint16_t kFormatVersion = 1;
+// 2: every record's payload generated from its field list (all NavOutput
+// fields, flags as bytes, gyro calibration settings and counters, table status
+// per pass). Version 1 logs are refused with their version named.
+inline constexpr std::uint16_t kFormatVersion = 2;
 inline constexpr std::size_t kFileHeaderBytes = 32;
 inline constexpr std::array<std::uint8_t, 4> kRecordSync = {'R', 'E', 'C', '1'};
 inline constexpr std::size_t kRecordHeaderBytes = 16;
@@ -56,12 +59,20 @@ struct FileHeader {
   std::int64_t created_unix_ns = 0;
 };
 
+// Every record below has one field list (for_each_field): its payload size,
+// encoding, decoding and bit-exact comparison all come from that list; the
+// t_ns field travels in the record header, not in the payload.
 struct CommandRecord {
   std::int64_t t_ns = 0;
   std::uint16_t code = 0;  // the daemon's command code
   std::string argument;    // at most kMaxTextBytes (longer is cut)
   bool operator==(const CommandRecord&) const = default;
 };
+template <FieldsOf<CommandRecord> T, typename F>
+void for_each_field(T& r, F&& f) {
+  auto& [t_ns, code, argument] = r;
+  f("t_ns", t_ns), f("code", code), f("argument", argument);
+}
 
 struct StateChangeRecord {
   std::int64_t t_ns = 0;
@@ -70,6 +81,11 @@ struct StateChangeRecord {
   std::string reason;  // at most kMaxTextBytes (longer is cut)
   bool operator==(const StateChangeRecord&) const = default;
 };
+template <FieldsOf<StateChangeRecord> T, typename F>
+void for_each_field(T& r, F&& f) {
+  auto& [t_ns, from_state, to_state, reason] = r;
+  f("t_ns", t_ns), f("from_state", from_state), f("to_state", to_state), f("reason", reason);
+}
 
 struct EstimateRecord {
   std::int64_t t_ns = 0;
@@ -77,15 +93,24 @@ struct EstimateRecord {
   TableAngles table;              // table angles used for the vehicle attitude, rad
   Attitude vehicle;               // vehicle pitch, roll, heading, deg
 };
+template <FieldsOf<EstimateRecord> T, typename F>
+void for_each_field(T& r, F&& f) {
+  auto& [t_ns, q_b_n, table, vehicle] = r;
+  f("t_ns", t_ns), f("q_b_n", q_b_n), f("table", table), f("vehicle", vehicle);
+}
 
 // The estimator thread starts a pass: the samples that follow (encoders, then
-// IMU) were consumed in this pass, after set_rotation_active(rotation_active).
+// IMU) were consumed in this pass, after set_table_status(table).
 struct EstimatorStepRecord {
   std::int64_t t_ns = 0;  // loop wake-up time, CLOCK_MONOTONIC ns
-  bool rotation_active = true;
+  TableStatus table;
 };
+template <FieldsOf<EstimatorStepRecord> T, typename F>
+void for_each_field(T& r, F&& f) {
+  auto& [t_ns, table] = r;
+  f("t_ns", t_ns), f("table", table);
+}
 
-// The Navigator's settings, field by field: a replay needs no config file.
 // A command that changed the Navigator between two passes: replay applies
 // it at the same place, so a run with commands still replays bit for bit.
 struct NavRequestRecord {
@@ -95,14 +120,27 @@ struct NavRequestRecord {
   double heading_deg = 0.0;       // kSetHeading: compass, deg
   std::array<double, 9> C_b_r{};  // kSetInstallation: row-major
 };
+constexpr std::uint8_t enum_count(NavRequestRecord::Kind) { return 2; }  // values, for decoders
+template <FieldsOf<NavRequestRecord> T, typename F>
+void for_each_field(T& r, F&& f) {
+  auto& [t_ns, kind, heading_deg, C_b_r] = r;
+  f("t_ns", t_ns), f("kind", kind), f("heading_deg", heading_deg), f("C_b_r", C_b_r);
+}
 
+// The Navigator's settings, field by field: a replay needs no config file.
 struct NavSettingsRecord {
   std::int64_t t_ns = 0;
   NavigatorSettings settings;
 };
-// Values in a NavSettingsRecord payload; a record with another count comes
-// from a build with other settings (replay it with --config).
-inline constexpr std::uint16_t kNavSettingsFields = 28;
+template <FieldsOf<NavSettingsRecord> T, typename F>
+void for_each_field(T& r, F&& f) {
+  auto& [t_ns, settings] = r;
+  f("t_ns", t_ns), f("settings", settings);
+}
+// Values in a NavSettingsRecord payload (its first u16); a record with
+// another count comes from a build with other settings (replay it with
+// --config).
+std::uint16_t nav_settings_values();
 
 using Record = std::variant<ImuSample, EncoderSample, CommandRecord, StateChangeRecord, EstimateRecord,
                             EstimatorStepRecord, NavSettingsRecord, NavOutput, NavRequestRecord>;
@@ -118,7 +156,8 @@ bool bitwise_equal(const Record& a, const Record& b);
 std::uint32_t crc32(std::span<const std::uint8_t> bytes);
 
 void encode_file_header(const FileHeader& h, std::span<std::uint8_t, kFileHeaderBytes> out);
-// nullopt + why on bad magic, CRC or a newer version.
+// nullopt + why on bad magic, CRC or another format version (why then
+// starts "format version").
 std::optional<FileHeader> decode_file_header(std::span<const std::uint8_t> in, std::string& why);
 
 // Encoded size of r (header, payload and CRC).

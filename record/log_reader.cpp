@@ -26,8 +26,9 @@ bool LogReader::begin_data(std::optional<std::uint32_t> expected_index) {
   const std::optional<FileHeader> h = decode_file_header(data_, why);
   if (!h) {
     report(0, why);
-    // Refuse newer formats outright; for anything else look for records.
-    if (why.find("newer") != std::string::npos) return false;
+    // Refuse other format versions outright (their records would be
+    // misread); after a damaged header, look for records.
+    if (why.find("format version") != std::string::npos) return false;
     pos_ = valid_record_at(0, nullptr) > 0 ? 0 : resync(0);
     return true;
   }

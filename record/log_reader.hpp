@@ -41,7 +41,7 @@ class LogReader {
  private:
   bool load_next_file();
   // Checks the file header of data_ and sets pos_; false if the file must
-  // be skipped (a newer format).
+  // be skipped (another format version).
   bool begin_data(std::optional<std::uint32_t> expected_index);
   void report(std::uint64_t offset, std::string message);
   // Length of a valid record at pos (sync, length, bounds, CRC), else 0 and

@@ -26,7 +26,7 @@ class Replayer {
     } else if (const auto* step = std::get_if<EstimatorStepRecord>(&rec)) {
       flush();
       in_step_ = true;
-      rotation_active_ = step->rotation_active;
+      table_ = step->table;
       ++r_.steps;
     } else if (const auto* e = std::get_if<EncoderSample>(&rec)) {
       sample_seen(e->t_ns);
@@ -88,7 +88,7 @@ class Replayer {
     if (!nav_ || !in_step_) return;
     std::size_t ie = 0, ii = 0;
     estimator_step(
-        *nav_, rotation_active_,
+        *nav_, table_,
         [&](EncoderSample& e) { return ie < encoders_.size() ? (e = encoders_[ie++], true) : false; },
         [&](ImuSample& s) { return ii < imus_.size() ? (s = imus_[ii++], true) : false; },
         [](const ImuSample&, bool) {},
@@ -121,7 +121,8 @@ class Replayer {
   const ReplayOutputFn& on_output_;
   ReplayResult& r_;
   std::unique_ptr<Navigator> nav_;
-  bool in_step_ = false, rotation_active_ = true;
+  bool in_step_ = false;
+  TableStatus table_;
   std::vector<EncoderSample> encoders_;
   std::vector<ImuSample> imus_;
   std::deque<NavOutput> live_, replayed_;

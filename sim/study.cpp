@@ -8,8 +8,7 @@
 #include <mutex>
 #include <thread>
 
-#include "estimator/ahrs.hpp"
-#include "estimator/table_gyro_cal.hpp"
+#include "estimator/estimator_step.hpp"
 #include "sensors/sim_rig.hpp"
 #include "sim/calibration_run.hpp"
 
@@ -18,16 +17,18 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-// What every run of one mode shares: the ideal IMU stream and the truth at the
-// output times. Computed once; the runs only add their own errors.
+// What every run of one mode shares: the ideal IMU stream, the encoder
+// readings and the truth at the output times. Computed once; the runs only
+// add their own sensor errors.
 struct Truth {
-  std::vector<Vec3> gyro_rad_s;                // sample k covers (t_{k}, t_{k+1}]
-  std::vector<TableAngles> encoder_at_sample;  // measured at the end of sample k (gyro calibration only)
+  std::vector<Vec3> gyro_rad_s;                // sample k covers (t_k, t_{k+1}]
+  std::vector<Vec3> accel_m_s2;                // the same interval
+  std::vector<TableAngles> encoder_at_sample;  // measured (quantised, delayed) at the end of sample k
   std::vector<Attitude> attitude;              // at output j
-  std::vector<TableAngles> encoder;            // measured (quantised, delayed) at output j
-  TableAngles encoder_start;
-  Mat3 C_d_n_start;
+  TableAngles encoder_start;                   // measured at t = 0
+  Attitude start;                              // vehicle attitude at t = 0
   long samples_per_output = 1;
+  long samples_per_cycle = 1;
 };
 
 Truth make_truth(const Scenario& sc, TableMode mode) {
@@ -39,63 +40,91 @@ Truth make_truth(const Scenario& sc, TableMode mode) {
   const long n = std::lround(sc.duration_s / dt);
   Truth tr;
   tr.samples_per_output = std::max(1L, std::lround(sc.output_interval_s / dt));
-  tr.gyro_rad_s.resize(static_cast<std::size_t>(n));
-  for (long k = 0; k < n; ++k)
-    tr.gyro_rad_s[static_cast<std::size_t>(k)] =
-        rig.ideal_imu(static_cast<double>(k) * dt, static_cast<double>(k + 1) * dt).gyro_rad_s;
-
-  auto measured = [&](double t) { return rig.encoder_angles(t, sc.encoder); };
-  if (sc.gyro_cal.size() > 1 || sc.gyro_cal.front()) {
-    tr.encoder_at_sample.resize(static_cast<std::size_t>(n));
-    for (long k = 0; k < n; ++k)
-      tr.encoder_at_sample[static_cast<std::size_t>(k)] = measured(static_cast<double>(k + 1) * dt);
+  tr.samples_per_cycle = std::max(1L, std::lround(sc.scheme.cycle_s() / dt));
+  const auto un = static_cast<std::size_t>(n);
+  tr.gyro_rad_s.resize(un);
+  tr.accel_m_s2.resize(un);
+  tr.encoder_at_sample.resize(un);
+  for (long k = 0; k < n; ++k) {
+    const auto uk = static_cast<std::size_t>(k);
+    const sensors::IdealImu imu = rig.ideal_imu(static_cast<double>(k) * dt, static_cast<double>(k + 1) * dt);
+    tr.gyro_rad_s[uk] = imu.gyro_rad_s;
+    tr.accel_m_s2[uk] = imu.accel_m_s2;
+    tr.encoder_at_sample[uk] = rig.encoder_angles(static_cast<double>(k + 1) * dt, sc.encoder);
   }
-  tr.encoder_start = measured(0.0);
-  tr.C_d_n_start = rig.at(0.0).C_d_n;
-  for (long k = tr.samples_per_output; k <= n; k += tr.samples_per_output) {
-    const double t = static_cast<double>(k) * dt;
-    tr.attitude.push_back(attitude_from_dcm(rig.at(t).C_d_n));
-    tr.encoder.push_back(measured(t));
-  }
+  tr.encoder_start = rig.encoder_angles(0.0, sc.encoder);
+  tr.start = attitude_from_dcm(rig.at(0.0).C_d_n);
+  for (long k = tr.samples_per_output; k <= n; k += tr.samples_per_output)
+    tr.attitude.push_back(attitude_from_dcm(rig.at(static_cast<double>(k) * dt).C_d_n));
   return tr;
 }
 
-// One run: errors (deg) at each output time, written to out[angle][j].
-void run_once(const Scenario& sc, const Truth& tr, const Mat3& C_b_r_assumed, bool gyro_cal, std::uint64_t run_seed,
-              std::array<double*, 3> out) {
-  sensors::TriadErrorModel gyro(sc.gyro, sensors::derive_seed(run_seed, 1));
-  AhrsSettings settings;
-  settings.strapdown.latitude_deg = sc.rig.latitude_deg;
-  settings.C_b_r = C_b_r_assumed;
-  Ahrs ahrs(settings);
-  // The paper starts from the turntable's attitude: initial error zero.
-  ahrs.set_vehicle_attitude(tr.C_d_n_start, tr.encoder_start);
+std::int64_t sample_end_ns(std::size_t k, double dt_s) {
+  return std::llround(static_cast<double>(k + 1) * dt_s * 1e9);
+}
 
+// One run: errors (deg) at each output time, written to out[angle][j].
+void run_once(const Scenario& sc, const Truth& tr, TableMode mode, const Mat3& C_b_r_assumed, bool gyro_cal,
+              std::uint64_t run_seed, std::array<double*, 3> out) {
+  sensors::TriadErrorModel gyro(sc.gyro, sensors::derive_seed(run_seed, 1));
+  sensors::TriadErrorModel accel(sc.accel, sensors::derive_seed(run_seed, 2));
+  Navigator nav(study_navigator_settings(sc, C_b_r_assumed, gyro_cal, tr.start, tr.samples_per_output));
   const double dt = sc.dt_s();
-  const std::size_t n = tr.gyro_rad_s.size();
-  const auto per = static_cast<std::size_t>(tr.samples_per_output);
+  // The encoders' reading at t = 0 brackets the first sample's interval.
+  nav.add_encoder({0, tr.encoder_start});
   std::size_t j = 0;
-  TableGyroCalibrator cal(TableGyroCalSettings{}, C_b_r_assumed, earth_rate_n_rad_s(sc.rig.latitude_deg * kDegToRad));
-  const auto samples_per_cycle = static_cast<std::size_t>(std::lround(sc.scheme.cycle_s() / dt));
-  for (std::size_t k = 0; k < n; ++k) {
-    const Vec3 raw = gyro.apply(tr.gyro_rad_s[k], dt);
-    if (gyro_cal) {
-      cal.add(raw, dt, tr.encoder_at_sample[k], ahrs.q_b_n().toRotationMatrix());
-      if ((k + 1) % samples_per_cycle == 0) cal.apply_at_cycle_end();
-      ahrs.update(cal.correct(raw), dt);
-    } else {
-      ahrs.update(raw, dt);
-    }
-    if ((k + 1) % per == 0) {
-      const Attitude est = ahrs.vehicle_attitude(tr.encoder[j]);
-      const Attitude& truth = tr.attitude[j];
-      out[0][j] = est.pitch_deg - truth.pitch_deg;
-      out[1][j] = est.roll_deg - truth.roll_deg;
-      out[2][j] = wrap_deg_180(est.heading_deg - truth.heading_deg);
-      ++j;
-    }
+  const bool rotating = mode == TableMode::kRotating;
+  for (std::size_t k = 0; k < tr.gyro_rad_s.size(); ++k) {
+    const std::int64_t t_ns = sample_end_ns(k, dt);
+    // One sample a pass through the daemon's own pass function.
+    const auto cycles = rotating ? static_cast<std::uint32_t>((static_cast<long>(k) + 1) / tr.samples_per_cycle) : 0u;
+    bool encoder_given = false, imu_given = false;
+    estimator_step(
+        nav, TableStatus{rotating, cycles},
+        [&](EncoderSample& e) {
+          if (encoder_given) return false;
+          e = {t_ns, tr.encoder_at_sample[k]};
+          return encoder_given = true;
+        },
+        [&](ImuSample& s) {
+          if (imu_given) return false;
+          s.t_ns = t_ns;
+          s.gyro_rad_s = gyro.apply(tr.gyro_rad_s[k], dt);
+          s.accel_m_s2 = accel.apply(tr.accel_m_s2[k], dt);
+          return imu_given = true;
+        },
+        [](const ImuSample&, bool) {},
+        [&](const NavOutput& o) {
+          if (j >= tr.attitude.size()) return;
+          const Attitude& truth = tr.attitude[j];
+          out[0][j] = o.pitch_deg - truth.pitch_deg;
+          out[1][j] = o.roll_deg - truth.roll_deg;
+          out[2][j] = wrap_deg_180(o.heading_deg - truth.heading_deg);
+          ++j;
+        });
   }
 }
+
+}  // namespace
+
+NavigatorSettings study_navigator_settings(const Scenario& sc, const Mat3& C_b_r_assumed, bool gyro_cal,
+                                           const Attitude& start, long samples_per_output) {
+  NavigatorSettings n;
+  n.imu_rate_hz = sc.sample_rate_hz;
+  // The paper starts from its calibrated turntable's attitude: error zero.
+  n.initial_attitude = InitialAttitude::kGiven;
+  n.given_attitude = start;
+  n.heading_known = true;
+  n.gyro_cal = gyro_cal;
+  n.output_decimation = static_cast<int>(samples_per_output);
+  n.gyro_noise_rad_s_rthz = sc.gyro.noise_density;
+  n.gyro_bias_rad_s = sc.gyro.bias.cwiseAbs().maxCoeff();
+  n.ahrs.strapdown.latitude_deg = sc.rig.latitude_deg;
+  n.ahrs.C_b_r = C_b_r_assumed;
+  return n;
+}
+
+namespace {
 
 AngleSummary summarise(const std::vector<double>& t, const std::vector<double>& mean, const std::vector<double>& sigma,
                        double cycle_s) {
@@ -167,7 +196,7 @@ StudyResult run_study(const Scenario& sc, const RunOptions& options) {
         auto worker = [&] {
           for (std::size_t r; (r = next.fetch_add(1)) < runs;) {
             double* row = errors[r].data();
-            run_once(sc, tr, C_b_r_assumed, gcal, sensors::derive_seed(sc.seed, r), {row, row + m, row + 2 * m});
+            run_once(sc, tr, mode, C_b_r_assumed, gcal, sensors::derive_seed(sc.seed, r), {row, row + m, row + 2 * m});
             const int d = ++done;
             if (options.progress) {
               const std::lock_guard<std::mutex> lock(progress_mutex);

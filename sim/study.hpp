@@ -1,7 +1,7 @@
 #pragma once
 // Runs a scenario: the simulated rig gives truth and ideal IMU samples, the
-// error model corrupts them, the estimator (the same code as in the daemon)
-// integrates them, and the errors against truth are collected. Monte Carlo
+// error model corrupts them, the daemon's estimator pipeline (Navigator via
+// estimator_step) integrates them, and the errors against truth are collected. Monte Carlo
 // runs go in parallel and are deterministic per seed whatever the job count.
 #include <array>
 #include <functional>
@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "estimator/navigator.hpp"
 #include "sim/scenario.hpp"
 
 namespace rotahrs::sim {
@@ -52,5 +53,11 @@ struct RunOptions {
 };
 
 StudyResult run_study(const Scenario& scenario, const RunOptions& options = {});
+
+// The Navigator settings a study runs with: the daemon's estimator, started
+// from the given (true) attitude, with a record every samples_per_output
+// samples.
+NavigatorSettings study_navigator_settings(const Scenario& sc, const Mat3& C_b_r_assumed, bool gyro_cal,
+                                           const Attitude& start, long samples_per_output);
 
 }  // namespace rotahrs::sim
