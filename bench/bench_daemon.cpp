@@ -1,7 +1,7 @@
 // The daemon under load: the simulated rig in real time while busy threads
 // compete for the CPUs. Reports latency from IMU sample timestamp to estimate
 // ready (p50, p99, max), deadline misses of each loop, ring overflows and CPU.
-// Also the navigator's cost per IMU sample. Run: build/release/bench/bench_daemon
+// (The navigator's cost per sample is in bench_estimator.) Run: build/release/bench/bench_daemon
 #include <benchmark/benchmark.h>
 
 #include <atomic>
@@ -17,21 +17,6 @@
 using namespace rotahrs;
 using namespace rotahrs::daemon;
 
-static void BM_NavigatorPerImuSample(benchmark::State& state) {
-  NavigatorSettings s;
-  s.level_window_s = 0.5;
-  Navigator nav(s);
-  std::int64_t t_ns = 1'000'000'000;
-  const Vec3 gyro(0.01, -0.02, 0.3), accel(0.1, 0.2, 9.8);
-  NavOutput out;
-  for (auto _ : state) {
-    t_ns += 5'000'000;
-    nav.add_encoder({t_ns, {0.3, 0.1}});
-    nav.add_imu({t_ns, gyro, accel});
-    benchmark::DoNotOptimize(nav.next(out));
-  }
-}
-BENCHMARK(BM_NavigatorPerImuSample);
 
 // One run of the daemon for `seconds`, with `load_threads` spinning threads.
 static void BM_DaemonUnderLoad(benchmark::State& state) {

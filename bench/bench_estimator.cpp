@@ -1,10 +1,18 @@
-// Estimator update cost per sample, and the wall time of the paper's
-// 100-run x 3600 s x 100 Hz Monte Carlo (issue 2 targets: <= 60 ns/sample,
-// <= 10 s on 2 cores).
+// Estimator cost per sample, side by side in one run: the floor quaternion
+// update, the strapdown update, and the whole Navigator pipeline (validation,
+// encoder interpolation, strapdown, outputs) that the daemon, replay and the
+// simulator all run; and the wall time of the paper's 100-run x 3600 s x
+// 100 Hz Monte Carlo through it. Targets (docs/performance.md): strapdown
+// <= 60 ns, Navigator <= 150 ns beyond the strapdown, Monte Carlo <= 10 s on
+// 2 cores.
 #include <benchmark/benchmark.h>
 
+#include <vector>
+
 #include "estimator/ahrs.hpp"
+#include "estimator/estimator_step.hpp"
 #include "estimator/strapdown.hpp"
+#include "motor/scheme.hpp"
 #include "sim/study.hpp"
 
 using namespace rotahrs;
@@ -55,6 +63,50 @@ static void BM_UpdateAndVehicleAttitude(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations());
 }
 BENCHMARK(BM_UpdateAndVehicleAttitude);
+
+// The Navigator per IMU sample at 200 Hz with the table turning through the
+// scheme (encoder angles from the raised-cosine profile, one encoder sample
+// per IMU sample, as on the simulated rig). Arg: output decimation (1: a full
+// record every sample, as the daemon; 100: the simulator's 1 s interval), and
+// whether online gyro calibration runs.
+static void BM_NavigatorPerImuSample(benchmark::State& state) {
+  NavigatorSettings s;
+  s.initial_attitude = InitialAttitude::kGiven;
+  s.output_decimation = static_cast<int>(state.range(0));
+  s.gyro_cal = state.range(1) != 0;
+  Navigator nav(s);
+  // One cycle of the scheme, computed before timing: the profile is the
+  // table's cost, not the estimator's.
+  const motor::Sequencer seq(motor::RotaryScheme::paper16());
+  constexpr std::int64_t kDtNs = 5'000'000;
+  constexpr std::size_t kPerCycle = 128'000'000'000 / kDtNs;
+  std::vector<motor::GimbalState> table(kPerCycle);
+  for (std::size_t k = 0; k < kPerCycle; ++k) table[k] = seq.at(static_cast<double>((k + 1) * kDtNs) * 1e-9);
+  std::int64_t t_ns = 0;
+  std::size_t k = 0;
+  std::uint32_t cycles = 0;
+  const Vec3 accel(0.1, 0.2, 9.8);
+  Vec3 gyro(0.01, -0.02, 0.3);
+  std::uint64_t records = 0;
+  for (auto _ : state) {
+    t_ns += kDtNs;
+    const motor::GimbalState& g = table[k];
+    if (++k == kPerCycle) k = 0, ++cycles;
+    gyro.z() = g.outer_z_rate_rad_s;
+    gyro.y() = g.inner_y_rate_rad_s;
+    bool enc = false, imu = false;
+    estimator_step(
+        nav, TableStatus{true, cycles}, [&](EncoderSample& e) { return !enc && (e = {t_ns, g.angles}, enc = true); },
+        [&](ImuSample& x) { return !imu && (x = {t_ns, gyro, accel}, imu = true); }, [](const ImuSample&, bool) {},
+        [&](const NavOutput& o) {
+          benchmark::DoNotOptimize(o);
+          ++records;
+        });
+  }
+  state.counters["records"] = static_cast<double>(records);
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_NavigatorPerImuSample)->Args({1, 0})->Args({1, 1})->Args({100, 0})->Args({100, 1});
 
 static void BM_PaperNoiseMonteCarlo(benchmark::State& state) {
   const sim::Scenario sc = sim::load_scenario("paper-noise", sim::default_scenario_dir());
