@@ -17,7 +17,6 @@
 using namespace rotahrs;
 using namespace rotahrs::daemon;
 
-
 // One run of the daemon for `seconds`, with `load_threads` spinning threads.
 static void BM_DaemonUnderLoad(benchmark::State& state) {
   const auto load_threads = static_cast<int>(state.range(0));

@@ -96,8 +96,14 @@ static void BM_NavigatorPerImuSample(benchmark::State& state) {
     gyro.y() = g.inner_y_rate_rad_s;
     bool enc = false, imu = false;
     estimator_step(
-        nav, TableStatus{true, cycles}, [&](EncoderSample& e) { return !enc && (e = {t_ns, g.angles}, enc = true); },
-        [&](ImuSample& x) { return !imu && (x = {t_ns, gyro, accel}, imu = true); }, [](const ImuSample&, bool) {},
+        nav, TableStatus{true, cycles},
+        [&](EncoderSample& e) {
+          return !enc && (e = {t_ns, g.angles}, enc = true);
+        },
+        [&](ImuSample& x) {
+          return !imu && (x = {t_ns, gyro, accel}, imu = true);
+        },
+        [](const ImuSample&, bool) {},
         [&](const NavOutput& o) {
           benchmark::DoNotOptimize(o);
           ++records;

@@ -7,9 +7,9 @@
 #include <optional>
 #include <string>
 
+#include "core/samples.hpp"
 #include "estimator/navigator.hpp"
 #include "motor/scheme.hpp"
-#include "core/samples.hpp"
 
 namespace rotahrs::daemon {
 

@@ -352,7 +352,7 @@ void Daemon::estimator_thread() {
   std::int64_t last_arrival_ns = m.t0_ns;
   bool stale = false;
   DwellCollector dwells;
-  TableAngles table_now;  // latest encoder angles (the table holds still while a dwell is averaged)
+  TableAngles table_now;   // latest encoder angles (the table holds still while a dwell is averaged)
   TableStatus last_table;  // what the previous pass told the navigator
   const double imu_dt_s = 1.0 / cfg_.imu.rate_hz;
   while (!stop_threads_.load(std::memory_order_relaxed)) {

@@ -2,8 +2,8 @@
 
 #include <cmath>
 
-#include "daemon/rt.hpp"
 #include "core/frames.hpp"
+#include "daemon/rt.hpp"
 
 namespace rotahrs::daemon {
 

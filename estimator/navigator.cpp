@@ -7,6 +7,9 @@ namespace rotahrs {
 namespace {
 
 constexpr double kNsToS = 1e-9;
+// Intervals by division: 1e7 ns / 1e9 is the double nearest 0.01 s, where
+// 1e7 * 1e-9 is one ulp off, which the strapdown would integrate.
+double ns_to_s(std::int64_t ns) { return static_cast<double>(ns) / 1e9; }
 
 // Angle differences of neighbouring encoder samples are almost always
 // within +-pi already: skip the division then.
@@ -151,9 +154,7 @@ bool Navigator::add_imu(const ImuSample& in) {
       // delay and the transport lag).
       const bool encoder_known = enc_count_ > 0;
       const double disagreement_s =
-          encoder_known ? std::abs(static_cast<double>(p.sample.t_ns + encoder_delay_ns_ -
-                                                       encoder(0).t_ns)) *
-                              kNsToS
+          encoder_known ? std::abs(static_cast<double>(p.sample.t_ns + encoder_delay_ns_ - encoder(0).t_ns)) * kNsToS
                         : 0.0;
       const bool jumped = encoder_known && disagreement_s > s_.clock_jump_tolerance_s;
       if (jumped) {
@@ -246,7 +247,7 @@ Mat3 Navigator::provisional_C_b_n(const TableAngles& table) const {
 
 bool Navigator::process(const Pending& p, NavOutput& out) {
   const ImuSample& s = p.sample;
-  const double nominal_dt_s = static_cast<double>(nominal_dt_ns_) * kNsToS;
+  const double nominal_dt_s = ns_to_s(nominal_dt_ns_);
   const Lookup table = table_at(s.t_ns);
   if (table.extrapolated) ++counters_.encoder_extrapolated;
   flags_.encoder_extrapolated = table.extrapolated;
@@ -257,7 +258,7 @@ bool Navigator::process(const Pending& p, NavOutput& out) {
   const bool fresh_start = p.after_gap || counters_.imu_accepted == 0;
   ++counters_.imu_accepted;
   const Interval iv{fresh_start ? table_at(s.t_ns - nominal_dt_ns_).angles : last_table_, table.angles,
-                    fresh_start ? nominal_dt_s : static_cast<double>(s.t_ns - last_imu_t_ns_) * kNsToS};
+                    fresh_start ? nominal_dt_s : ns_to_s(s.t_ns - last_imu_t_ns_)};
 
   if (state_ == NavState::kAligning && s_.initial_attitude == InitialAttitude::kGiven) {
     // Known at the start of this sample's interval: integrate the sample from there.
@@ -269,8 +270,8 @@ bool Navigator::process(const Pending& p, NavOutput& out) {
   if (s_.gyro_cal) {
     // The table is the rate reference in every state: a fit from the
     // levelling cycle is ready when navigation starts (docs/design.md sec. 9).
-    const Mat3 C_b_n =
-        state_ == NavState::kNavigating ? ahrs_.q_b_n().toRotationMatrix() : provisional_C_b_n(iv.start);
+    if (p.after_gap || p.after_jump) gyro_cal_.interrupt();
+    const Mat3 C_b_n = state_ == NavState::kNavigating ? ahrs_.q_b_n().toRotationMatrix() : provisional_C_b_n(iv.start);
     gyro_cal_.add(s.gyro_rad_s, iv.length_s, table.angles, C_b_n);
     gyro_rad_s = gyro_cal_.correct(s.gyro_rad_s);
     counters_.gyro_cal_steps_used = gyro_cal_.state().steps_used;
@@ -283,8 +284,8 @@ bool Navigator::process(const Pending& p, NavOutput& out) {
     if (leveller_.averaged_s() >= s_.level_window_s - 0.5 * nominal_dt_s) {
       const LevelEstimate level = leveller_.estimate();
       ahrs_.set_vehicle_attitude(C_d_n_from_level(level, s_.heading_deg), table.angles);
-      const LevelAccuracy acc = expected_level_accuracy(s_.accel_noise_m_s2_rthz, s_.accel_bias_m_s2,
-                                                        level.averaged_s, s_.level_whole_cycles);
+      const LevelAccuracy acc = expected_level_accuracy(s_.accel_noise_m_s2_rthz, s_.accel_bias_m_s2, level.averaged_s,
+                                                        s_.level_whole_cycles);
       start_navigating(s.t_ns, acc.total_deg);
     }
   } else if (state_ == NavState::kNavigating) {

@@ -11,10 +11,10 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "core/samples.hpp"
 #include "estimator/ahrs.hpp"
 #include "estimator/alignment.hpp"
 #include "estimator/table_gyro_cal.hpp"
-#include "core/samples.hpp"
 
 namespace rotahrs {
 
@@ -33,14 +33,14 @@ struct NavigatorSettings {
   double accel_range_m_s2 = 156.9;     // accelerometer full scale, m/s^2 (16 g)
   double saturation_fraction = 0.999;  // |x| >= this * full scale counts as saturated, -
   // --- timing ---
-  double encoder_delay_s = 0.0;  // encoder stamps are late by this: the angle stamped t was true at t - delay, s
-  double max_encoder_wait_s = 0.02;      // hold an IMU sample at most this long (IMU time) for a later encoder sample, s
-  double gap_factor = 2.5;               // an interval above gap_factor / imu_rate_hz is a gap, -
+  double encoder_delay_s = 0.0;      // encoder stamps are late by this: the angle stamped t was true at t - delay, s
+  double max_encoder_wait_s = 0.02;  // hold an IMU sample at most this long (IMU time) for a later encoder sample, s
+  double gap_factor = 2.5;           // an interval above gap_factor / imu_rate_hz is a gap, -
   double clock_jump_tolerance_s = 0.25;  // IMU and encoder clocks disagreeing by more than this is a clock jump, s
   // --- alignment ---
   InitialAttitude initial_attitude = InitialAttitude::kLevel;
-  Attitude given_attitude;        // vehicle attitude for kGiven, deg
-  double level_window_s = 128.0;  // levelling averages this much data, s (one rotation cycle: bias cancels)
+  Attitude given_attitude;         // vehicle attitude for kGiven, deg
+  double level_window_s = 128.0;   // levelling averages this much data, s (one rotation cycle: bias cancels)
   bool level_whole_cycles = true;  // the window spans whole rotation cycles (for the sigma model)
   double heading_deg = 0.0;        // heading from the external heading source, deg compass
   // False: no heading reference yet (a hardware run without one). The output
@@ -48,7 +48,7 @@ struct NavigatorSettings {
   // set_heading() provides one; pitch and roll are unaffected.
   bool heading_known = true;
   // --- online gyro calibration (docs/design.md sec. 9) ---
-  bool gyro_cal = false;                  // fit scale factor and misalignment from the table's turns and remove them
+  bool gyro_cal = false;                   // fit scale factor and misalignment from the table's turns and remove them
   TableGyroCalSettings gyro_cal_settings;  // its step detection, gates and forgetting
   // --- output ---
   int output_decimation = 1;  // a record for every Nth accepted IMU sample (the simulator's output interval), -
@@ -58,16 +58,16 @@ struct NavigatorSettings {
   double accel_noise_m_s2_rthz = 0.0;      // accelerometer white noise, m/s^2/sqrt(Hz) (levelling sigma)
   double accel_bias_m_s2 = 0.049;          // accelerometer bias, m/s^2 (5 mg; static levelling sigma)
   double gyro_bias_rad_s = 7.27e-5;        // gyro bias, rad/s (15 deg/h): drift rate without rotation
-  double rotation_residual_deg = 2.0;  // bounded error left by scale factor and misalignment with rotation, deg
-  AhrsSettings ahrs;                   // latitude, coning, installation DCM C_b_r
+  double rotation_residual_deg = 2.0;      // bounded error left by scale factor and misalignment with rotation, deg
+  AhrsSettings ahrs;                       // latitude, coning, installation DCM C_b_r
 };
 template <FieldsOf<NavigatorSettings> T, typename F>
 void for_each_field(T& n, F&& f) {
   auto& [imu_rate_hz, gyro_range_rad_s, accel_range_m_s2, saturation_fraction, encoder_delay_s, max_encoder_wait_s,
          gap_factor, clock_jump_tolerance_s, initial_attitude, given_attitude, level_window_s, level_whole_cycles,
          heading_deg, heading_known, gyro_cal, gyro_cal_settings, output_decimation, heading_sigma_deg,
-         gyro_noise_rad_s_rthz, accel_noise_m_s2_rthz, accel_bias_m_s2, gyro_bias_rad_s, rotation_residual_deg,
-         ahrs] = n;
+         gyro_noise_rad_s_rthz, accel_noise_m_s2_rthz, accel_bias_m_s2, gyro_bias_rad_s, rotation_residual_deg, ahrs] =
+      n;
   f("imu_rate_hz", imu_rate_hz), f("gyro_range_rad_s", gyro_range_rad_s), f("accel_range_m_s2", accel_range_m_s2);
   f("saturation_fraction", saturation_fraction), f("encoder_delay_s", encoder_delay_s);
   f("max_encoder_wait_s", max_encoder_wait_s), f("gap_factor", gap_factor);
@@ -127,9 +127,9 @@ struct NavCounters {
   std::uint64_t gaps = 0;                    // gaps bridged
   std::uint64_t clock_jumps = 0;
   std::uint64_t encoder_extrapolated = 0;
-  std::uint64_t encoder_rejected = 0;        // non-finite or non-monotonic encoder samples
-  std::uint64_t pending_overflow = 0;        // IMU samples processed early because the hold queue was full
-  std::uint64_t gyro_cal_steps_used = 0;     // table steps taken as rate references
+  std::uint64_t encoder_rejected = 0;         // non-finite or non-monotonic encoder samples
+  std::uint64_t pending_overflow = 0;         // IMU samples processed early because the hold queue was full
+  std::uint64_t gyro_cal_steps_used = 0;      // table steps taken as rate references
   std::uint64_t gyro_cal_steps_rejected = 0;  // steps refused (too short, two gimbals, vehicle turning)
   std::uint64_t gyro_cal_updates = 0;         // fits applied at cycle ends
   std::uint64_t rejected() const {
@@ -154,12 +154,12 @@ struct NavOutput {
   std::int64_t t_ns = 0;                    // IMU sample time, CLOCK_MONOTONIC ns (IMU clock offset removed)
   std::array<double, 4> q_d_n{1, 0, 0, 0};  // vehicle attitude quaternion d -> n, (w, x, y, z)
   double pitch_deg = 0.0, roll_deg = 0.0, heading_deg = 0.0;  // vehicle attitude, 3-1-2, heading compass, deg
-  std::array<double, 3> sigma_deg{};        // 1-sigma estimate: pitch, roll, heading, deg
-  std::array<double, 3> w_nd_d_rad_s{};     // vehicle angular rate (Earth rate removed) in d, rad/s
-  std::array<double, 3> f_d_m_s2{};         // specific force in d, m/s^2
-  std::array<double, 3> gyro_b_rad_s{};     // the IMU sample as measured, b frame, rad/s
-  std::array<double, 3> accel_b_m_s2{};     // the IMU sample as measured, b frame, m/s^2
-  TableAngles table;                        // encoder angles at the IMU time, rad
+  std::array<double, 3> sigma_deg{};                          // 1-sigma estimate: pitch, roll, heading, deg
+  std::array<double, 3> w_nd_d_rad_s{};                       // vehicle angular rate (Earth rate removed) in d, rad/s
+  std::array<double, 3> f_d_m_s2{};                           // specific force in d, m/s^2
+  std::array<double, 3> gyro_b_rad_s{};                       // the IMU sample as measured, b frame, rad/s
+  std::array<double, 3> accel_b_m_s2{};                       // the IMU sample as measured, b frame, m/s^2
+  TableAngles table;                                          // encoder angles at the IMU time, rad
   NavState state = NavState::kWaiting;
   NavFlags flags;
   NavCounters counters;
@@ -168,8 +168,8 @@ struct NavOutput {
 // decoding and bit-exact comparison (the replay check) all come from it.
 template <FieldsOf<NavOutput> T, typename F>
 void for_each_field(T& o, F&& f) {
-  auto& [t_ns, q_d_n, pitch_deg, roll_deg, heading_deg, sigma_deg, w_nd_d_rad_s, f_d_m_s2, gyro_b_rad_s,
-         accel_b_m_s2, table, state, flags, counters] = o;
+  auto& [t_ns, q_d_n, pitch_deg, roll_deg, heading_deg, sigma_deg, w_nd_d_rad_s, f_d_m_s2, gyro_b_rad_s, accel_b_m_s2,
+         table, state, flags, counters] = o;
   f("t_ns", t_ns), f("q_d_n", q_d_n), f("pitch_deg", pitch_deg), f("roll_deg", roll_deg);
   f("heading_deg", heading_deg), f("sigma_deg", sigma_deg);
   f("w_nd_d_rad_s", w_nd_d_rad_s), f("f_d_m_s2", f_d_m_s2), f("gyro_b_rad_s", gyro_b_rad_s);
@@ -268,9 +268,9 @@ class Navigator {
   std::int64_t imu_clock_offset_ns_ = 0;  // subtracted from IMU stamps after a clock jump
   std::int64_t aligned_t_ns_ = 0;
   std::int64_t rotation_stopped_t_ns_ = -1;  // when rotation stopped, -1 while rotating
-  std::uint32_t cycles_seen_ = 0;             // TableStatus::cycles_completed at the last pass
-  int since_output_ = 0;                      // accepted samples since the last record
-  TableAngles last_table_;                    // table angles at the last accepted IMU time
+  std::uint32_t cycles_seen_ = 0;            // TableStatus::cycles_completed at the last pass
+  int since_output_ = 0;                     // accepted samples since the last record
+  TableAngles last_table_;                   // table angles at the last accepted IMU time
   double level_sigma_deg_ = 0.0;
 };
 

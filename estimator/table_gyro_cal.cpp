@@ -11,9 +11,7 @@ TableGyroCalibrator::TableGyroCalibrator(const TableGyroCalSettings& settings, c
                                          const Vec3& w_ie_n_rad_s)
     : s_(settings), C_b_r_(C_b_r), w_ie_n_(w_ie_n_rad_s) {}
 
-void TableGyroCalibrator::set_installation(const Mat3& C_b_r) {
-  *this = TableGyroCalibrator(s_, C_b_r, w_ie_n_);
-}
+void TableGyroCalibrator::set_installation(const Mat3& C_b_r) { *this = TableGyroCalibrator(s_, C_b_r, w_ie_n_); }
 
 void TableGyroCalibrator::add(const Vec3& raw_gyro_rad_s, double dt_s, const TableAngles& table, const Mat3& C_b_n) {
   if (!have_last_) {
@@ -34,7 +32,10 @@ void TableGyroCalibrator::add(const Vec3& raw_gyro_rad_s, double dt_s, const Tab
   }
   rest_s_ += dt_s;
   if (moving_ && rest_s_ >= s_.rest_hold_s) {
-    close_step();
+    if (broken_)
+      ++state_.steps_rejected;
+    else
+      close_step();
     moving_ = false;
   }
   if (!moving_) {
@@ -42,6 +43,7 @@ void TableGyroCalibrator::add(const Vec3& raw_gyro_rad_s, double dt_s, const Tab
     integral_rad_.setZero();
     integral_s_ = 0.0;
     start_ = table;
+    broken_ = false;
   }
 }
 

@@ -56,6 +56,9 @@ class TableGyroCalibrator {
   // One IMU sample: raw gyro (mean rate over dt_s), encoder angles at the
   // sample's end, the current IMU attitude estimate (for the Earth rate).
   void add(const Vec3& raw_gyro_rad_s, double dt_s, const TableAngles& table, const Mat3& C_b_n);
+  // The gyro missed part of the current step (an IMU gap, a clock jump):
+  // its integral is incomplete, so the step is not used.
+  void interrupt() { broken_ = true; }
   // Applies the latest fit; call when the table is home at a cycle end.
   void apply_at_cycle_end();
   // A new installation DCM: the turn axes in b change with it, so what was
@@ -79,6 +82,7 @@ class TableGyroCalibrator {
   TableAngles start_{}, last_{};
   bool have_last_ = false;
   bool moving_ = false;
+  bool broken_ = false;  // the current step lost samples
   double rest_s_ = 0.0;
   // Normal equations of Y = X Phi, X = [dK | b] (3x4), phi = [theta; T].
   Eigen::Matrix4d phi_phi_ = Eigen::Matrix4d::Zero();

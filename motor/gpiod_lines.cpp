@@ -132,8 +132,7 @@ std::size_t GpiodQuadratureEdges::read(std::span<EdgeEvent> out, int timeout_ms)
     for (int i = 0; i < 2 && n < out.size(); ++i) {
       if ((pfd[i].revents & POLLIN) == 0) continue;
       const gpiod::line_event ev = (i == 0 ? a_ : b_).event_read();
-      out[n++] = {static_cast<std::int64_t>(ev.timestamp.count()),
-                  i == 0 ? QuadLine::kA : QuadLine::kB,
+      out[n++] = {static_cast<std::int64_t>(ev.timestamp.count()), i == 0 ? QuadLine::kA : QuadLine::kB,
                   ev.event_type == gpiod::line_event::RISING_EDGE};
     }
   }

@@ -10,8 +10,8 @@
 #include <string>
 #include <vector>
 
-#include "motor/stepper_lines.hpp"
 #include "core/samples.hpp"
+#include "motor/stepper_lines.hpp"
 
 namespace rotahrs::motor {
 

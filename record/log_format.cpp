@@ -83,7 +83,9 @@ class In {
 };
 
 template <typename T>
-concept HasFields = requires(T& t) { for_each_field(t, [](const char*, auto&) {}); };
+concept HasFields = requires(T& t) {
+  for_each_field(t, [](const char*, auto&) {});
+};
 template <typename T>
 struct IsStdArray : std::false_type {};
 template <typename T, std::size_t N>

@@ -21,8 +21,8 @@
 #include <variant>
 
 #include "core/frames.hpp"
-#include "estimator/navigator.hpp"
 #include "core/samples.hpp"
+#include "estimator/navigator.hpp"
 
 namespace rotahrs::record {
 

@@ -88,8 +88,7 @@ class Replayer {
     if (!nav_ || !in_step_) return;
     std::size_t ie = 0, ii = 0;
     estimator_step(
-        *nav_, table_,
-        [&](EncoderSample& e) { return ie < encoders_.size() ? (e = encoders_[ie++], true) : false; },
+        *nav_, table_, [&](EncoderSample& e) { return ie < encoders_.size() ? (e = encoders_[ie++], true) : false; },
         [&](ImuSample& s) { return ii < imus_.size() ? (s = imus_[ii++], true) : false; },
         [](const ImuSample&, bool) {},
         [&](const NavOutput& o) {

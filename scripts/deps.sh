@@ -4,7 +4,7 @@
 set -euo pipefail
 
 packages=(
-  build-essential cmake pkg-config clang libclang-rt-14-dev
+  build-essential cmake pkg-config clang clang-format libclang-rt-14-dev
   libeigen3-dev libboost-dev libspdlog-dev libfmt-dev
   cyclonedds-dev cyclonedds-tools libgpiod-dev libtomlplusplus-dev
   libsystemd-dev systemd nlohmann-json3-dev libcli11-dev

@@ -17,8 +17,8 @@
 #include <string>
 #include <vector>
 
-#include "sensors/iio_layout.hpp"
 #include "core/samples.hpp"
+#include "sensors/iio_layout.hpp"
 
 namespace rotahrs::sensors {
 

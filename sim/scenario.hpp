@@ -10,8 +10,8 @@
 #include <string>
 #include <vector>
 
-#include "estimator/calibration.hpp"
 #include "core/frames.hpp"
+#include "estimator/calibration.hpp"
 #include "motor/scheme.hpp"
 #include "sensors/error_model.hpp"
 #include "sensors/sim_rig.hpp"

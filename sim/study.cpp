@@ -59,9 +59,7 @@ Truth make_truth(const Scenario& sc, TableMode mode) {
   return tr;
 }
 
-std::int64_t sample_end_ns(std::size_t k, double dt_s) {
-  return std::llround(static_cast<double>(k + 1) * dt_s * 1e9);
-}
+std::int64_t sample_end_ns(std::size_t k, double dt_s) { return std::llround(static_cast<double>(k + 1) * dt_s * 1e9); }
 
 // One run: errors (deg) at each output time, written to out[angle][j].
 void run_once(const Scenario& sc, const Truth& tr, TableMode mode, const Mat3& C_b_r_assumed, bool gyro_cal,

@@ -17,3 +17,8 @@ rotahrs_test(test_output_mapping SOURCES test_output_mapping.cpp LIBS rotahrs_da
 # The motor thread's logic on a perfect table, tick by tick (pure).
 rotahrs_test(test_motor_control SOURCES test_motor_control.cpp LIBS rotahrs_daemon LABELS unit)
 rotahrs_test(test_seqlock SOURCES test_seqlock.cpp LIBS rotahrs_daemon LABELS unit)
+# Online gyro calibration in the daemon, and its replay; the 10-minute run of
+# the paper's scheme is labelled long (ctest -L long).
+rotahrs_test(test_daemon_gyro_cal SOURCES test_daemon_gyro_cal.cpp LIBS rotahrs_daemon rotahrs_record LABELS integration)
+rotahrs_test(test_daemon_gyro_cal_long SOURCES test_daemon_gyro_cal.cpp LIBS rotahrs_daemon rotahrs_record LABELS long)
+target_compile_definitions(test_daemon_gyro_cal_long PRIVATE ROTAHRS_GYRO_CAL_LONG=1)

@@ -3,8 +3,8 @@
 
 #include <random>
 
-#include "estimator/ahrs.hpp"
 #include "core/frames.hpp"
+#include "estimator/ahrs.hpp"
 
 using namespace rotahrs;
 

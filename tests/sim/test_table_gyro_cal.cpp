@@ -79,3 +79,28 @@ TEST(TableGyroCal, AVehicleTurnDuringAStepIsNotUsed) {
   }
   EXPECT_GT(cal.state().steps_rejected, 8u);
 }
+
+TEST(TableGyroCal, AStepThatLostSamplesIsNotUsed) {
+  // 50 ms of samples missing mid-turn (an IMU gap): that step's gyro
+  // integral is short by about 2 deg, within the residual gate that a
+  // plausible dK needs (0.02 rad + 3 % of the turn), so only the
+  // interruption keeps it out of the fit.
+  const motor::Sequencer seq(motor::RotaryScheme::paper16());
+  const sensors::SimRig rig(sensors::RigSettings{}, sensors::VehicleMotion(sensors::VehicleMotionSettings{}),
+                            sensors::table_following(seq));
+  for (const bool told : {false, true}) {
+    SCOPED_TRACE(told ? "interrupted" : "not told");
+    TableGyroCalibrator cal(TableGyroCalSettings{}, Mat3::Identity(), earth_rate_n_rad_s(30.0 * kDegToRad));
+    const double dt = 0.01;
+    // One cycle and 1 s, so that the last step closes; samples in 3..3.05 s lost (step 1).
+    for (int k = 0; k < 12900; ++k) {
+      const double t1 = (k + 1) * dt;
+      if (t1 > 3.0 + 1e-9 && t1 <= 3.05 + 1e-9) continue;
+      const sensors::RigState s = rig.at(t1);
+      if (told && std::abs(t1 - 3.06) < 1e-9) cal.interrupt();
+      cal.add(rig.ideal_imu(t1 - dt, t1).gyro_rad_s, dt, s.table.angles, s.C_b_n);
+    }
+    EXPECT_EQ(cal.state().steps_used + cal.state().steps_rejected, 16u);
+    EXPECT_EQ(cal.state().steps_rejected, told ? 1u : 0u);
+  }
+}
