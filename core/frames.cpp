@@ -45,7 +45,9 @@ Euler euler_from_dcm(const Mat3& C) {
 Mat3 dcm_from_euler(const Euler& e) { return Rz(e.yaw_rad) * Rx(e.pitch_rad) * Ry(e.roll_rad); }
 
 double heading_deg_from_yaw(double yaw_rad) {
-  double h = std::fmod(-yaw_rad * kRadToDeg, 360.0);
+  double h = -yaw_rad * kRadToDeg;
+  // atan2 gives yaw in [-pi, pi]: fmod only for anything else.
+  if (std::abs(h) > 360.0) h = std::fmod(h, 360.0);
   if (h < 0.0) h += 360.0;
   // fmod of a tiny negative value can round to exactly 360.
   return h >= 360.0 ? 0.0 : h;

@@ -66,6 +66,7 @@ Navigator::Navigator(const NavigatorSettings& settings)
       leveller_(settings.ahrs.C_b_r),
       w_ie_n_rad_s_(earth_rate_n_rad_s(settings.ahrs.strapdown.latitude_deg * kDegToRad)),
       gyro_cal_(settings.gyro_cal_settings, settings.ahrs.C_b_r, w_ie_n_rad_s_),
+      q_b_r_(Quat(settings.ahrs.C_b_r).normalized()),
       nominal_dt_ns_(std::llround(1e9 / settings.imu_rate_hz)),
       encoder_delay_ns_(std::llround(settings.encoder_delay_s * 1e9)) {
   flags_.heading_known = s_.heading_known;
@@ -105,6 +106,7 @@ void Navigator::set_heading(double heading_deg) {
 void Navigator::set_installation(const Mat3& C_b_r) {
   s_.ahrs.C_b_r = C_b_r;
   ahrs_.set_installation(C_b_r);
+  q_b_r_ = Quat(C_b_r).normalized();
   gyro_cal_.set_installation(C_b_r);
   leveller_ = Leveller(C_b_r);  // a levelling in progress starts over with it
   if (state_ == NavState::kAligning) restart_alignment();
@@ -313,16 +315,29 @@ void Navigator::fill_output(const ImuSample& s, const Vec3& gyro_rad_s, const In
   out.counters = counters_;
   out.table = iv.end;
 
-  // One sine and cosine per gimbal angle serve every rotation below.
-  const double cz = std::cos(iv.end.outer_z_rad), sz = std::sin(iv.end.outer_z_rad);
-  const double cy = std::cos(iv.end.inner_y_rad), sy = std::sin(iv.end.inner_y_rad);
+  // One sine and cosine of each half gimbal angle serve every rotation
+  // below: the quaternion q_r_d directly, and C_r_d through the
+  // double-angle identities.
+  const double chz = std::cos(0.5 * iv.end.outer_z_rad), shz = std::sin(0.5 * iv.end.outer_z_rad);
+  const double chy = std::cos(0.5 * iv.end.inner_y_rad), shy = std::sin(0.5 * iv.end.inner_y_rad);
+  const double cz = chz * chz - shz * shz, sz = 2.0 * shz * chz;
+  const double cy = chy * chy - shy * shy, sy = 2.0 * shy * chy;
   const Mat3 C_r_d = C_r_d_from(cz, sz, cy, sy);
   const Mat3 C_b_d = C_r_d * s_.ahrs.C_b_r;
-  const Mat3 C_d_n = state_ == NavState::kNavigating
-                         ? Mat3(ahrs_.q_b_n().toRotationMatrix() * C_b_d.transpose())
-                         : C_d_n_from_level(leveller_.estimate(), s_.heading_deg);  // provisional while levelling
-  const Quat q(C_d_n);
-  out.q_d_n = {q.w(), q.x(), q.y(), q.z()};
+  Quat q_d_n;
+  Mat3 C_d_n;
+  if (state_ == NavState::kNavigating) {
+    // q_r_d = qz(az) qy(ay); C_d_n = C_b_n C_b_d^T, i.e. q_d_n = q_b_n conj(q_r_d q_b_r).
+    const Quat q_r_d(chz * chy, -shz * shy, chz * shy, shz * chy);
+    q_d_n = ahrs_.q_b_n() * (q_r_d * q_b_r_).conjugate();
+    C_d_n = q_d_n.toRotationMatrix();
+  } else {
+    C_d_n = C_d_n_from_level(leveller_.estimate(), s_.heading_deg);  // provisional while levelling
+    q_d_n = Quat(C_d_n);
+  }
+  // q and -q are the same attitude: publish the one with w >= 0.
+  if (q_d_n.w() < 0.0) q_d_n.coeffs() = -q_d_n.coeffs();
+  out.q_d_n = {q_d_n.w(), q_d_n.x(), q_d_n.y(), q_d_n.z()};
   const Attitude att = attitude_from_dcm(C_d_n);
   out.pitch_deg = att.pitch_deg;
   out.roll_deg = att.roll_deg;

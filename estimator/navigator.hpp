@@ -152,7 +152,7 @@ void for_each_field(T& c, F&& f) {
 // One output record: fixed size, trivially copyable (rings, shared memory).
 struct NavOutput {
   std::int64_t t_ns = 0;                    // IMU sample time, CLOCK_MONOTONIC ns (IMU clock offset removed)
-  std::array<double, 4> q_d_n{1, 0, 0, 0};  // vehicle attitude quaternion d -> n, (w, x, y, z)
+  std::array<double, 4> q_d_n{1, 0, 0, 0};  // vehicle attitude quaternion d -> n, (w, x, y, z), w >= 0
   double pitch_deg = 0.0, roll_deg = 0.0, heading_deg = 0.0;  // vehicle attitude, 3-1-2, heading compass, deg
   std::array<double, 3> sigma_deg{};                          // 1-sigma estimate: pitch, roll, heading, deg
   std::array<double, 3> w_nd_d_rad_s{};                       // vehicle angular rate (Earth rate removed) in d, rad/s
@@ -250,6 +250,7 @@ class Navigator {
   Leveller leveller_;
   Vec3 w_ie_n_rad_s_;
   TableGyroCalibrator gyro_cal_;
+  Quat q_b_r_;  // the installation C_b_r as a quaternion
   NavState state_ = NavState::kWaiting;
   NavFlags flags_;
   NavCounters counters_;
