@@ -2,12 +2,20 @@
 
 #include <cmath>
 
-#include "daemon/rt.hpp"
 #include "core/frames.hpp"
+#include "daemon/rt.hpp"
+#include "ipc/snapshot_enums.hpp"
 
 namespace rotahrs::daemon {
 
-rotahrs_state to_rotahrs_state(DaemonState state) {
+namespace {
+
+// The table of docs/daemon.md "Outputs". No default: a new DaemonState fails
+// to compile here (-Wswitch, an error whatever the flags) until it has a
+// published state.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic error "-Wswitch"
+constexpr rotahrs_state published_state(DaemonState state) {
   switch (state) {
     case DaemonState::kStarting:
       return ROTAHRS_STATE_STARTING;
@@ -25,8 +33,37 @@ rotahrs_state to_rotahrs_state(DaemonState state) {
     case DaemonState::kCalibrating:
       return ROTAHRS_STATE_CALIBRATING;
   }
-  return ROTAHRS_STATE_FAULT;
+  return ROTAHRS_STATE_FAULT;  // a value no enumerator names: say so rather than guess
 }
+#pragma GCC diagnostic pop
+// The same table once more, so that editing the switch alone fails the build:
+// readers rely on it (docs/daemon.md), it is not an implementation detail.
+static_assert(published_state(DaemonState::kStarting) == ROTAHRS_STATE_STARTING &&
+                  published_state(DaemonState::kAligning) == ROTAHRS_STATE_ALIGNING &&
+                  published_state(DaemonState::kNavigating) == ROTAHRS_STATE_RUNNING &&
+                  published_state(DaemonState::kDegradedRotationStopped) == ROTAHRS_STATE_RUNNING &&
+                  published_state(DaemonState::kDegradedImuStale) == ROTAHRS_STATE_FAULT &&
+                  published_state(DaemonState::kParking) == ROTAHRS_STATE_PARKED &&
+                  published_state(DaemonState::kParked) == ROTAHRS_STATE_PARKED &&
+                  published_state(DaemonState::kStopped) == ROTAHRS_STATE_PARKED &&
+                  published_state(DaemonState::kCalibrating) == ROTAHRS_STATE_CALIBRATING,
+              "DaemonState -> rotahrs_state is the table of docs/daemon.md \"Outputs\"");
+
+// The daemon's own enums cross into the snapshot by a cast: same enumerators, same values.
+// clang-format off
+#define ROTAHRS_CALIBRATION_PAIRS(X)                                                                \
+  X(CalibrationState::kNone, ROTAHRS_CAL_NONE) X(CalibrationState::kRunning, ROTAHRS_CAL_RUNNING) \
+  X(CalibrationState::kDone, ROTAHRS_CAL_DONE) X(CalibrationState::kFailed, ROTAHRS_CAL_FAILED)
+#define ROTAHRS_TABLE_ACTIVITY_PAIRS(X)                                                                            \
+  X(TableActivity::Kind::kHolding, ROTAHRS_TABLE_HOLDING) X(TableActivity::Kind::kScheme, ROTAHRS_TABLE_SCHEME) \
+  X(TableActivity::Kind::kMoving, ROTAHRS_TABLE_MOVING)
+// clang-format on
+ROTAHRS_ASSERT_TWINS(CalibrationState, rotahrs_calibration_state, ROTAHRS_CALIBRATION_PAIRS)
+ROTAHRS_ASSERT_TWINS(TableActivity::Kind, rotahrs_table_activity, ROTAHRS_TABLE_ACTIVITY_PAIRS)
+
+}  // namespace
+
+rotahrs_state to_rotahrs_state(DaemonState state) { return published_state(state); }
 
 SnapshotStatus snapshot_status(const DaemonStatus& st) {
   SnapshotStatus s;
@@ -34,7 +71,7 @@ SnapshotStatus snapshot_status(const DaemonStatus& st) {
   // The table's operation: the scheme (AHWR) unless a fault stopped it (AHNR).
   // A park or a calibration is a pause of the rotating operation, not a change of it.
   s.mode = st.state == DaemonState::kDegradedRotationStopped ? ROTAHRS_MODE_FIXED : ROTAHRS_MODE_ROTATING;
-  s.calibration_state = static_cast<std::uint64_t>(st.calibration);  // same values as rotahrs_calibration_state
+  s.calibration_state = static_cast<std::uint64_t>(st.calibration);  // twins, checked above
   std::uint64_t f = 0;
   if (st.flags.heading_set) f |= ROTAHRS_FLAG_HEADING_SET;
   if (st.flags.imu_stale) f |= ROTAHRS_FLAG_IMU_TIMEOUT;
@@ -57,16 +94,6 @@ bool SaturationLatch::update(const NavOutput& out) {
   return last_saturated_ns_ >= 0 && out.t_ns - last_saturated_ns_ <= kHoldNs;
 }
 
-static_assert(static_cast<int>(CalibrationState::kNone) == ROTAHRS_CAL_NONE &&
-                  static_cast<int>(CalibrationState::kRunning) == ROTAHRS_CAL_RUNNING &&
-                  static_cast<int>(CalibrationState::kDone) == ROTAHRS_CAL_DONE &&
-                  static_cast<int>(CalibrationState::kFailed) == ROTAHRS_CAL_FAILED,
-              "CalibrationState mirrors rotahrs_calibration_state");
-static_assert(static_cast<int>(TableActivity::Kind::kHolding) == ROTAHRS_TABLE_HOLDING &&
-                  static_cast<int>(TableActivity::Kind::kScheme) == ROTAHRS_TABLE_SCHEME &&
-                  static_cast<int>(TableActivity::Kind::kMoving) == ROTAHRS_TABLE_MOVING,
-              "TableActivity::Kind mirrors rotahrs_table_activity");
-
 ipc::Snapshot make_snapshot(const NavOutput& out, std::uint64_t output_count, const SnapshotStatus& st) {
   ipc::Snapshot s{};
   s.t_ns = out.t_ns;
@@ -76,25 +103,30 @@ ipc::Snapshot make_snapshot(const NavOutput& out, std::uint64_t output_count, co
   s.roll_rad = out.roll_deg * kDegToRad;
   s.heading_rad = out.heading_deg * kDegToRad;
   for (std::size_t i = 0; i < 3; ++i) {
-    s.gyro_d_rad_s[i] = out.w_nd_d_rad_s[i];
+    s.w_nd_d_rad_s[i] = out.w_nd_d_rad_s[i];
     s.accel_d_m_s2[i] = out.f_d_m_s2[i];
   }
   s.sigma_pitch_rad = out.sigma_deg[0] * kDegToRad;
   s.sigma_roll_rad = out.sigma_deg[1] * kDegToRad;
-  s.sigma_heading_rad = out.sigma_deg[2] * kDegToRad;
+  // Without a heading reference the heading is relative to an arbitrary start:
+  // published as 180 deg 1-sigma whatever the estimator's figure, so that the
+  // flag and the covariance can never disagree.
+  s.sigma_heading_rad = out.flags.heading_known ? out.sigma_deg[2] * kDegToRad : M_PI;
   s.table_az_rad = out.table.outer_z_rad;
   s.table_ay_rad = out.table.inner_y_rad;
   s.state = st.state;
   s.mode = st.mode;
   s.calibration_state = st.calibration_state;
   s.status_flags = st.status_flags | (out.flags.aligned ? ROTAHRS_FLAG_ALIGNED : 0) |
-                   (out.flags.encoder_extrapolated ? ROTAHRS_FLAG_ENCODER_TIMEOUT : 0);
+                   (out.flags.encoder_extrapolated ? ROTAHRS_FLAG_ENCODER_TIMEOUT : 0) |
+                   (out.flags.heading_known ? 0 : ROTAHRS_FLAG_HEADING_UNKNOWN) |
+                   (out.flags.gyro_cal_valid ? ROTAHRS_FLAG_GYRO_CAL : 0);
   s.imu_samples = out.counters.imu_accepted + out.counters.rejected();
   s.imu_dropped = out.counters.rejected() + st.imu_ring_overflows;
   s.encoder_samples = st.encoder_samples;
   s.commands_accepted = st.commands_accepted;
   s.commands_rejected = st.commands_rejected;
-  s.table_activity = static_cast<std::uint64_t>(st.table.kind);
+  s.table_activity = static_cast<std::uint64_t>(st.table.kind);  // twins, checked above
   s.scheme_step = st.table.step_index;
   s.scheme_steps = st.table.step_count;
   s.scheme_cycles = st.table.cycles;

@@ -5,7 +5,8 @@
 # The snapshot alone needs no DDS: readers (the CLI, other processes) link only this.
 add_library(rotahrs_snapshot
   snapshot.cpp
-  snapshot_c.cpp)
+  snapshot_c.cpp
+  snapshot_enums.cpp)
 target_link_libraries(rotahrs_snapshot PUBLIC rotahrs_flags Boost::boost PRIVATE rt)
 
 add_library(rotahrs_dds

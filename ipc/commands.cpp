@@ -28,25 +28,6 @@ const char* to_string(CommandKind kind) {
   return "unknown";
 }
 
-const char* state_name(std::uint64_t state) {
-  switch (state) {
-    case ROTAHRS_STATE_STARTING:
-      return "starting";
-    case ROTAHRS_STATE_ALIGNING:
-      return "aligning";
-    case ROTAHRS_STATE_RUNNING:
-      return "running";
-    case ROTAHRS_STATE_CALIBRATING:
-      return "calibrating";
-    case ROTAHRS_STATE_PARKED:
-      return "parked";
-    case ROTAHRS_STATE_FAULT:
-      return "fault";
-    default:
-      return "unknown";
-  }
-}
-
 CommandVerdict validate_command(const Command& command, const DaemonStateView& daemon) {
   // 1. Malformed: nothing else is looked at until the request itself is sound.
   if (command.client_id.empty() || command.client_id.size() > kMaxClientIdLength) {

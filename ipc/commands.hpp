@@ -6,10 +6,11 @@
 #include <string>
 
 #include "ipc/rotahrs_snapshot.h"
+#include "ipc/snapshot_enums.hpp"  // state_name
 
 namespace rotahrs::ipc {
 
-// Values as rotahrs::dds::CommandKind in idl/rotahrs.idl. A fixed underlying
+// Values as rotahrs::dds::CommandKind in idl/rotahrs.idl (checked in ipc/dds.cpp). A fixed underlying
 // type lets a malformed value off the wire be represented and rejected.
 enum class CommandKind : std::uint32_t { kSetHeading = 0, kStartCalibration = 1, kPark = 2, kResume = 3 };
 
@@ -35,7 +36,6 @@ inline constexpr std::size_t kMaxClientIdLength = 64;  // string<64> in the IDL
 
 CommandVerdict validate_command(const Command& command, const DaemonStateView& daemon);
 
-const char* to_string(CommandKind kind);      // "set-heading", ...; "unknown" if malformed
-const char* state_name(std::uint64_t state);  // "running", ...; "unknown" if out of range
+const char* to_string(CommandKind kind);  // "set-heading", ...; "unknown" if malformed
 
 }  // namespace rotahrs::ipc

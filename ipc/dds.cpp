@@ -12,6 +12,18 @@
 namespace rotahrs::ipc {
 namespace {
 
+// The IDL's enums (as idlc generates them) are the snapshot's lists
+// (ipc/snapshot_enums.hpp), value for value: a state or calibration state
+// crosses from the snapshot to DDS by a plain cast below.
+ROTAHRS_ASSERT_LIST(rotahrs_dds_SystemState, ROTAHRS_STATE_LIST, rotahrs_dds_STATE_)
+ROTAHRS_ASSERT_LIST(rotahrs_dds_CalibrationState, ROTAHRS_CAL_LIST, rotahrs_dds_CAL_)
+// Command kinds cross by a cast too, both ways (a malformed kind is kept and rejected).
+#define ROTAHRS_COMMAND_KIND_PAIRS(X)                                  \
+  X(CommandKind::kSetHeading, rotahrs_dds_CMD_SET_HEADING)             \
+  X(CommandKind::kStartCalibration, rotahrs_dds_CMD_START_CALIBRATION) \
+  X(CommandKind::kPark, rotahrs_dds_CMD_PARK) X(CommandKind::kResume, rotahrs_dds_CMD_RESUME)
+ROTAHRS_ASSERT_TWINS(CommandKind, rotahrs_dds_CommandKind, ROTAHRS_COMMAND_KIND_PAIRS)
+
 // Every Cyclone call goes through here: a negative return is an error code.
 dds_return_t check(dds_return_t rc, const std::string& what) {
   if (rc < 0) throw DdsError("DDS " + what + ": " + dds_strretcode(rc));
@@ -117,7 +129,7 @@ rotahrs_dds_Attitude to_dds_attitude(const Snapshot& s) {
   a.pitch_rad = s.pitch_rad;
   a.roll_rad = s.roll_rad;
   a.heading_rad = s.heading_rad;
-  std::copy(std::begin(s.gyro_d_rad_s), std::end(s.gyro_d_rad_s), std::begin(a.gyro_d_rad_s));
+  std::copy(std::begin(s.w_nd_d_rad_s), std::end(s.w_nd_d_rad_s), std::begin(a.w_nd_d_rad_s));
   std::copy(std::begin(s.accel_d_m_s2), std::end(s.accel_d_m_s2), std::begin(a.accel_d_m_s2));
   a.sigma_pitch_rad = s.sigma_pitch_rad;
   a.sigma_roll_rad = s.sigma_roll_rad;
@@ -148,7 +160,7 @@ sensor_msgs_msg_dds__Imu_ to_ros_imu(const Snapshot& s, const char* frame_id,
   m.orientation_covariance[0] = s.sigma_roll_rad * s.sigma_roll_rad;
   m.orientation_covariance[4] = s.sigma_pitch_rad * s.sigma_pitch_rad;
   m.orientation_covariance[8] = s.sigma_heading_rad * s.sigma_heading_rad;
-  m.angular_velocity = {s.gyro_d_rad_s[1], -s.gyro_d_rad_s[0], s.gyro_d_rad_s[2]};
+  m.angular_velocity = {s.w_nd_d_rad_s[1], -s.w_nd_d_rad_s[0], s.w_nd_d_rad_s[2]};
   m.linear_acceleration = {s.accel_d_m_s2[1], -s.accel_d_m_s2[0], s.accel_d_m_s2[2]};
   // Rate and acceleration covariances stay 0: "unknown" in ROS terms.
   return m;

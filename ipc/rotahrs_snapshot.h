@@ -24,7 +24,9 @@ extern "C" {
 
 /* ---- segment header: byte offsets from the start of the mapping ---- */
 #define ROTAHRS_SHM_MAGIC 0x3153524841544F52ull /* bytes "ROTAHRS1" */
-#define ROTAHRS_SHM_LAYOUT_VERSION 2u           /* 2: table activity, calibration progress, topic counters */
+/* 3: gyro_d_rad_s renamed w_nd_d_rad_s (what it always held), flags HEADING_UNKNOWN and GYRO_CAL;
+   history in docs/snapshot-layout.md */
+#define ROTAHRS_SHM_LAYOUT_VERSION 3u
 #define ROTAHRS_SHM_DEFAULT_NAME "rotahrs"
 
 enum {
@@ -40,40 +42,62 @@ enum {
   ROTAHRS_SHM_OFF_SNAPSHOT = 128      /* rotahrs_snapshot, see below */
 };
 
-/* ---- enumerations carried in the snapshot (as u64) ---- */
-enum rotahrs_state { /* same values as rotahrs::dds::SystemState (idl/rotahrs.idl) */
-                     ROTAHRS_STATE_STARTING = 0,
-                     ROTAHRS_STATE_ALIGNING = 1,
-                     ROTAHRS_STATE_RUNNING = 2,
-                     ROTAHRS_STATE_CALIBRATING = 3,
-                     ROTAHRS_STATE_PARKED = 4,
-                     ROTAHRS_STATE_FAULT = 5
+/* ---- enumerations carried in the snapshot (as u64) ----
+ * Each is mirrored elsewhere; the build fails if a value drifts (the checks
+ * and the one list of names: ipc/snapshot_enums.hpp, ipc/dds.cpp,
+ * daemon/snapshot_sink.cpp). Values are contiguous from 0. */
+
+/* Daemon state; value for value rotahrs::dds::SystemState (idl/rotahrs.idl). */
+enum rotahrs_state {
+  ROTAHRS_STATE_STARTING = 0,
+  ROTAHRS_STATE_ALIGNING = 1,
+  ROTAHRS_STATE_RUNNING = 2,
+  ROTAHRS_STATE_CALIBRATING = 3,
+  ROTAHRS_STATE_PARKED = 4,
+  ROTAHRS_STATE_FAULT = 5
 };
-enum rotahrs_mode { /* table operation (the paper's AHWR / AHNR) */
-                    ROTAHRS_MODE_ROTATING = 0,
-                    ROTAHRS_MODE_FIXED = 1
+
+/* Table operation (the paper's AHWR / AHNR); rotahrs::dds::Status.mode carries it as a number. */
+enum rotahrs_mode { ROTAHRS_MODE_ROTATING = 0, ROTAHRS_MODE_FIXED = 1 };
+
+/* Installation calibration; value for value rotahrs::dds::CalibrationState. */
+enum rotahrs_calibration_state {
+  ROTAHRS_CAL_NONE = 0,
+  ROTAHRS_CAL_RUNNING = 1,
+  ROTAHRS_CAL_DONE = 2,
+  ROTAHRS_CAL_FAILED = 3
 };
-enum rotahrs_calibration_state { /* same values as rotahrs::dds::CalibrationState */
-                                 ROTAHRS_CAL_NONE = 0,
-                                 ROTAHRS_CAL_RUNNING = 1,
-                                 ROTAHRS_CAL_DONE = 2,
-                                 ROTAHRS_CAL_FAILED = 3
+
+/* What the table is commanded to do. */
+enum rotahrs_table_activity {
+  /* standing still (before the scheme, parked, calibration dwell, stall) */
+  ROTAHRS_TABLE_HOLDING = 0,
+  /* running the rotary scheme: scheme_step and step_phase apply */
+  ROTAHRS_TABLE_SCHEME = 1,
+  /* a point-to-point move (homing, parking, calibration): step_phase applies */
+  ROTAHRS_TABLE_MOVING = 2
 };
-enum rotahrs_table_activity { /* what the table is commanded to do */
-                              ROTAHRS_TABLE_HOLDING =
-                                  0, /* standing still (before the scheme, parked, calibration dwell, stall) */
-                              ROTAHRS_TABLE_SCHEME =
-                                  1, /* running the rotary scheme: scheme_step and step_phase apply */
-                              ROTAHRS_TABLE_MOVING =
-                                  2 /* a point-to-point move (homing, parking, calibration): step_phase applies */
-};
-/* status_flags bits; unassigned bits are zero and reserved */
-#define ROTAHRS_FLAG_ALIGNED (1ull << 0)          /* attitude initialised */
-#define ROTAHRS_FLAG_HEADING_SET (1ull << 1)      /* heading from an external reference */
-#define ROTAHRS_FLAG_IMU_TIMEOUT (1ull << 2)      /* no IMU sample within its period */
-#define ROTAHRS_FLAG_ENCODER_TIMEOUT (1ull << 3)  /* no table encoder reading */
-#define ROTAHRS_FLAG_TABLE_FAULT (1ull << 4)      /* commanded and measured angles disagree */
-#define ROTAHRS_FLAG_SENSOR_SATURATED (1ull << 5) /* a gyro or accelerometer sample at full scale in the last 1 s */
+
+/* status_flags bits; unassigned bits are zero and reserved. */
+/* attitude initialised (levelling done) */
+#define ROTAHRS_FLAG_ALIGNED (1ull << 0)
+/* a set-heading command has set the heading since the writer started */
+#define ROTAHRS_FLAG_HEADING_SET (1ull << 1)
+/* no IMU sample within its period */
+#define ROTAHRS_FLAG_IMU_TIMEOUT (1ull << 2)
+/* no table encoder reading: angles extrapolated */
+#define ROTAHRS_FLAG_ENCODER_TIMEOUT (1ull << 3)
+/* commanded and measured angles disagree, or the rotation stopped */
+#define ROTAHRS_FLAG_TABLE_FAULT (1ull << 4)
+/* a gyro or accelerometer sample at full scale in the last 1 s */
+#define ROTAHRS_FLAG_SENSOR_SATURATED (1ull << 5)
+/* version 3: no heading reference exists: heading_rad is relative to an arbitrary
+   start and sigma_heading_rad is pi (180 deg); pitch and roll are unaffected */
+#define ROTAHRS_FLAG_HEADING_UNKNOWN (1ull << 6)
+/* version 3: the online gyro scale-factor/misalignment fit is being removed */
+#define ROTAHRS_FLAG_GYRO_CAL (1ull << 7)
+/* Every assigned bit; a new flag extends it (the name table is checked against it). */
+#define ROTAHRS_FLAG_ASSIGNED ((1ull << 8) - 1u)
 
 /* ---- the snapshot: one estimator output; offsets from ROTAHRS_SHM_OFF_SNAPSHOT ----
  * Frames as in docs/design.md sec. 2: n = ENU, d = vehicle (x right, y
@@ -85,11 +109,11 @@ typedef struct rotahrs_snapshot {
   double pitch_rad;           /*  48 3-1-2 Euler angles of C_d_n */
   double roll_rad;            /*  56 */
   double heading_rad;         /*  64 compass heading, clockwise from north, [0, 2 pi) */
-  double gyro_d_rad_s[3];     /*  72 vehicle angular rate w_id_d */
+  double w_nd_d_rad_s[3];     /*  72 vehicle rate relative to n (Earth rate removed), in d; was gyro_d_rad_s */
   double accel_d_m_s2[3];     /*  96 specific force f_d */
   double sigma_pitch_rad;     /* 120 1-sigma uncertainty */
   double sigma_roll_rad;      /* 128 */
-  double sigma_heading_rad;   /* 136 */
+  double sigma_heading_rad;   /* 136 pi while ROTAHRS_FLAG_HEADING_UNKNOWN */
   double table_az_rad;        /* 144 outer gimbal (z) encoder angle */
   double table_ay_rad;        /* 152 inner gimbal (y) encoder angle */
   uint64_t state;             /* 160 enum rotahrs_state */
@@ -122,10 +146,11 @@ typedef struct rotahrs_snapshot {
 ROTAHRS_STATIC_ASSERT(sizeof(double) == 8 && sizeof(rotahrs_snapshot) == 8 * ROTAHRS_SNAPSHOT_WORDS,
                       "rotahrs_snapshot must be 39 packed 8-byte words");
 ROTAHRS_STATIC_ASSERT(offsetof(rotahrs_snapshot, q_d_n) == 16, "layout");
-ROTAHRS_STATIC_ASSERT(offsetof(rotahrs_snapshot, gyro_d_rad_s) == 72, "layout");
+ROTAHRS_STATIC_ASSERT(offsetof(rotahrs_snapshot, w_nd_d_rad_s) == 72, "layout");
 ROTAHRS_STATIC_ASSERT(offsetof(rotahrs_snapshot, accel_d_m_s2) == 96, "layout");
 ROTAHRS_STATIC_ASSERT(offsetof(rotahrs_snapshot, table_ay_rad) == 152, "layout");
 ROTAHRS_STATIC_ASSERT(offsetof(rotahrs_snapshot, state) == 160, "layout");
+ROTAHRS_STATIC_ASSERT(offsetof(rotahrs_snapshot, status_flags) == 184, "layout");
 ROTAHRS_STATIC_ASSERT(offsetof(rotahrs_snapshot, commands_rejected) == 224, "layout");
 ROTAHRS_STATIC_ASSERT(offsetof(rotahrs_snapshot, table_activity) == 232, "layout");
 ROTAHRS_STATIC_ASSERT(offsetof(rotahrs_snapshot, step_phase) == 264, "layout");

@@ -16,8 +16,8 @@
 #include <nlohmann/json.hpp>
 
 #include "core/frames.hpp"
-#include "ipc/commands.hpp"
 #include "ipc/snapshot.hpp"
+#include "ipc/snapshot_enums.hpp"
 #include "tools/commands.hpp"
 
 namespace rotahrs::tools {
@@ -35,32 +35,10 @@ struct ClientArgs {
   double rate_hz = 5.0;
 };
 
-const char* mode_name(std::uint64_t m) {
-  return m == ROTAHRS_MODE_ROTATING ? "rotating" : m == ROTAHRS_MODE_FIXED ? "fixed" : "unknown";
-}
-
-std::string flag_names(std::uint64_t f) {
-  static const std::pair<std::uint64_t, const char*> names[] = {
-      {ROTAHRS_FLAG_ALIGNED, "aligned"},         {ROTAHRS_FLAG_HEADING_SET, "heading-set"},
-      {ROTAHRS_FLAG_IMU_TIMEOUT, "imu-timeout"}, {ROTAHRS_FLAG_ENCODER_TIMEOUT, "encoder-timeout"},
-      {ROTAHRS_FLAG_TABLE_FAULT, "table-fault"}, {ROTAHRS_FLAG_SENSOR_SATURATED, "saturated"}};
-  std::string s;
-  for (const auto& [bit, name] : names)
-    if (f & bit) s += (s.empty() ? "" : ",") + std::string(name);
-  return s.empty() ? "-" : s;
-}
-
-const char* activity_name(std::uint64_t a) {
-  return a == ROTAHRS_TABLE_HOLDING  ? "holding"
-         : a == ROTAHRS_TABLE_SCHEME ? "scheme"
-         : a == ROTAHRS_TABLE_MOVING ? "moving"
-                                     : "unknown";
-}
-
 // "scheme step 5/16, turning 42 %, cycle 3" or "moving 42 %" or "holding".
 std::string table_activity(const ipc::Snapshot& s) {
   std::ostringstream o;
-  o << activity_name(s.table_activity);
+  o << ipc::table_activity_name(s.table_activity);
   if (s.table_activity == ROTAHRS_TABLE_SCHEME) {
     o << " step " << s.scheme_step + 1 << "/" << s.scheme_steps << ", "
       << (s.step_phase < 1.0 ? "turning " + std::to_string(std::lround(s.step_phase * 100.0)) + " %"
@@ -79,21 +57,22 @@ nlohmann::json to_json(const ipc::Snapshot& s, const ipc::WriterInfo& w, ipc::Re
       {"pitch_deg", s.pitch_rad * kRadToDeg},
       {"roll_deg", s.roll_rad * kRadToDeg},
       {"heading_deg", s.heading_rad * kRadToDeg},
+      {"heading_known", (s.status_flags & ROTAHRS_FLAG_HEADING_UNKNOWN) == 0},
       {"q_d_n_wxyz", s.q_d_n},
-      {"gyro_d_deg_s", {s.gyro_d_rad_s[0] * kRadToDeg, s.gyro_d_rad_s[1] * kRadToDeg, s.gyro_d_rad_s[2] * kRadToDeg}},
+      {"w_nd_d_deg_s", {s.w_nd_d_rad_s[0] * kRadToDeg, s.w_nd_d_rad_s[1] * kRadToDeg, s.w_nd_d_rad_s[2] * kRadToDeg}},
       {"accel_d_m_s2", s.accel_d_m_s2},
       {"sigma_deg", {s.sigma_pitch_rad * kRadToDeg, s.sigma_roll_rad * kRadToDeg, s.sigma_heading_rad * kRadToDeg}},
       {"table_deg", {s.table_az_rad * kRadToDeg, s.table_ay_rad * kRadToDeg}},
       {"table",
-       {{"activity", activity_name(s.table_activity)},
+       {{"activity", ipc::table_activity_name(s.table_activity)},
         {"scheme_step", s.scheme_step},
         {"scheme_steps", s.scheme_steps},
         {"scheme_cycles", s.scheme_cycles},
         {"step_phase", s.step_phase}}},
       {"calibration_progress", s.calibration_progress},
       {"state", ipc::state_name(s.state)},
-      {"mode", mode_name(s.mode)},
-      {"status_flags", flag_names(s.status_flags)},
+      {"mode", ipc::mode_name(s.mode)},
+      {"status_flags", ipc::flag_names(s.status_flags)},
       {"counters",
        {{"outputs", s.output_count},
         {"imu_samples", s.imu_samples},
@@ -117,16 +96,18 @@ std::string human(const ipc::Snapshot& s, const ipc::WriterInfo& w) {
   o << "pitch " << std::setw(7) << s.pitch_rad * kRadToDeg << "  roll " << std::setw(7) << s.roll_rad * kRadToDeg
     << "  heading " << std::setw(7) << s.heading_rad * kRadToDeg << " deg   (1-sigma " << s.sigma_pitch_rad * kRadToDeg
     << " / " << s.sigma_roll_rad * kRadToDeg << " / " << s.sigma_heading_rad * kRadToDeg << ")\n";
-  o << "rate   " << std::setw(7) << s.gyro_d_rad_s[0] * kRadToDeg << " " << std::setw(7)
-    << s.gyro_d_rad_s[1] * kRadToDeg << " " << std::setw(7) << s.gyro_d_rad_s[2] * kRadToDeg << " deg/s    table az "
+  if (s.status_flags & ROTAHRS_FLAG_HEADING_UNKNOWN)
+    o << "heading unknown: no heading reference (rotahrs cmd set-heading); heading is relative to the start\n";
+  o << "rate   " << std::setw(7) << s.w_nd_d_rad_s[0] * kRadToDeg << " " << std::setw(7)
+    << s.w_nd_d_rad_s[1] * kRadToDeg << " " << std::setw(7) << s.w_nd_d_rad_s[2] * kRadToDeg << " deg/s    table az "
     << std::setw(8) << s.table_az_rad * kRadToDeg << "  ay " << std::setw(8) << s.table_ay_rad * kRadToDeg << " deg\n";
   o << "table " << table_activity(s);
   if (s.calibration_state == ROTAHRS_CAL_RUNNING)
     o << "   calibration " << std::lround(s.calibration_progress * 100.0) << " %";
   o << "\n";
-  o << "state " << ipc::state_name(s.state) << ", " << mode_name(s.mode) << ", flags " << flag_names(s.status_flags)
-    << "   outputs " << s.output_count << ", imu " << s.imu_samples << " (dropped " << s.imu_dropped << "), commands "
-    << s.commands_accepted << "/" << s.commands_rejected << " rejected\n";
+  o << "state " << ipc::state_name(s.state) << ", " << ipc::mode_name(s.mode) << ", flags "
+    << ipc::flag_names(s.status_flags) << "   outputs " << s.output_count << ", imu " << s.imu_samples << " (dropped "
+    << s.imu_dropped << "), commands " << s.commands_accepted << "/" << s.commands_rejected << " rejected\n";
   o << "writer pid " << w.writer_pid << ", generation " << w.generation << ", heartbeat "
     << static_cast<double>(w.heartbeat_age_ns) * 1e-6 << " ms ago\n";
   return o.str();

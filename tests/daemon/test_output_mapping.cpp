@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "daemon/snapshot_sink.hpp"
+#include "ipc/dds.hpp"
 
 namespace rotahrs::daemon {
 namespace {
@@ -75,6 +76,59 @@ TEST(OutputMapping, SnapshotCarriesAnglesInRadiansAndTheTableActivity) {
   EXPECT_EQ(s.calibration_progress, 0.5);
   EXPECT_EQ(s.dds_attitude_samples, 10U);
   EXPECT_EQ(s.dds_imu_raw_samples, 4U);
+}
+
+// A navigating record with every word the heading tests look at.
+NavOutput navigating_record(bool heading_known) {
+  NavOutput out;
+  out.flags.aligned = true;
+  out.flags.heading_known = heading_known;
+  out.sigma_deg = {0.5, 0.25, 2.0};
+  return out;
+}
+
+TEST(OutputMapping, HeadingUnknownIsAFlagAnd180DegreesInEveryOutput) {
+  const ipc::Snapshot s = make_snapshot(navigating_record(false), 1, SnapshotStatus{});
+  EXPECT_EQ(s.status_flags & ROTAHRS_FLAG_HEADING_UNKNOWN, ROTAHRS_FLAG_HEADING_UNKNOWN);
+  EXPECT_EQ(s.sigma_heading_rad, M_PI) << "180 deg, whatever the record's own figure (2 deg here)";
+  EXPECT_DOUBLE_EQ(s.sigma_pitch_rad, 0.5 * M_PI / 180) << "pitch and roll keep theirs";
+
+  const rotahrs_dds_Attitude a = ipc::to_dds_attitude(s);
+  EXPECT_EQ(a.status_flags & ROTAHRS_FLAG_HEADING_UNKNOWN, ROTAHRS_FLAG_HEADING_UNKNOWN);
+  EXPECT_EQ(a.sigma_heading_rad, M_PI);
+  const rotahrs_dds_Status st = ipc::to_dds_status(s, 1, "");
+  EXPECT_EQ(st.status_flags & ROTAHRS_FLAG_HEADING_UNKNOWN, ROTAHRS_FLAG_HEADING_UNKNOWN);
+
+  // ROS: the yaw (about z up) variance is (180 deg)^2; roll and pitch stay small.
+  const sensor_msgs_msg_dds__Imu_ imu = ipc::to_ros_imu(s, "base", 0);
+  EXPECT_DOUBLE_EQ(imu.orientation_covariance[8], M_PI * M_PI);
+  EXPECT_DOUBLE_EQ(imu.orientation_covariance[0], std::pow(0.25 * M_PI / 180, 2)) << "roll";
+  EXPECT_DOUBLE_EQ(imu.orientation_covariance[4], std::pow(0.5 * M_PI / 180, 2)) << "pitch";
+}
+
+TEST(OutputMapping, AKnownHeadingKeepsTheRecordsSigmaAndNoFlag) {
+  const ipc::Snapshot s = make_snapshot(navigating_record(true), 1, SnapshotStatus{});
+  EXPECT_EQ(s.status_flags & ROTAHRS_FLAG_HEADING_UNKNOWN, 0U);
+  EXPECT_DOUBLE_EQ(s.sigma_heading_rad, 2.0 * M_PI / 180);
+  EXPECT_DOUBLE_EQ(ipc::to_ros_imu(s, "base", 0).orientation_covariance[8], std::pow(2.0 * M_PI / 180, 2));
+}
+
+TEST(OutputMapping, OnlineGyroCalibrationInUseIsTheGyroCalFlag) {
+  NavOutput out = navigating_record(true);
+  EXPECT_EQ(make_snapshot(out, 1, SnapshotStatus{}).status_flags & ROTAHRS_FLAG_GYRO_CAL, 0U);
+  out.flags.gyro_cal_valid = true;
+  EXPECT_EQ(make_snapshot(out, 2, SnapshotStatus{}).status_flags & ROTAHRS_FLAG_GYRO_CAL, ROTAHRS_FLAG_GYRO_CAL);
+}
+
+TEST(OutputMapping, TheRateWordIsTheVehicleRateWithEarthRateRemoved) {
+  NavOutput out;
+  out.w_nd_d_rad_s = {0.1, -0.2, 0.3};
+  out.gyro_b_rad_s = {9.0, 9.0, 9.0};  // the raw gyro, in IMU axes: must not leak in
+  const ipc::Snapshot s = make_snapshot(out, 1, SnapshotStatus{});
+  EXPECT_EQ(s.w_nd_d_rad_s[0], 0.1);
+  EXPECT_EQ(s.w_nd_d_rad_s[1], -0.2);
+  EXPECT_EQ(s.w_nd_d_rad_s[2], 0.3);
+  EXPECT_EQ(ipc::to_dds_attitude(s).w_nd_d_rad_s[2], 0.3);
 }
 
 TEST(OutputMapping, OneSaturatedSampleHoldsTheFlagForOneSecondOfSampleTime) {

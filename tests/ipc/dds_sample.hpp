@@ -19,9 +19,9 @@ inline Snapshot make_dds_snapshot(std::uint64_t i) {
   s.q_d_n[3] = std::sin(-s.heading_rad / 2);
   s.pitch_rad = 1e-3 * k;
   s.roll_rad = -2e-3 * k;
-  s.gyro_d_rad_s[0] = 0.01 * k;
-  s.gyro_d_rad_s[1] = 0.02 * k;
-  s.gyro_d_rad_s[2] = -0.03 * k;
+  s.w_nd_d_rad_s[0] = 0.01 * k;
+  s.w_nd_d_rad_s[1] = 0.02 * k;
+  s.w_nd_d_rad_s[2] = -0.03 * k;
   s.accel_d_m_s2[0] = 0.1;
   s.accel_d_m_s2[1] = 0.2;
   s.accel_d_m_s2[2] = 9.8 + 1e-3 * k;

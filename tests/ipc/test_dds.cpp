@@ -37,7 +37,7 @@ void expect_attitude_equals(const rotahrs_dds_Attitude& got, const Snapshot& s) 
   EXPECT_EQ(got.roll_rad, s.roll_rad);
   EXPECT_EQ(got.heading_rad, s.heading_rad);
   for (int k = 0; k < 3; ++k) {
-    EXPECT_EQ(got.gyro_d_rad_s[k], s.gyro_d_rad_s[k]);
+    EXPECT_EQ(got.w_nd_d_rad_s[k], s.w_nd_d_rad_s[k]);
     EXPECT_EQ(got.accel_d_m_s2[k], s.accel_d_m_s2[k]);
   }
   EXPECT_EQ(got.sigma_pitch_rad, s.sigma_pitch_rad);
@@ -140,8 +140,8 @@ TEST(DdsLoopback, ImuTopicHasTheRos2WireNamesAndContent) {
       if (m.msg.linear_acceleration.z != s.accel_d_m_s2[2]) continue;
       matched = true;
       EXPECT_NEAR(std::remainder(yaw - (M_PI / 2 - s.heading_rad), 2 * M_PI), 0.0, 1e-12);
-      EXPECT_EQ(m.msg.angular_velocity.x, s.gyro_d_rad_s[1]) << "forward rate";
-      EXPECT_EQ(m.msg.angular_velocity.y, -s.gyro_d_rad_s[0]) << "left rate";
+      EXPECT_EQ(m.msg.angular_velocity.x, s.w_nd_d_rad_s[1]) << "forward rate";
+      EXPECT_EQ(m.msg.angular_velocity.y, -s.w_nd_d_rad_s[0]) << "left rate";
       EXPECT_EQ(m.msg.linear_acceleration.x, s.accel_d_m_s2[1]);
       EXPECT_EQ(m.msg.orientation_covariance[8], s.sigma_heading_rad * s.sigma_heading_rad);
     }
@@ -295,7 +295,7 @@ TEST(DdsStatus, LateSubscriberGetsTheLastStatus) {
 TEST(DdsConversion, RosImuIsInRep103Axes) {
   Snapshot s{};
   s.q_d_n[0] = 1.0;         // vehicle axes = ENU: facing north
-  s.gyro_d_rad_s[0] = 1.0;  // about the vehicle's right axis
+  s.w_nd_d_rad_s[0] = 1.0;  // about the vehicle's right axis
   s.accel_d_m_s2[2] = 9.8;
   s.t_ns = 2'500'000'000;
   const auto m = to_ros_imu(s, "base", 1'000'000'000);

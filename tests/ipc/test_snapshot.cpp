@@ -89,7 +89,9 @@ TEST(Snapshot, LayoutOnDiskMatchesTheDocumentedOffsets) {
   sent.t_ns = 123456789;
   sent.q_d_n[0] = 1.0;
   sent.heading_rad = 2.5;
+  sent.w_nd_d_rad_s[0] = 0.125;
   sent.state = ROTAHRS_STATE_PARKED;
+  sent.status_flags = ROTAHRS_FLAG_HEADING_UNKNOWN;
   sent.commands_rejected = 7;
   sent.table_activity = ROTAHRS_TABLE_SCHEME;
   sent.step_phase = 0.75;
@@ -107,14 +109,16 @@ TEST(Snapshot, LayoutOnDiskMatchesTheDocumentedOffsets) {
     return v;
   };
   EXPECT_EQ(std::string(reinterpret_cast<const char*>(bytes), 8), "ROTAHRS1");
-  EXPECT_EQ(u64(8), 2U);
+  EXPECT_EQ(u64(8), 3U);
   EXPECT_EQ(u64(16), 440U);
   EXPECT_EQ(u64(24), 312U);
   EXPECT_EQ(u64(64), 2U) << "one publish: seq 0 -> 1 -> 2";
   EXPECT_EQ(u64(128 + 0), 123456789U);
   EXPECT_EQ(u64(128 + 16), std::bit_cast<std::uint64_t>(1.0));
   EXPECT_EQ(u64(128 + 64), std::bit_cast<std::uint64_t>(2.5));
+  EXPECT_EQ(u64(128 + 72), std::bit_cast<std::uint64_t>(0.125));
   EXPECT_EQ(u64(128 + 160), std::uint64_t{ROTAHRS_STATE_PARKED});
+  EXPECT_EQ(u64(128 + 184), 1U << 6) << "HEADING_UNKNOWN is bit 6";
   EXPECT_EQ(u64(128 + 224), 7U);
   EXPECT_EQ(u64(128 + 232), std::uint64_t{ROTAHRS_TABLE_SCHEME});
   EXPECT_EQ(u64(128 + 264), std::bit_cast<std::uint64_t>(0.75));
@@ -188,6 +192,7 @@ TEST(Snapshot, AnotherLayoutVersionIsReportedAsSuch) {
   const Case cases[] = {
       {ROTAHRS_SHM_MAGIC, 99, ROTAHRS_SHM_SEGMENT_SIZE, sizeof(Snapshot), 99},
       {ROTAHRS_SHM_MAGIC, 1, 360, 232, 1},  // what a version-1 rotahrsd writes
+      {ROTAHRS_SHM_MAGIC, 2, 440, 312, 2},  // version 2: the same sizes, so only the version tells
       {0x1234, ROTAHRS_SHM_LAYOUT_VERSION, ROTAHRS_SHM_SEGMENT_SIZE, sizeof(Snapshot), 0},  // not ours
   };
   for (const Case& c : cases) {

@@ -123,24 +123,55 @@ TEST(Cli, GetReportsNoWriterThenReadsTheSnapshot) {
 
 TEST(Cli, GetAndWatchNameTheLayoutVersionTheyFound) {
   namespace bip = boost::interprocess;
-  const std::string name = "rotahrs-cli-v1-" + std::to_string(::getpid());
+  const std::string name = "rotahrs-cli-v2-" + std::to_string(::getpid());
   {
-    // The header a version-1 rotahrsd wrote (docs/snapshot-layout.md history): 360 bytes.
+    // The header a version-2 rotahrsd wrote (docs/snapshot-layout.md history):
+    // the sizes of version 3, so the version word alone must refuse it.
     bip::shared_memory_object shm(bip::create_only, name.c_str(), bip::read_write, bip::permissions(0600));
-    shm.truncate(360);
+    shm.truncate(440);
     bip::mapped_region region(shm, bip::read_write);
     auto* w = static_cast<std::uint64_t*>(region.get_address());
     w[0] = ROTAHRS_SHM_MAGIC;
-    w[1] = 1;
-    w[2] = 360;
-    w[3] = 232;
+    w[1] = 2;
+    w[2] = 440;
+    w[3] = 312;
   }
   for (const char* cmd : {"get", "watch --seconds 1"}) {
     const CliRun r = run(std::string(cmd) + " --name " + name);
     EXPECT_EQ(r.exit_code, 5) << cmd << ": " << r.out;
-    EXPECT_NE(r.out.find("layout version 1; this rotahrs reads version 2"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("layout version 2; this rotahrs reads version 3"), std::string::npos) << r.out;
   }
   bip::shared_memory_object::remove(name.c_str());
+}
+
+TEST(Cli, GetSaysWhenTheHeadingIsUnknown) {
+  const std::string name = "rotahrs-cli-heading-" + std::to_string(::getpid());
+  rotahrs::ipc::WriterOptions wo;
+  wo.name = name;
+  {
+    rotahrs::ipc::SnapshotWriter writer(wo);
+    rotahrs::ipc::Snapshot s{};
+    s.status_flags = ROTAHRS_FLAG_ALIGNED | ROTAHRS_FLAG_HEADING_UNKNOWN | ROTAHRS_FLAG_GYRO_CAL;
+    s.sigma_heading_rad = M_PI;
+    s.w_nd_d_rad_s[2] = 0.5 * rotahrs::kDegToRad;
+    writer.publish(s);
+    CliRun r = run("get --name " + name);
+    EXPECT_EQ(r.exit_code, 0) << r.out;
+    EXPECT_NE(r.out.find("heading unknown"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("flags aligned,heading-unknown,gyro-cal"), std::string::npos) << r.out;
+    r = run("get --json --name " + name);
+    ASSERT_EQ(r.exit_code, 0) << r.out;
+    const auto doc = nlohmann::json::parse(r.out);
+    EXPECT_EQ(doc["heading_known"], false);
+    EXPECT_NEAR(doc["sigma_deg"][2].get<double>(), 180.0, 1e-9);
+    EXPECT_NEAR(doc["w_nd_d_deg_s"][2].get<double>(), 0.5, 1e-12);
+
+    s.status_flags = ROTAHRS_FLAG_ALIGNED;
+    writer.publish(s);
+    r = run("get --name " + name);
+    EXPECT_EQ(r.out.find("heading unknown"), std::string::npos) << r.out;
+  }
+  rotahrs::ipc::SnapshotWriter::remove(name);
 }
 
 TEST(Cli, WatchShowsTheSchemeStepPhaseAndTheRateOfEachTopic) {
