@@ -27,3 +27,19 @@ add_dependencies(test_dds dds_peer)
 rotahrs_test(test_snapshot_contract SOURCES test_snapshot_contract.cpp LIBS rotahrs_snapshot LABELS ipc)
 target_compile_definitions(test_snapshot_contract PRIVATE ROTAHRS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
+# The compile-time contract checks must reject each kind of drift (and accept none).
+set(drift_regex_1 "M_EXTRA.+not handled in switch")
+set(drift_regex_2 "must have exactly the enumerators of ROTAHRS_STATE_LIST")
+set(drift_regex_3 "T_D.+not handled in switch")
+set(drift_regex_4 "must pair up enumerator by enumerator")
+foreach(drift 0 1 2 3 4)
+  add_test(NAME ipc_contract_drift_${drift}
+    COMMAND ${CMAKE_CXX_COMPILER} -std=c++20 -fsyntax-only -I${PROJECT_SOURCE_DIR} -DROTAHRS_DRIFT=${drift}
+      ${CMAKE_CURRENT_SOURCE_DIR}/contract_drift.cpp)
+  if(drift EQUAL 0)
+    set_tests_properties(ipc_contract_drift_${drift} PROPERTIES LABELS ipc)
+  else()
+    set_tests_properties(ipc_contract_drift_${drift} PROPERTIES LABELS ipc
+      PASS_REGULAR_EXPRESSION "${drift_regex_${drift}}")
+  endif()
+endforeach()
