@@ -23,7 +23,7 @@ rotahrs_test(test_dds SOURCES test_dds.cpp LIBS rotahrs_dds LABELS ipc)
 target_compile_definitions(test_dds PRIVATE ROTAHRS_DDS_PEER="$<TARGET_FILE:dds_peer>")
 add_dependencies(test_dds dds_peer)
 
-# The header's flag definitions against the list of flags; names from the lists.
+# The header's flag definitions and the docs' tables against the lists.
 rotahrs_test(test_snapshot_contract SOURCES test_snapshot_contract.cpp LIBS rotahrs_snapshot LABELS ipc)
 target_compile_definitions(test_snapshot_contract PRIVATE ROTAHRS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 

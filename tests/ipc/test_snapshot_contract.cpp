@@ -1,8 +1,8 @@
 // The snapshot's enumerations and flags against what the compiler cannot
 // see: the ROTAHRS_FLAG_* macro definitions in ipc/rotahrs_snapshot.h (macros
 // cannot be enumerated, so a new one could miss ROTAHRS_FLAG_ASSIGNED and the
-// name list). The enums themselves are checked at compile time
-// (ipc/snapshot_enums.hpp).
+// name list) and the tables of docs/snapshot-layout.md. The enums themselves
+// are checked at compile time (ipc/snapshot_enums.hpp).
 #include <gtest/gtest.h>
 
 #include <bit>
@@ -71,6 +71,33 @@ TEST(SnapshotContract, NamesComeFromTheListsAndAnythingElseIsUnknown) {
   EXPECT_EQ(flag_names(ROTAHRS_FLAG_ALIGNED | ROTAHRS_FLAG_HEADING_UNKNOWN | ROTAHRS_FLAG_GYRO_CAL),
             "aligned,heading-unknown,gyro-cal");
   EXPECT_EQ(flag_names(ROTAHRS_FLAG_ALIGNED | (1ull << 40)), "aligned,bit40") << "a reserved bit is shown, not dropped";
+}
+
+// docs/snapshot-layout.md, "Enumerations and flags": rows
+// | value | `CONSTANT` | `shown-as` | meaning |  (value: the bit number for flags).
+TEST(SnapshotContract, TheDocumentedTablesAreTheLists) {
+  const std::string doc = read_source("docs/snapshot-layout.md");
+  const std::regex row(R"(\n\| (\d+) \| `(ROTAHRS_(STATE|MODE|CAL|TABLE|FLAG)_\w+)` \| `([a-z-]+)` \|)");
+  std::map<std::string, Row> documented;
+  for (auto it = std::sregex_iterator(doc.begin(), doc.end(), row); it != std::sregex_iterator(); ++it) {
+    const std::string constant = (*it)[2];
+    EXPECT_FALSE(documented.count(constant)) << constant << " documented twice";
+    documented[constant] = Row{constant, std::stoull((*it)[1]), (*it)[4]};
+  }
+  std::size_t listed = 0;
+  for (const auto* list : {&kStates, &kModes, &kCalibration, &kActivities, &kFlags}) {
+    for (const Row& r : *list) {
+      ++listed;
+      const auto d = documented.find(r.constant);
+      if (d == documented.end()) {
+        ADD_FAILURE() << r.constant << " (" << r.value << ", " << r.name << ") is not in docs/snapshot-layout.md";
+        continue;
+      }
+      EXPECT_EQ(d->second.value, r.value) << r.constant;
+      EXPECT_EQ(d->second.name, r.name) << r.constant;
+    }
+  }
+  EXPECT_EQ(documented.size(), listed) << "the docs list a constant the code does not have";
 }
 
 }  // namespace
