@@ -36,6 +36,17 @@ RotaryScheme RotaryScheme::parse(const std::vector<std::string>& tokens, double 
   return s;
 }
 
+RotaryScheme RotaryScheme::from_tokens(const std::vector<std::string>& tokens, double angle_deg, double step_duration_s,
+                                       double dwell_s) {
+  RotaryScheme s = parse(tokens, angle_deg, step_duration_s, dwell_s);
+  if (const std::string why = s.validate(); !why.empty()) throw std::invalid_argument(why);
+  return s;
+}
+
+std::string step_token(const SchemeStep& step) {
+  return std::string(step.gimbal == Gimbal::kOuterZ ? "z" : "y") + (step.sense > 0 ? "+" : "-");
+}
+
 double RotaryScheme::cycle_s() const {
   double c = 0.0;
   for (const auto& st : steps) c += st.duration_s + st.dwell_s;

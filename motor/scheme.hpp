@@ -30,6 +30,11 @@ struct RotaryScheme {
   // Throws std::invalid_argument naming the bad token.
   static RotaryScheme parse(const std::vector<std::string>& tokens, double angle_deg, double step_duration_s,
                             double dwell_s);
+  // parse() and validate(): the one reader of a scheme written as tokens
+  // (the scenarios' scheme.steps, the daemon's motor.scheme). Throws
+  // std::invalid_argument naming the bad token, or why the scheme is unusable.
+  static RotaryScheme from_tokens(const std::vector<std::string>& tokens, double angle_deg, double step_duration_s,
+                                  double dwell_s);
 
   double cycle_s() const;
   // Net gimbal angles after one cycle (deg); a closed scheme returns to zero.
@@ -38,6 +43,9 @@ struct RotaryScheme {
   // duration, angle, or a scheme that does not return home).
   std::string validate() const;
 };
+
+// A step as its token ("z+", "y-"): gimbal letter, then sense.
+std::string step_token(const SchemeStep& step);
 
 // Raised-cosine step: zero rate and zero acceleration at both ends.
 // u in [0, 1] is the fraction of the step duration; returns the fraction of

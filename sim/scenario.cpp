@@ -249,7 +249,7 @@ Scenario build(toml::table& root, const std::string& source, const std::vector<s
   const double dwell = r.non_negative("scheme.dwell_s", 0.0);
   if (r.find("scheme.steps")) {
     try {
-      s.scheme = motor::RotaryScheme::parse(r.strings("scheme.steps", {}), step_angle, step_duration, dwell);
+      s.scheme = motor::RotaryScheme::from_tokens(r.strings("scheme.steps", {}), step_angle, step_duration, dwell);
     } catch (const std::invalid_argument& e) {
       r.fail("scheme.steps", e.what());
     }
