@@ -365,8 +365,12 @@ std::array<double, 3> Navigator::sigma_deg(double since_align_s) const {
   }
   const double tilt =
       std::sqrt(level_sigma_deg_ * level_sigma_deg_ + arw_deg * arw_deg + systematic_deg * systematic_deg);
+  // Without a heading reference (heading_known false, until set_heading) the
+  // heading is a guess: its 1-sigma says so, as NavigatorSettings promises.
   const double heading =
-      std::sqrt(s_.heading_sigma_deg * s_.heading_sigma_deg + arw_deg * arw_deg + systematic_deg * systematic_deg);
+      s_.heading_known
+          ? std::sqrt(s_.heading_sigma_deg * s_.heading_sigma_deg + arw_deg * arw_deg + systematic_deg * systematic_deg)
+          : kUnknown;
   return {tilt, tilt, heading};
 }
 
