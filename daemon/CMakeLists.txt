@@ -2,8 +2,13 @@
 pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
 find_package(spdlog REQUIRED)
 
+# The configuration and what it means to the navigator and the motor, without
+# the daemon's threads: `rotahrs replay --config` links this, not the daemon.
+add_library(rotahrs_daemon_config config.cpp config_mapping.cpp)
+target_link_libraries(rotahrs_daemon_config PUBLIC rotahrs_flags rotahrs_estimator rotahrs_motor rotahrs_sensors_hw
+  PkgConfig::TOMLPP)
+
 add_library(rotahrs_daemon
-  config.cpp
   rt.cpp
   table_plan.cpp
   sim_backends.cpp
@@ -17,7 +22,7 @@ add_library(rotahrs_daemon
   iio_backend.cpp
   replay_backends.cpp
   gpiod_backend.cpp)
-target_link_libraries(rotahrs_daemon PUBLIC rotahrs_record rotahrs_sensors_hw rotahrs_storage rotahrs_gpiod)
+target_link_libraries(rotahrs_daemon PUBLIC rotahrs_daemon_config rotahrs_record rotahrs_sensors_hw rotahrs_storage rotahrs_gpiod)
 target_link_libraries(rotahrs_daemon PUBLIC rotahrs_flags rotahrs_estimator rotahrs_sensors rotahrs_motor rotahrs_storage
   PkgConfig::TOMLPP PkgConfig::SYSTEMD spdlog::spdlog nlohmann_json::nlohmann_json Threads::Threads Boost::boost)
 

@@ -8,30 +8,41 @@
 
 namespace rotahrs::daemon {
 
-Backends make_backends(const DaemonConfig& cfg, SimWorld& world, std::int64_t t0_ns) {
+std::unique_ptr<SimWorld> make_sim_world(const DaemonConfig& cfg, const motor::Sequencer& seq, std::int64_t t0_ns) {
+  return uses_sim_world(cfg) ? std::make_unique<SimWorld>(cfg, seq, t0_ns) : nullptr;
+}
+
+Backends make_backends(const DaemonConfig& cfg, SimWorld* world, std::int64_t t0_ns) {
+  if (uses_sim_world(cfg) && world == nullptr)
+    throw std::logic_error("make_backends: a simulated backend needs the SimWorld of make_sim_world");
   Backends b;
   std::shared_ptr<const ReplayLog> log;
-  if (cfg.imu.backend == "replay" || cfg.motor.backend == "replay") log = load_replay_log(cfg.replay.log, t0_ns);
+  if (cfg.imu.backend == ImuBackend::kReplay || cfg.motor.backend == MotorBackend::kReplay)
+    log = load_replay_log(cfg.replay.log, t0_ns);
 
-  if (cfg.imu.backend == "sim")
-    b.imu = std::make_unique<SimImu>(cfg, world);
-  else if (cfg.imu.backend == "iio")
-    b.imu = std::make_unique<IioImuSource>(cfg.imu);
-  else if (cfg.imu.backend == "replay")
-    b.imu = std::make_unique<ReplayImu>(log);
-  else
-    throw std::runtime_error("imu.backend: unknown backend \"" + cfg.imu.backend + "\"");
-
-  if (cfg.motor.backend == "sim")
-    b.table = std::make_unique<SimTable>(cfg, world);
-  else if (cfg.motor.backend == "gpiod")
-    b.table = make_gpiod_table(cfg.motor);
-  else if (cfg.motor.backend == "replay")
-    b.table = std::make_unique<ReplayTable>(log, cfg.motor.stall_threshold_deg);
-  else
-    throw std::runtime_error("motor.backend: unknown backend \"" + cfg.motor.backend + "\"");
-
-  b.simulated = cfg.imu.backend == "sim" && cfg.motor.backend == "sim";
+  switch (cfg.imu.backend) {
+    case ImuBackend::kSim:
+      b.imu = std::make_unique<SimImu>(cfg, *world);
+      break;
+    case ImuBackend::kIio:
+      b.imu = std::make_unique<IioImuSource>(cfg.imu);
+      break;
+    case ImuBackend::kReplay:
+      b.imu = std::make_unique<ReplayImu>(log);
+      break;
+  }
+  switch (cfg.motor.backend) {
+    case MotorBackend::kSim:
+      b.table = std::make_unique<SimTable>(cfg, *world);
+      break;
+    case MotorBackend::kGpiod:
+      b.table = make_gpiod_table(cfg.motor);
+      break;
+    case MotorBackend::kReplay:
+      b.table = std::make_unique<ReplayTable>(log, cfg.motor.stall_threshold_deg);
+      break;
+  }
+  b.simulated = simulated_rig(cfg);
   return b;
 }
 

@@ -6,6 +6,7 @@
 #include <limits>
 #include <map>
 #include <sstream>
+#include <string>
 
 #include <toml++/toml.h>
 
@@ -79,19 +80,56 @@ class KeyTable {
         });
   }
 
-  // choices empty: any string.
-  void string(const char* key, std::vector<std::string> choices, const char* help, std::string& (*field)(Cfg&)) {
+  void string(const char* key, const char* help, std::string& (*field)(Cfg&)) {
     Cfg defaults;
-    std::string range;
-    for (const auto& ch : choices) range += (range.empty() ? "" : ", ") + ch;
-    add(key, "string", "-", "\"" + field(defaults) + "\"", range.empty() ? "any" : range, help,
+    add(key, "string", "-", "\"" + field(defaults) + "\"", "any", help,
         [=](Cfg& c, const toml::node& n, const std::string& w) {
           if (!n.is_string()) fail(w, key, "expected a string");
+          field(c) = std::string(**n.as_string());
+        });
+  }
+
+  // A mode: one of the tokens of ModeTokens<E> (config.hpp), parsed into E.
+  // default_text: for a default that depends on other keys.
+  template <ConfigMode E>
+  void choice(const char* key, const char* help, E& (*field)(Cfg&), const char* default_text = nullptr) {
+    Cfg defaults;
+    std::string range;
+    for (const auto& t : ModeTokens<E>::list) range += (range.empty() ? "" : ", ") + std::string(t.text);
+    add(key, "string", "-", default_text ? default_text : "\"" + std::string(to_string(field(defaults))) + "\"", range,
+        help, [=](Cfg& c, const toml::node& n, const std::string& w) {
+          if (!n.is_string()) fail(w, key, "expected a string");
           const std::string v = **n.as_string();
-          bool ok = choices.empty();
-          for (const auto& ch : choices) ok = ok || ch == v;
-          if (!ok) fail(w, key, "must be one of " + range + ", got \"" + v + "\"");
-          field(c) = v;
+          const std::optional<E> e = parse_mode<E>(v);
+          if (!e) fail(w, key, "must be one of " + range + ", got \"" + v + "\"");
+          field(c) = *e;
+        });
+  }
+
+  // The rotary scheme as step tokens, with the scenarios' parser and checks
+  // (motor::RotaryScheme::from_tokens). Angle and duration are not part of
+  // the key: each step turns 180 deg in motor.step_duration_s.
+  void scheme(const char* key, const char* help, motor::RotaryScheme& (*field)(Cfg&)) {
+    Cfg defaults;
+    std::ostringstream def;  // not operator+: GCC 12 -Wrestrict (see range_text)
+    const std::vector<motor::SchemeStep>& steps = field(defaults).steps;
+    def << "paper16 [";
+    for (std::size_t i = 0; i < steps.size(); ++i) def << (i == 0 ? "" : " ") << motor::step_token(steps[i]);
+    def << ']';
+    add(key, "strings", "-", def.str(), "z+, z-, y+, y-; back home each cycle", help,
+        [=](Cfg& c, const toml::node& n, const std::string& w) {
+          const toml::array* a = n.as_array();
+          if (a == nullptr) fail(w, key, "expected an array of step tokens, e.g. [\"z+\", \"y+\", \"z-\", \"y-\"]");
+          std::vector<std::string> tokens;
+          for (const toml::node& t : *a) {
+            if (!t.is_string()) fail(where_of(c.source, t), key, "expected step tokens (strings) such as \"z+\"");
+            tokens.emplace_back(**t.as_string());
+          }
+          try {
+            field(c) = motor::RotaryScheme::from_tokens(tokens, 180.0, c.motor.step_duration_s, 0.0);
+          } catch (const std::invalid_argument& e) {
+            fail(w, key, e.what());
+          }
         });
   }
 
@@ -128,11 +166,10 @@ const KeyTable& table() {
   static const KeyTable t = [] {
     KeyTable k;
     // [daemon]
-    k.string("daemon.state_dir", {}, "state file directory; \"\" = $STATE_DIRECTORY, else /var/lib/rotahrsd",
+    k.string("daemon.state_dir", "state file directory; \"\" = $STATE_DIRECTORY, else /var/lib/rotahrsd",
              FIELD(daemon.state_dir));
-    k.string("daemon.log_file", {}, "log file besides stderr; \"\" = stderr only (the journal)",
-             FIELD(daemon.log_file));
-    k.string("daemon.log_level", {"trace", "debug", "info", "warn", "error"}, "log level", FIELD(daemon.log_level));
+    k.string("daemon.log_file", "log file besides stderr; \"\" = stderr only (the journal)", FIELD(daemon.log_file));
+    k.choice("daemon.log_level", "log level", FIELD(daemon.log_level));
     k.number("daemon.shutdown_bound_s", "s", 2.0, 600.0, "SIGTERM to exit at most; parking gets this minus 1 s",
              FIELD(daemon.shutdown_bound_s));
     k.number("daemon.status_interval_s", "s", 0.1, 3600.0, "period of the attitude log line",
@@ -151,8 +188,8 @@ const KeyTable& table() {
     k.integer("rings.event_capacity", "events", 8, 1 << 20, "each real-time thread -> housekeeping events",
               FIELD(rings.event_capacity));
     // [imu]
-    k.string("imu.backend", {"sim", "iio", "replay"},
-             "IMU source: simulator, Linux IIO device, or a record log (replay.log)", FIELD(imu.backend));
+    k.choice("imu.backend", "IMU source: simulator, Linux IIO device, or a record log (replay.log)",
+             FIELD(imu.backend));
     k.number("imu.rate_hz", "Hz", 10.0, 4000.0, "IMU sample rate", FIELD(imu.rate_hz));
     k.number("imu.gyro_range_deg_s", "deg/s", 1.0, 1e5, "gyro full scale", FIELD(imu.gyro_range_deg_s));
     k.number("imu.accel_range_g", "g", 1.0, 1000.0, "accelerometer full scale", FIELD(imu.accel_range_g));
@@ -161,10 +198,9 @@ const KeyTable& table() {
               FIELD(imu.thread.priority));
     k.integer("imu.cpu", "-", -1, 1023, "CPU the IMU thread is pinned to; -1 = any", FIELD(imu.thread.cpu));
     // [imu.iio] (imu.backend = "iio"; docs/hardware.md)
-    k.string("imu.iio.device", {}, "IIO device name (e.g. adis16475, icm42688-gyro) or absolute sysfs directory",
+    k.string("imu.iio.device", "IIO device name (e.g. adis16475, icm42688-gyro) or absolute sysfs directory",
              FIELD(imu.iio.device));
-    k.string("imu.iio.accel_device", {},
-             "second device of drivers that split gyro and accel (icm42688-accel); \"\" = none",
+    k.string("imu.iio.accel_device", "second device of drivers that split gyro and accel (icm42688-accel); \"\" = none",
              FIELD(imu.iio.accel_device));
     k.path("imu.iio.sysfs_root", "sysfs root; devices under <root>/bus/iio/devices", FIELD(imu.iio.sysfs_root));
     k.path("imu.iio.dev_root", "device nodes <dev_root>/iio:deviceN", FIELD(imu.iio.dev_root));
@@ -174,7 +210,7 @@ const KeyTable& table() {
               FIELD(imu.iio.buffer_length));
     k.integer("imu.iio.watermark", "records", 0, 1 << 16, "records per wake-up (buffer/watermark); 0 = leave",
               FIELD(imu.iio.watermark));
-    k.string("imu.iio.timestamp_clock", {}, "current_timestamp_clock (monotonic: the daemon's clock); \"\" = leave",
+    k.string("imu.iio.timestamp_clock", "current_timestamp_clock (monotonic: the daemon's clock); \"\" = leave",
              FIELD(imu.iio.timestamp_clock));
     k.integer("imu.iio.poll_timeout_ms", "ms", 1, 10000, "a read without data returns after this",
               FIELD(imu.iio.poll_timeout_ms));
@@ -183,12 +219,14 @@ const KeyTable& table() {
     k.integer("imu.iio.read_chunk_records", "records", 1, 4096, "user-space read buffer per device",
               FIELD(imu.iio.read_chunk_records));
     // [motor]
-    k.string("motor.backend", {"sim", "gpiod", "replay"},
+    k.choice("motor.backend",
              "table driver and encoders: simulator, step/dir drivers on GPIO lines, or a record log (replay.log)",
              FIELD(motor.backend));
     k.number("motor.rate_hz", "Hz", 10.0, 20000.0, "motor/encoder loop rate", FIELD(motor.rate_hz));
     k.number("motor.step_duration_s", "s", 0.5, 600.0, "duration of one 180 deg scheme step",
              FIELD(motor.step_duration_s));
+    k.scheme("motor.scheme", "the rotary scheme: one token per 180 deg step, gimbal (z outer, y inner) and sense",
+             FIELD(motor.scheme));
     k.number("motor.stall_threshold_deg", "deg", 0.01, 90.0, "encoder off the command by more than this ...",
              FIELD(motor.stall_threshold_deg));
     k.number("motor.stall_time_s", "s", 0.0, 60.0, "... for this long is a stall", FIELD(motor.stall_time_s));
@@ -204,7 +242,7 @@ const KeyTable& table() {
               FIELD(motor.thread.priority));
     k.integer("motor.cpu", "-", -1, 1023, "CPU the motor thread is pinned to; -1 = any", FIELD(motor.thread.cpu));
     // [motor.gpiod] (motor.backend = "gpiod"; docs/hardware.md). Lines: offset ("17") or name.
-    k.string("motor.gpiod.chip", {}, "GPIO chip of the driver lines: name, /dev path, number or label",
+    k.string("motor.gpiod.chip", "GPIO chip of the driver lines: name, /dev path, number or label",
              FIELD(motor.gpiod.chip));
     k.boolean("motor.gpiod.active_low", "step, dir and enable asserted = electrically low",
               FIELD(motor.gpiod.active_low));
@@ -220,52 +258,49 @@ const KeyTable& table() {
              FIELD(motor.gpiod.dir_setup_us));
     k.number("motor.gpiod.max_rate_deg_s", "deg/s", 1.0, 3600.0,
              "fastest table rate followed (pulse budget per motor period)", FIELD(motor.gpiod.max_rate_deg_s));
-    k.string("motor.gpiod.outer.step", {}, "outer (z) axis step line; required", FIELD(motor.gpiod.outer.step));
-    k.string("motor.gpiod.outer.dir", {}, "outer (z) axis direction line; required", FIELD(motor.gpiod.outer.dir));
-    k.string("motor.gpiod.outer.enable", {}, "outer (z) axis enable line; \"\" = not wired",
+    k.string("motor.gpiod.outer.step", "outer (z) axis step line; required", FIELD(motor.gpiod.outer.step));
+    k.string("motor.gpiod.outer.dir", "outer (z) axis direction line; required", FIELD(motor.gpiod.outer.dir));
+    k.string("motor.gpiod.outer.enable", "outer (z) axis enable line; \"\" = not wired",
              FIELD(motor.gpiod.outer.enable));
-    k.string("motor.gpiod.outer.home", {}, "outer (z) axis home switch input; \"\" = none",
-             FIELD(motor.gpiod.outer.home));
+    k.string("motor.gpiod.outer.home", "outer (z) axis home switch input; \"\" = none", FIELD(motor.gpiod.outer.home));
     k.number("motor.gpiod.outer.gear_ratio", "-", 0.001, 10000.0, "outer axis motor revolutions per table revolution",
              FIELD(motor.gpiod.outer.gear_ratio));
     k.boolean("motor.gpiod.outer.invert_direction", "outer axis: dir asserted turns the table negatively",
               FIELD(motor.gpiod.outer.invert_direction));
-    k.string("motor.gpiod.inner.step", {}, "inner (y) axis step line; required", FIELD(motor.gpiod.inner.step));
-    k.string("motor.gpiod.inner.dir", {}, "inner (y) axis direction line; required", FIELD(motor.gpiod.inner.dir));
-    k.string("motor.gpiod.inner.enable", {}, "inner (y) axis enable line; \"\" = not wired",
+    k.string("motor.gpiod.inner.step", "inner (y) axis step line; required", FIELD(motor.gpiod.inner.step));
+    k.string("motor.gpiod.inner.dir", "inner (y) axis direction line; required", FIELD(motor.gpiod.inner.dir));
+    k.string("motor.gpiod.inner.enable", "inner (y) axis enable line; \"\" = not wired",
              FIELD(motor.gpiod.inner.enable));
-    k.string("motor.gpiod.inner.home", {}, "inner (y) axis home switch input; \"\" = none",
-             FIELD(motor.gpiod.inner.home));
+    k.string("motor.gpiod.inner.home", "inner (y) axis home switch input; \"\" = none", FIELD(motor.gpiod.inner.home));
     k.number("motor.gpiod.inner.gear_ratio", "-", 0.001, 10000.0, "inner axis motor revolutions per table revolution",
              FIELD(motor.gpiod.inner.gear_ratio));
     k.boolean("motor.gpiod.inner.invert_direction", "inner axis: dir asserted turns the table negatively",
               FIELD(motor.gpiod.inner.invert_direction));
     // [motor.encoder] (motor.backend = "gpiod")
-    k.string("motor.encoder.kind", {"open-loop", "counter", "quadrature"},
-             "table angles from: the step count, a Linux counter device, GPIO quadrature edges",
+    k.choice("motor.encoder.kind", "table angles from: the step count, a Linux counter device, GPIO quadrature edges",
              FIELD(motor.encoder.kind));
     k.number("motor.encoder.counts_per_rev", "counts", 1.0, 1e9,
              "counts per table revolution after x4 decoding and gearing (counter, quadrature)",
              FIELD(motor.encoder.counts_per_rev));
-    k.string("motor.encoder.chip", {}, "GPIO chip of the quadrature lines; \"\" = motor.gpiod.chip",
+    k.string("motor.encoder.chip", "GPIO chip of the quadrature lines; \"\" = motor.gpiod.chip",
              FIELD(motor.encoder.chip));
     k.path("motor.encoder.sysfs_root", "sysfs root; counters under <root>/bus/counter/devices",
            FIELD(motor.encoder.sysfs_root));
-    k.string("motor.encoder.function", {}, "written to countN/function (counter); \"\" = leave as is",
+    k.string("motor.encoder.function", "written to countN/function (counter); \"\" = leave as is",
              FIELD(motor.encoder.function));
-    k.string("motor.encoder.outer.counter", {}, "outer axis counter device (counter0) or sysfs path (counter)",
+    k.string("motor.encoder.outer.counter", "outer axis counter device (counter0) or sysfs path (counter)",
              FIELD(motor.encoder.outer.counter));
-    k.string("motor.encoder.outer.a", {}, "outer axis encoder A line (quadrature)", FIELD(motor.encoder.outer.a));
-    k.string("motor.encoder.outer.b", {}, "outer axis encoder B line (quadrature)", FIELD(motor.encoder.outer.b));
+    k.string("motor.encoder.outer.a", "outer axis encoder A line (quadrature)", FIELD(motor.encoder.outer.a));
+    k.string("motor.encoder.outer.b", "outer axis encoder B line (quadrature)", FIELD(motor.encoder.outer.b));
     k.number("motor.encoder.outer.offset_deg", "deg", -360.0, 360.0,
              "outer table angle at count 0 (counter, quadrature)", FIELD(motor.encoder.outer.offset_deg));
     k.integer("motor.encoder.outer.direction", "-", -1, 1,
               "+1: counts grow with the right-handed angle; -1: reversed (0 refused)",
               FIELD(motor.encoder.outer.direction));
-    k.string("motor.encoder.inner.counter", {}, "inner axis counter device (counter1) or sysfs path (counter)",
+    k.string("motor.encoder.inner.counter", "inner axis counter device (counter1) or sysfs path (counter)",
              FIELD(motor.encoder.inner.counter));
-    k.string("motor.encoder.inner.a", {}, "inner axis encoder A line (quadrature)", FIELD(motor.encoder.inner.a));
-    k.string("motor.encoder.inner.b", {}, "inner axis encoder B line (quadrature)", FIELD(motor.encoder.inner.b));
+    k.string("motor.encoder.inner.a", "inner axis encoder A line (quadrature)", FIELD(motor.encoder.inner.a));
+    k.string("motor.encoder.inner.b", "inner axis encoder B line (quadrature)", FIELD(motor.encoder.inner.b));
     k.number("motor.encoder.inner.offset_deg", "deg", -360.0, 360.0,
              "inner table angle at count 0 (counter, quadrature)", FIELD(motor.encoder.inner.offset_deg));
     k.integer("motor.encoder.inner.direction", "-", -1, 1,
@@ -274,12 +309,14 @@ const KeyTable& table() {
     // [estimator]
     k.number("estimator.poll_rate_hz", "Hz", 10.0, 20000.0, "estimator loop rate (drains the rings)",
              FIELD(estimator.poll_rate_hz));
-    k.string("estimator.level_mode", {"cycle", "static"},
-             "levelling over one rotation cycle (bias cancels) or with the table held", FIELD(estimator.level_mode));
+    k.choice("estimator.level_mode", "levelling over one rotation cycle (bias cancels) or with the table held",
+             FIELD(estimator.level_mode));
     k.number("estimator.static_level_s", "s", 0.1, 3600.0, "levelling window in static mode",
              FIELD(estimator.static_level_s));
-    k.string("estimator.heading_source", {"config", "sim"}, "initial heading: heading_deg, or the simulator's truth",
-             FIELD(estimator.heading_source));
+    k.choice("estimator.heading_source",
+             "initial heading: none (unknown, 1-sigma 180 deg until set-heading), heading_deg, or the simulator's "
+             "truth (simulated rig only)",
+             FIELD(estimator.heading_source), "\"sim\" on the simulated rig, else \"none\"");
     k.number("estimator.heading_deg", "deg", 0.0, 360.0, "initial heading, compass (heading_source = config)",
              FIELD(estimator.heading_deg));
     k.number("estimator.latitude_deg", "deg", -90.0, 90.0, "latitude (Earth rate)",
@@ -304,11 +341,15 @@ const KeyTable& table() {
              FIELD(estimator.nav.gyro_bias_rad_s));
     k.number("estimator.rotation_residual_deg", "deg", 0.0, 180.0,
              "bounded error with rotation (scale factor, misalignment)", FIELD(estimator.nav.rotation_residual_deg));
+    k.boolean("estimator.gyro_cal",
+              "fit the gyro scale factor and misalignment online from the table's turns and remove them "
+              "(docs/design.md sec. 9)",
+              FIELD(estimator.nav.gyro_cal));
     k.integer("estimator.priority", "-", 0, 99, "SCHED_FIFO priority of the estimator thread; 0 = ordinary",
               FIELD(estimator.thread.priority));
     k.integer("estimator.cpu", "-", -1, 1023, "CPU the estimator thread is pinned to; -1 = any",
               FIELD(estimator.thread.cpu));
-    k.string("estimator.calibration_file", {},
+    k.string("estimator.calibration_file",
              "installation calibration (rotahrs calibrate); \"\" = <state_dir>/calibration.toml if it exists",
              FIELD(estimator.calibration_file));
     // [sim]
@@ -344,18 +385,17 @@ const KeyTable& table() {
     k.number("calibration.peak_rate_deg_s", "deg/s", 1.0, 720.0, "peak table rate of the calibration moves",
              FIELD(calibration.peak_rate_deg_s));
     // [outputs]
-    k.string("outputs.shm_name", {}, "shared-memory snapshot name (shm_open, no '/'); \"\" = no snapshot",
+    k.string("outputs.shm_name", "shared-memory snapshot name (shm_open, no '/'); \"\" = no snapshot",
              FIELD(outputs.shm_name));
     k.integer("outputs.shm_mode", "-", 0, 0777, "snapshot permissions, exactly (write 0o640 in TOML)",
               FIELD(outputs.shm_mode));
-    k.string("outputs.shm_group", {}, "snapshot group owner by name; \"\" = the daemon's group",
-             FIELD(outputs.shm_group));
+    k.string("outputs.shm_group", "snapshot group owner by name; \"\" = the daemon's group", FIELD(outputs.shm_group));
     k.boolean("outputs.dds_enabled", "publish on DDS and take commands", FIELD(outputs.dds_enabled));
     k.integer("outputs.dds_domain", "-", -1, 232, "DDS domain id; -1 = the Cyclone configuration's",
               FIELD(outputs.dds_domain));
-    k.string("outputs.ros_imu_topic", {}, "ROS 2 name of the sensor_msgs/Imu topic (rt/... on the wire)",
+    k.string("outputs.ros_imu_topic", "ROS 2 name of the sensor_msgs/Imu topic (rt/... on the wire)",
              FIELD(outputs.ros_imu_topic));
-    k.string("outputs.imu_frame_id", {}, "header.frame_id of the Imu messages", FIELD(outputs.imu_frame_id));
+    k.string("outputs.imu_frame_id", "header.frame_id of the Imu messages", FIELD(outputs.imu_frame_id));
     k.number("outputs.attitude_rate_hz", "Hz", 0.1, 1000.0, "rotahrs/attitude and ROS Imu rate (at most the IMU rate)",
              FIELD(outputs.attitude_rate_hz));
     k.number("outputs.imu_raw_rate_hz", "Hz", 0.0, 1000.0, "rotahrs/imu_raw rate; 0 = off",
@@ -365,14 +405,14 @@ const KeyTable& table() {
     // [record]
     k.boolean("record.enabled", "record what the estimator consumes and produces (rotahrs replay)",
               FIELD(record.enabled));
-    k.string("record.prefix", {}, "log files <prefix>-<UTC time>.NNNNNN.rlog; \"\" = <state_dir>/rotahrsd",
+    k.string("record.prefix", "log files <prefix>-<UTC time>.NNNNNN.rlog; \"\" = <state_dir>/rotahrsd",
              FIELD(record.prefix));
     k.integer("record.max_file_bytes", "bytes", 4096, std::int64_t{1} << 40,
               "rotate to the next file before one would exceed this", FIELD(record.max_file_bytes));
     k.integer("record.ring_capacity", "records", 8, 1 << 22,
               "estimator -> recorder ring; full: records dropped, counted, marked", FIELD(record.ring_capacity));
     // [replay]
-    k.string("replay.log", {}, "record log for the replay backends: a prefix or one .rlog file", FIELD(replay.log));
+    k.string("replay.log", "record log for the replay backends: a prefix or one .rlog file", FIELD(replay.log));
     // [fault]
     k.number("fault.stall_at_s", "s", -1.0, 1e9, "inject a table stall at this time from start; -1 = off",
              FIELD(fault.stall_at_s));
@@ -393,29 +433,55 @@ const KeyTable& table() {
 }
 #undef FIELD
 
+// The keys the file gives, with where: for the checks across keys.
+using GivenKeys = std::map<std::string, std::string>;  // key -> "file:line"
+
 // Every leaf must be a known key; every table a known section.
-void read_tree(const toml::table& t, const std::string& prefix, const std::string& source, DaemonConfig& cfg) {
+void read_tree(const toml::table& t, const std::string& prefix, DaemonConfig& cfg, GivenKeys& given) {
   for (const auto& [k, node] : t) {
     const std::string key = prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
     if (const toml::table* sub = node.as_table()) {
-      read_tree(*sub, key, source, cfg);
+      read_tree(*sub, key, cfg, given);
       continue;
     }
+    const std::string where = where_of(cfg.source, node);
     const auto it = table().keys().find(key);
-    if (it == table().keys().end()) fail(where_of(source, node), key, "unknown key (see rotahrsd --list-keys)");
-    it->second.read(cfg, node, where_of(source, node));
+    if (it == table().keys().end()) fail(where, key, "unknown key (see rotahrsd --list-keys)");
+    it->second.read(cfg, node, where);
+    given[key] = where;
   }
 }
 
+// Keys about the simulated rig only. On hardware or a replay they would be
+// silently ignored (the [sim] errors) or, worse, taken as real (the
+// simulator's heading as the vehicle's): refused, so a file cannot lie.
+void check_sim_only(DaemonConfig& c, const GivenKeys& given) {
+  const bool sim = simulated_rig(c);
+  const auto heading = given.find("estimator.heading_source");
+  if (heading == given.end()) c.estimator.heading_source = sim ? HeadingSource::kSim : HeadingSource::kNone;
+  if (sim) return;
+  std::ostringstream backends;  // not operator+: GCC 12 -Wrestrict (see range_text)
+  backends << "imu.backend = \"" << to_string(c.imu.backend) << "\", motor.backend = \"" << to_string(c.motor.backend)
+           << '"';
+  if (heading != given.end() && c.estimator.heading_source == HeadingSource::kSim)
+    fail(heading->second, heading->first,
+         "\"sim\" (the simulator's truth) is for the simulated rig only, refused with " + backends.str() +
+             "; use \"config\" (estimator.heading_deg) or \"none\" (unknown until set-heading)");
+  for (const auto& [key, where] : given)
+    if (key.starts_with("sim."))
+      fail(where, key, "a [sim] key is for the simulated rig only, refused with " + backends.str() + "; remove it");
+}
+
 // Relations between keys that single ranges cannot say.
-void check_relations(const DaemonConfig& c) {
+void check_relations(const DaemonConfig& c, const GivenKeys& given) {
   auto bad = [&](const std::string& key, const std::string& what) {
-    throw ConfigError(c.source + ": key '" + key + "': " + what);
+    const auto it = given.find(key);
+    fail(it != given.end() ? it->second : c.source, key, what);
   };
   if (c.motor.rate_hz < c.imu.rate_hz)
     bad("motor.rate_hz", "must be >= imu.rate_hz (encoder angles bracket every IMU sample)");
   if (c.estimator.poll_rate_hz < c.imu.rate_hz) bad("estimator.poll_rate_hz", "must be >= imu.rate_hz");
-  if ((c.imu.backend == "replay" || c.motor.backend == "replay") && c.replay.log.empty())
+  if ((c.imu.backend == ImuBackend::kReplay || c.motor.backend == MotorBackend::kReplay) && c.replay.log.empty())
     bad("replay.log", "must name a record log when imu.backend or motor.backend is \"replay\"");
   if (c.imu.stale_timeout_s <= 2.0 / c.imu.rate_hz) bad("imu.stale_timeout_s", "must exceed two IMU periods");
   // Parking: the turn in progress ends first (one step at most), then 180 deg at the homing rate.
@@ -438,8 +504,10 @@ DaemonConfig parse_config(const std::string& text, const std::string& source) {
   } catch (const toml::parse_error& e) {
     throw ConfigError(source + ":" + std::to_string(e.source().begin.line) + ": " + std::string(e.description()));
   }
-  read_tree(root, "", source, cfg);
-  check_relations(cfg);
+  GivenKeys given;
+  read_tree(root, "", cfg, given);
+  check_sim_only(cfg, given);
+  check_relations(cfg, given);
   return cfg;
 }
 

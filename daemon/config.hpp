@@ -3,17 +3,98 @@
 // range is declared once in config.cpp (the key table); `rotahrsd --list-keys`
 // prints that table and docs/daemon.md reproduces it. The defaults are the
 // simulated rig, so the daemon runs anywhere without a file.
+//
+// This header and config.cpp / config_mapping.cpp are the library
+// rotahrs_daemon_config, which holds no threads: `rotahrs replay --config`
+// takes its navigator settings from here without linking the daemon.
+#include <array>
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "daemon/rt.hpp"
 #include "estimator/navigator.hpp"
+#include "motor/scheme.hpp"
 #include "sensors/iio_imu.hpp"
 
 namespace rotahrs::daemon {
+
+// The modes of the file, parsed into these when it is read: no string
+// compares where they are used.
+enum class LogLevel : std::uint8_t { kTrace, kDebug, kInfo, kWarn, kError };
+enum class ImuBackend : std::uint8_t { kSim, kIio, kReplay };
+enum class MotorBackend : std::uint8_t { kSim, kGpiod, kReplay };
+enum class EncoderKind : std::uint8_t { kOpenLoop, kCounter, kQuadrature };
+enum class LevelMode : std::uint8_t { kCycle, kStatic };
+// kNone: no heading reference yet; the navigator flags the heading unknown
+// (1-sigma 180 deg) until a set-heading command.
+enum class HeadingSource : std::uint8_t { kNone, kConfig, kSim };
+
+// One list per mode: its tokens in the file. Parsing, the --list-keys range
+// text and to_string all come from it, so they cannot disagree.
+template <class E>
+struct ModeToken {
+  E value;
+  const char* text;
+};
+template <class E>
+struct ModeTokens;  // specialised per mode: static constexpr std::array<ModeToken<E>, N> list
+template <>
+struct ModeTokens<LogLevel> {
+  static constexpr std::array<ModeToken<LogLevel>, 5> list{{{LogLevel::kTrace, "trace"},
+                                                            {LogLevel::kDebug, "debug"},
+                                                            {LogLevel::kInfo, "info"},
+                                                            {LogLevel::kWarn, "warn"},
+                                                            {LogLevel::kError, "error"}}};
+};
+template <>
+struct ModeTokens<ImuBackend> {
+  static constexpr std::array<ModeToken<ImuBackend>, 3> list{
+      {{ImuBackend::kSim, "sim"}, {ImuBackend::kIio, "iio"}, {ImuBackend::kReplay, "replay"}}};
+};
+template <>
+struct ModeTokens<MotorBackend> {
+  static constexpr std::array<ModeToken<MotorBackend>, 3> list{
+      {{MotorBackend::kSim, "sim"}, {MotorBackend::kGpiod, "gpiod"}, {MotorBackend::kReplay, "replay"}}};
+};
+template <>
+struct ModeTokens<EncoderKind> {
+  static constexpr std::array<ModeToken<EncoderKind>, 3> list{{{EncoderKind::kOpenLoop, "open-loop"},
+                                                               {EncoderKind::kCounter, "counter"},
+                                                               {EncoderKind::kQuadrature, "quadrature"}}};
+};
+template <>
+struct ModeTokens<LevelMode> {
+  static constexpr std::array<ModeToken<LevelMode>, 2> list{
+      {{LevelMode::kCycle, "cycle"}, {LevelMode::kStatic, "static"}}};
+};
+template <>
+struct ModeTokens<HeadingSource> {
+  static constexpr std::array<ModeToken<HeadingSource>, 3> list{
+      {{HeadingSource::kNone, "none"}, {HeadingSource::kConfig, "config"}, {HeadingSource::kSim, "sim"}}};
+};
+
+template <class E>
+concept ConfigMode = requires {
+  ModeTokens<E>::list;
+};
+
+template <ConfigMode E>
+constexpr const char* to_string(E v) {
+  for (const auto& t : ModeTokens<E>::list)
+    if (t.value == v) return t.text;
+  return "?";
+}
+template <ConfigMode E>
+constexpr std::optional<E> parse_mode(std::string_view text) {
+  for (const auto& t : ModeTokens<E>::list)
+    if (text == t.text) return t.value;
+  return std::nullopt;
+}
 
 // A bad file, key or value; the message names the file, key and line.
 class ConfigError : public std::runtime_error {
@@ -22,9 +103,9 @@ class ConfigError : public std::runtime_error {
 };
 
 struct DaemonSettings {
-  std::string state_dir;           // "" = $STATE_DIRECTORY (systemd), else /var/lib/rotahrsd
-  std::string log_file;            // "" = stderr only (the journal under systemd)
-  std::string log_level = "info";  // trace, debug, info, warn, error
+  std::string state_dir;  // "" = $STATE_DIRECTORY (systemd), else /var/lib/rotahrsd
+  std::string log_file;   // "" = stderr only (the journal under systemd)
+  LogLevel log_level = LogLevel::kInfo;
   double shutdown_bound_s = 20.0;  // SIGTERM to exit, s; parking gets this minus 1 s
   double status_interval_s = 1.0;  // attitude log line period, s
   double run_for_s = 0.0;          // stop by itself after this, s; 0 = run until signalled
@@ -40,7 +121,7 @@ struct RingSettings {
 };
 
 struct ImuSettings {
-  std::string backend = "sim";
+  ImuBackend backend = ImuBackend::kSim;
   double rate_hz = 200.0;            // Hz
   double gyro_range_deg_s = 2000.0;  // full scale, deg/s
   double accel_range_g = 16.0;       // full scale, g
@@ -77,18 +158,21 @@ struct EncoderAxisSettings {
   int direction = 1;        // +1: counts grow with the right-handed table angle; -1: reversed
 };
 struct EncoderSettings {
-  std::string kind = "open-loop";  // "open-loop" (step count), "counter" (Linux counter), "quadrature" (GPIO edges)
-  double counts_per_rev = 4096.0;  // counts per table revolution after x4 decoding and gearing
-  std::string chip;                // quadrature lines' chip; "" = motor.gpiod.chip
+  EncoderKind kind = EncoderKind::kOpenLoop;  // the step count, a Linux counter device, GPIO quadrature edges
+  double counts_per_rev = 4096.0;             // counts per table revolution after x4 decoding and gearing
+  std::string chip;                           // quadrature lines' chip; "" = motor.gpiod.chip
   std::filesystem::path sysfs_root = "/sys";  // counters under <root>/bus/counter/devices
   std::string function = "quadrature x4";     // written to countN/function; "" = leave as is
   EncoderAxisSettings outer, inner;
 };
 
 struct MotorSettings {
-  std::string backend = "sim";
-  double rate_hz = 200.0;                // step/encoder loop rate, Hz (sim: one encoder sample per IMU sample)
-  double step_duration_s = 8.0;          // one 180 deg scheme step, s
+  MotorBackend backend = MotorBackend::kSim;
+  double rate_hz = 200.0;        // step/encoder loop rate, Hz (sim: one encoder sample per IMU sample)
+  double step_duration_s = 8.0;  // one 180 deg scheme step, s
+  // The rotary scheme's gimbal and sense per step (motor.scheme); every step
+  // turns 180 deg in step_duration_s: use rotary_scheme(), which applies it.
+  motor::RotaryScheme scheme = motor::RotaryScheme::paper16();
   double stall_threshold_deg = 2.0;      // encoder vs command beyond this ...
   double stall_time_s = 0.2;             // ... for this long is a stall, s
   double stall_retry_s = 5.0;            // after a stall, try homing again after this, s
@@ -101,13 +185,15 @@ struct MotorSettings {
 };
 
 struct EstimatorSettings {
-  double poll_rate_hz = 200.0;         // estimator loop rate, Hz (= IMU rate: every wake-up finds a sample)
-  std::string level_mode = "cycle";    // "cycle": one rotation cycle, rotating; "static": table held
-  double static_level_s = 10.0;        // levelling window in static mode, s
-  std::string heading_source = "sim";  // "config": heading_deg; "sim": the simulator's truth
-  double heading_deg = 0.0;            // deg compass, for heading_source = "config"
-  NavigatorSettings nav;               // delay, wait, gap, sigma model, latitude
-  std::string calibration_file;        // installation calibration; "" = <state_dir>/calibration.toml if it exists
+  double poll_rate_hz = 200.0;               // estimator loop rate, Hz (= IMU rate: every wake-up finds a sample)
+  LevelMode level_mode = LevelMode::kCycle;  // kCycle: one rotation cycle, rotating; kStatic: table held
+  double static_level_s = 10.0;              // levelling window in static mode, s
+  // kConfig: heading_deg; kSim: the simulator's truth; kNone: unknown until set-heading.
+  // Not given in the file: kSim on the simulated rig, kNone otherwise.
+  HeadingSource heading_source = HeadingSource::kSim;
+  double heading_deg = 0.0;      // deg compass, for heading_source = "config"
+  NavigatorSettings nav;         // delay, wait, gap, sigma model, latitude, gyro_cal
+  std::string calibration_file;  // installation calibration; "" = <state_dir>/calibration.toml if it exists
   ThreadRtSettings thread{60, -1};
 };
 
@@ -186,9 +272,25 @@ struct DaemonConfig {
   ReplaySettings replay;
 };
 
+// Both backends simulated: the simulator's truth exists (sim-only keys allowed).
+inline bool simulated_rig(const DaemonConfig& c) {
+  return c.imu.backend == ImuBackend::kSim && c.motor.backend == MotorBackend::kSim;
+}
+// Either backend simulated: the simulated world (SimRig, shared plan) is needed.
+inline bool uses_sim_world(const DaemonConfig& c) {
+  return c.imu.backend == ImuBackend::kSim || c.motor.backend == MotorBackend::kSim;
+}
+
 // Parses and checks a file / text. Throws ConfigError naming key and line.
 DaemonConfig load_config(const std::string& path);
 DaemonConfig parse_config(const std::string& toml_text, const std::string& source);
+
+// What the configuration means to the other parts (config_mapping.cpp).
+// The rotary scheme of motor.scheme with motor.step_duration_s applied.
+motor::RotaryScheme rotary_scheme(const MotorSettings& motor);
+// The navigator's settings: rates and ranges of [imu], the levelling window
+// of level_mode (one cycle of the scheme, or static_level_s), the heading source.
+NavigatorSettings navigator_settings(const DaemonConfig& cfg);
 
 struct KeyDoc {
   std::string key, type, unit, default_value, range, help;

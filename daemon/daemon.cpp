@@ -90,19 +90,6 @@ DaemonState next_state(DaemonState current, const LifecycleInputs& in) {
   return DaemonState::kNavigating;
 }
 
-NavigatorSettings navigator_settings(const DaemonConfig& c) {
-  NavigatorSettings n = c.estimator.nav;
-  n.imu_rate_hz = c.imu.rate_hz;
-  n.gyro_range_rad_s = c.imu.gyro_range_deg_s * kDegToRad;
-  n.accel_range_m_s2 = c.imu.accel_range_g * 9.80665;
-  const bool cycle = c.estimator.level_mode == "cycle";
-  n.level_window_s =
-      cycle ? motor::RotaryScheme::paper16(c.motor.step_duration_s).cycle_s() : c.estimator.static_level_s;
-  n.level_whole_cycles = cycle;
-  n.heading_deg = c.estimator.heading_source == "sim" ? c.sim.heading_deg : c.estimator.heading_deg;
-  return n;
-}
-
 namespace {
 
 // Housekeeping -> estimator thread: what a command changes in the navigator.
@@ -168,9 +155,9 @@ class DwellCollector {
 struct Daemon::Impl {
   explicit Impl(const DaemonConfig& c)
       : t0_ns(monotonic_ns() + kStartLeadNs),
-        seq(motor::RotaryScheme::paper16(c.motor.step_duration_s)),
-        world(c, seq, t0_ns),
-        backends(make_backends(c, world, t0_ns)),
+        seq(rotary_scheme(c.motor)),
+        world(make_sim_world(c, seq, t0_ns)),
+        backends(make_backends(c, world.get(), t0_ns)),
         imu_ring(static_cast<std::size_t>(c.rings.imu_capacity)),
         encoder_ring(static_cast<std::size_t>(c.rings.encoder_capacity)),
         output_ring(static_cast<std::size_t>(c.rings.output_capacity)),
@@ -185,12 +172,12 @@ struct Daemon::Impl {
   }
 
   std::int64_t t0_ns;
-  motor::Sequencer seq;
-  SimWorld world;     // the simulator's truth (used when both backends are simulated)
-  Backends backends;  // imu.backend, motor.backend
+  motor::Sequencer seq;             // motor.scheme
+  std::unique_ptr<SimWorld> world;  // the simulator's truth; only when a backend is simulated
+  Backends backends;                // imu.backend, motor.backend
   ImuSource& imu_source() { return *backends.imu; }
   TableDriver& table_driver() { return *backends.table; }
-  const TruthSource* truth() const { return backends.simulated ? &world : nullptr; }
+  const TruthSource* truth() const { return backends.simulated ? world.get() : nullptr; }
   std::unique_ptr<Recorder> recorder;  // record.enabled
 
   Ring<ImuSample> imu_ring;
@@ -284,7 +271,7 @@ std::string Daemon::start() {
     impl_->recorder->start();
     spdlog::info("recording to {}.*.rlog", impl_->recorder->prefix().string());
   }
-  if (cfg_.estimator.level_mode == "cycle") impl_->motor.request_run();  // level while rotating
+  if (cfg_.estimator.level_mode == LevelMode::kCycle) impl_->motor.request_run();  // level while rotating
   threads_.emplace_back(&Daemon::housekeeping_thread, this);
   threads_.emplace_back(&Daemon::estimator_thread, this);
   threads_.emplace_back(&Daemon::motor_thread, this);
@@ -352,7 +339,7 @@ void Daemon::estimator_thread() {
   std::int64_t last_arrival_ns = m.t0_ns;
   bool stale = false;
   DwellCollector dwells;
-  TableAngles table_now;  // latest encoder angles (the table holds still while a dwell is averaged)
+  TableAngles table_now;   // latest encoder angles (the table holds still while a dwell is averaged)
   TableStatus last_table;  // what the previous pass told the navigator
   const double imu_dt_s = 1.0 / cfg_.imu.rate_hz;
   while (!stop_threads_.load(std::memory_order_relaxed)) {
@@ -494,7 +481,8 @@ void Daemon::housekeeping_thread() {
       sd_notify(0, "STOPPING=1");
       m.motor.request_park();
     }
-    if (cfg_.estimator.level_mode == "static" && m.nav_state.load() == NavState::kNavigating) m.motor.request_run();
+    if (cfg_.estimator.level_mode == LevelMode::kStatic && m.nav_state.load() == NavState::kNavigating)
+      m.motor.request_run();
     LifecycleInputs in;
     in.nav = m.nav_state.load();
     in.imu_stale = st.flags.imu_stale;
@@ -640,8 +628,8 @@ void Daemon::calibration_housekeeping(DaemonStatus& st, std::int64_t now_ns) {
       return;
     }
     rec.created_utc = storage::utc_now_iso8601();
-    rec.imu_id = cfg_.imu.backend;
-    rec.table_id = cfg_.motor.backend;
+    rec.imu_id = to_string(cfg_.imu.backend);
+    rec.table_id = to_string(cfg_.motor.backend);
     try {
       storage::save_calibration(calibration_path(), rec);
     } catch (const std::exception& e) {

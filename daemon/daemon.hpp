@@ -53,8 +53,6 @@ struct DaemonCommand {
 };
 DaemonState next_state(DaemonState current, const LifecycleInputs& in);
 
-NavigatorSettings navigator_settings(const DaemonConfig& cfg);
-
 class Daemon {
  public:
   explicit Daemon(DaemonConfig cfg);

@@ -240,9 +240,15 @@ bool StepperTable::read_encoders(EncoderSample& out) {
 }
 
 std::unique_ptr<TableEncoders> make_table_encoders(const MotorSettings& s) {
-  if (s.encoder.kind == "counter") return std::make_unique<CounterTableEncoders>(s.encoder);
-  if (s.encoder.kind == "quadrature") return std::make_unique<QuadratureTableEncoders>(s.encoder, s.gpiod.chip);
-  return nullptr;
+  switch (s.encoder.kind) {
+    case EncoderKind::kCounter:
+      return std::make_unique<CounterTableEncoders>(s.encoder);
+    case EncoderKind::kQuadrature:
+      return std::make_unique<QuadratureTableEncoders>(s.encoder, s.gpiod.chip);
+    case EncoderKind::kOpenLoop:
+      break;
+  }
+  return nullptr;  // open loop: the step count
 }
 
 std::unique_ptr<TableDriver> make_gpiod_table(const MotorSettings& s) {

@@ -5,6 +5,25 @@
 #include <spdlog/spdlog.h>
 
 namespace rotahrs::daemon {
+namespace {
+
+spdlog::level::level_enum spdlog_level(LogLevel l) {
+  switch (l) {
+    case LogLevel::kTrace:
+      return spdlog::level::trace;
+    case LogLevel::kDebug:
+      return spdlog::level::debug;
+    case LogLevel::kInfo:
+      return spdlog::level::info;
+    case LogLevel::kWarn:
+      return spdlog::level::warn;
+    case LogLevel::kError:
+      return spdlog::level::err;
+  }
+  return spdlog::level::info;
+}
+
+}  // namespace
 
 std::string setup_logging(const DaemonSettings& s) {
   std::vector<spdlog::sink_ptr> sinks{std::make_shared<spdlog::sinks::stderr_sink_mt>()};
@@ -17,7 +36,7 @@ std::string setup_logging(const DaemonSettings& s) {
     }
   }
   auto logger = std::make_shared<spdlog::logger>("rotahrsd", sinks.begin(), sinks.end());
-  logger->set_level(spdlog::level::from_str(s.log_level));
+  logger->set_level(spdlog_level(s.log_level));
   logger->set_pattern("%Y-%m-%d %H:%M:%S.%e %^%l%$ %v");
   logger->flush_on(spdlog::level::info);
   spdlog::set_default_logger(logger);

@@ -10,7 +10,6 @@
 #include <nlohmann/json.hpp>
 
 #include "daemon/config.hpp"
-#include "daemon/daemon.hpp"
 #include "record/log_writer.hpp"
 #include "record/replay.hpp"
 #include "sim/report.hpp"

@@ -17,3 +17,5 @@ rotahrs_test(test_output_mapping SOURCES test_output_mapping.cpp LIBS rotahrs_da
 # The motor thread's logic on a perfect table, tick by tick (pure).
 rotahrs_test(test_motor_control SOURCES test_motor_control.cpp LIBS rotahrs_daemon LABELS unit)
 rotahrs_test(test_seqlock SOURCES test_seqlock.cpp LIBS rotahrs_daemon LABELS unit)
+# The configuration library alone (no daemon threads): modes, sim-only keys, heading source, gyro_cal, motor.scheme.
+rotahrs_test(test_daemon_config SOURCES test_daemon_config.cpp LIBS rotahrs_daemon_config LABELS unit)

@@ -244,7 +244,7 @@ TEST(GpiodBackend, AChipThatDoesNotExistFailsTheDaemonStartNamingTheChip) {
                                                       "[motor.gpiod.outer]\nstep = \"0\"\ndir = \"1\"\n"
                                                       "[motor.gpiod.inner]\nstep = \"STEP_Y\"\ndir = \"DIR_Y\"\n"),
                                   "test");
-  cfg.motor.backend = "gpiod";
+  cfg.motor.backend = MotorBackend::kGpiod;
   Daemon d(cfg);
   const std::string err = d.start();
   EXPECT_NE(err.find("rotahrs-no-such-chip"), std::string::npos) << err;

@@ -30,8 +30,8 @@ TEST(IioBackend, DaemonImuSourceDeliversTheDecodedRecordsStampedByTheTimestampCh
           "poll_timeout_ms = 20\nread_chunk_records = 8\n",
       "iio-test.toml");
   const motor::Sequencer seq(motor::RotaryScheme::paper16(cfg.motor.step_duration_s));
-  SimWorld world(cfg, seq, 0);
-  const Backends b = make_backends(cfg, world, 0);
+  const std::unique_ptr<SimWorld> world = make_sim_world(cfg, seq, 0);  // the simulated table's
+  const Backends b = make_backends(cfg, world.get(), 0);
   ASSERT_NE(dynamic_cast<IioImuSource*>(b.imu.get()), nullptr);
   EXPECT_FALSE(b.simulated);
   // What the daemon's settings made the device setup write.
@@ -93,9 +93,9 @@ TEST(IioBackend, ALayoutOtherThanExpectedFailsTheStartNamingTheDevice) {
           (t.root() / "dev").string() + "\"\nexpected_record_bytes = 48\n",
       "iio-test.toml");
   const motor::Sequencer seq(motor::RotaryScheme::paper16(cfg.motor.step_duration_s));
-  SimWorld world(cfg, seq, 0);
+  const std::unique_ptr<SimWorld> world = make_sim_world(cfg, seq, 0);
   try {
-    make_backends(cfg, world, 0);
+    make_backends(cfg, world.get(), 0);
     FAIL() << "accepted a 40-byte record where 48 were expected";
   } catch (const std::exception& e) {
     EXPECT_NE(std::string(e.what()).find("iio:device0"), std::string::npos) << e.what();

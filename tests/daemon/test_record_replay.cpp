@@ -190,8 +190,8 @@ TEST(RecordReplay, ReplayBackendsReproduceTheRecordedEstimates) {
   // finishes the turn in progress, so its length varies).
   const double live_log_s = static_cast<double>(recorded.back().t_ns - recorded.front().t_ns) * 1e-9;
   const RunResult again = record_run(t, live_log_s + 1.0, "", "again", [&](daemon::DaemonConfig& c) {
-    c.imu.backend = "replay";
-    c.motor.backend = "replay";
+    c.imu.backend = daemon::ImuBackend::kReplay;
+    c.motor.backend = daemon::MotorBackend::kReplay;
     c.replay.log = log_prefix(live.files.front());
     c.motor.rate_hz = 2.0 * c.imu.rate_hz;  // two ticks per recorded encoder sample: a due one never waits long
   });

@@ -18,6 +18,7 @@
 #include <regex>
 #include <sstream>
 #include <thread>
+#include <utility>
 
 #include "daemon/config.hpp"
 #include "daemon/state_file.hpp"
@@ -87,6 +88,15 @@ bool wait_for_text(const fs::path& log, const std::string& text, std::chrono::se
   return false;
 }
 
+// rotahrsd --check-config on a file <name> holding `text`: the exit code and what it printed.
+std::pair<int, std::string> check_config(const char* name, const std::string& text) {
+  const fs::path dir = temp_dir(name);
+  const fs::path cfg = dir / name, log = dir / "log.txt";
+  std::ofstream(cfg) << text;
+  const int code = run_to_exit({ROTAHRSD_PATH, "--check-config", cfg.string()}, log);
+  return {code, read_text(log)};
+}
+
 }  // namespace
 
 TEST(Rotahrsd, SigtermMidStepParksAtHomeAndExitsZeroWithinTheBound) {
@@ -130,13 +140,35 @@ TEST(Rotahrsd, CheckConfigAcceptsTheShippedConfigs) {
 }
 
 TEST(Rotahrsd, CheckConfigNamesKeyAndLine) {
-  const fs::path dir = temp_dir("check-bad");
-  const fs::path cfg = dir / "bad.toml", log = dir / "log.txt";
-  std::ofstream(cfg) << "[imu]\nrate_hz = 200.0\n\n[motor]\nstall_treshold_deg = 2.0\n";
-  EXPECT_EQ(run_to_exit({ROTAHRSD_PATH, "--check-config", cfg.string()}, log), 2);
-  const std::string text = read_text(log);
+  const auto [code, text] = check_config("bad.toml", "[imu]\nrate_hz = 200.0\n\n[motor]\nstall_treshold_deg = 2.0\n");
+  EXPECT_EQ(code, 2);
   EXPECT_NE(text.find("bad.toml:5"), std::string::npos) << text;
   EXPECT_NE(text.find("motor.stall_treshold_deg"), std::string::npos) << text;
+}
+
+TEST(Rotahrsd, CheckConfigRefusesASimOnlyKeyOnHardwareNamingKeyAndLine) {
+  const auto [code, text] = check_config("hw.toml", "[imu]\nbackend = \"iio\"\n[sim]\ngyro_bias_deg_h = 15.0\n");
+  EXPECT_EQ(code, 2);
+  EXPECT_NE(text.find("hw.toml:4: key 'sim.gyro_bias_deg_h': a [sim] key is for the simulated rig only"),
+            std::string::npos)
+      << text;
+}
+
+TEST(Rotahrsd, HardwareTemplateStartsWithoutAHeadingReference) {
+  const std::string path = std::string(SOURCE_DIR) + "/config/hardware.toml.template";
+  const DaemonConfig c = parse_config(read_text(path), path);
+  EXPECT_EQ(c.estimator.heading_source, HeadingSource::kNone);
+  EXPECT_FALSE(navigator_settings(c).heading_known);
+}
+
+// docs/daemon.md reproduces the key table; this keeps the two from drifting.
+TEST(Rotahrsd, ListKeysIsTheTableInTheDocs) {
+  const fs::path dir = temp_dir("list-keys");
+  ASSERT_EQ(run_to_exit({ROTAHRSD_PATH, "--list-keys"}, dir / "keys.md"), 0);
+  const std::string keys = read_text(dir / "keys.md");
+  ASSERT_NE(keys.find("| `motor.scheme` |"), std::string::npos) << keys;
+  EXPECT_NE(read_text(fs::path(SOURCE_DIR) / "docs/daemon.md").find(keys), std::string::npos)
+      << "docs/daemon.md: paste the output of rotahrsd --list-keys into the key table";
 }
 
 TEST(Config, OutOfRangeWrongTypeAndSyntaxErrorsNameKeyAndLine) {

@@ -1,0 +1,39 @@
+// What the daemon's configuration means to the estimator and the motor: the
+// one mapping, used by rotahrsd, by its recorder (the settings written to a
+// log) and by `rotahrs replay --config`.
+#include "daemon/config.hpp"
+
+namespace rotahrs::daemon {
+
+motor::RotaryScheme rotary_scheme(const MotorSettings& m) {
+  motor::RotaryScheme s = m.scheme;
+  for (auto& st : s.steps) st.duration_s = m.step_duration_s;
+  return s;
+}
+
+NavigatorSettings navigator_settings(const DaemonConfig& c) {
+  NavigatorSettings n = c.estimator.nav;
+  n.imu_rate_hz = c.imu.rate_hz;
+  n.gyro_range_rad_s = c.imu.gyro_range_deg_s * kDegToRad;
+  n.accel_range_m_s2 = c.imu.accel_range_g * 9.80665;
+  const bool cycle = c.estimator.level_mode == LevelMode::kCycle;
+  n.level_window_s = cycle ? rotary_scheme(c.motor).cycle_s() : c.estimator.static_level_s;
+  n.level_whole_cycles = cycle;
+  switch (c.estimator.heading_source) {
+    case HeadingSource::kSim:
+      n.heading_deg = c.sim.heading_deg;
+      n.heading_known = true;
+      break;
+    case HeadingSource::kConfig:
+      n.heading_deg = c.estimator.heading_deg;
+      n.heading_known = true;
+      break;
+    case HeadingSource::kNone:  // provisional until set-heading; flagged unknown, 1-sigma 180 deg
+      n.heading_deg = c.estimator.heading_deg;
+      n.heading_known = false;
+      break;
+  }
+  return n;
+}
+
+}  // namespace rotahrs::daemon
