@@ -16,6 +16,12 @@ add_library(rotahrs_daemon
   logging.cpp
   log_sink.cpp
   state_file.cpp
+  lifecycle.cpp
+  command_queue.cpp
+  command_job.cpp
+  calibration_job.cpp
+  publishing.cpp
+  systemd_notify.cpp
   daemon.cpp
   recorder.cpp
   backend_factory.cpp

@@ -1,7 +1,6 @@
 #include "daemon/daemon.hpp"
 
 #include <sys/resource.h>
-#include <systemd/sd-daemon.h>
 
 #include <chrono>
 #include <cmath>
@@ -12,15 +11,18 @@
 #include <spdlog/spdlog.h>
 
 #include "daemon/backend_factory.hpp"
+#include "daemon/calibration_job.hpp"
+#include "daemon/command_job.hpp"
+#include "daemon/estimator_requests.hpp"
 #include "daemon/log_sink.hpp"
 #include "daemon/logging.hpp"
 #include "daemon/motor_control.hpp"
+#include "daemon/publishing.hpp"
 #include "daemon/recorder.hpp"
 #include "daemon/sim_backends.hpp"
 #include "daemon/state_file.hpp"
-#include "estimator/calibration.hpp"
+#include "daemon/systemd_notify.hpp"
 #include "estimator/estimator_step.hpp"
-#include "motor/moves.hpp"
 #include "record/log_writer.hpp"
 #include "storage/calibration_file.hpp"
 
@@ -43,113 +45,6 @@ std::string resolve_state_dir(const DaemonSettings& s) {
   return "/var/lib/rotahrsd";
 }
 
-void log_event(const Event& e, std::int64_t t0_ns) {
-  const double t = static_cast<double>(e.t_ns - t0_ns) * 1e-9;
-  const auto level = e.level == Event::Level::kError  ? spdlog::level::err
-                     : e.level == Event::Level::kWarn ? spdlog::level::warn
-                                                      : spdlog::level::info;
-  spdlog::log(level, "[t={:.3f} s] {} ({:.3f}, {:.3f})", t, e.what, e.a, e.b);
-}
-
-}  // namespace
-
-const char* to_string(DaemonState s) {
-  switch (s) {
-    case DaemonState::kStarting:
-      return "starting";
-    case DaemonState::kAligning:
-      return "aligning";
-    case DaemonState::kNavigating:
-      return "navigating";
-    case DaemonState::kDegradedRotationStopped:
-      return "degraded-rotation-stopped";
-    case DaemonState::kDegradedImuStale:
-      return "degraded-imu-stale";
-    case DaemonState::kParking:
-      return "parking";
-    case DaemonState::kParked:
-      return "parked";
-    case DaemonState::kCalibrating:
-      return "calibrating";
-    case DaemonState::kStopped:
-      return "stopped";
-  }
-  return "?";
-}
-
-DaemonState next_state(DaemonState current, const LifecycleInputs& in) {
-  if (current == DaemonState::kStopped) return current;
-  if (in.stop_requested) return in.parked || in.park_timed_out ? DaemonState::kStopped : DaemonState::kParking;
-  const bool had_imu = current != DaemonState::kStarting;
-  if (in.imu_stale && had_imu) return DaemonState::kDegradedImuStale;
-  if (in.park_commanded) return in.parked ? DaemonState::kParked : DaemonState::kParking;
-  if (in.calibrating) return DaemonState::kCalibrating;
-  if (in.nav == NavState::kWaiting) return DaemonState::kStarting;
-  if (in.nav == NavState::kAligning) return DaemonState::kAligning;
-  if (in.rotation_stopped) return DaemonState::kDegradedRotationStopped;
-  return DaemonState::kNavigating;
-}
-
-namespace {
-
-// Housekeeping -> estimator thread: what a command changes in the navigator.
-struct EstimatorRequest {
-  enum class Kind : std::uint8_t { kSetHeading, kSetInstallation };
-  Kind kind = Kind::kSetHeading;
-  double heading_deg = 0.0;
-  std::array<double, 9> C_b_r{};  // row-major
-};
-
-std::array<double, 9> to_row_major(const Mat3& m) {
-  std::array<double, 9> a{};
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) a[static_cast<std::size_t>(3 * i + j)] = m(i, j);
-  return a;
-}
-
-Mat3 from_row_major(const std::array<double, 9>& a) {
-  Mat3 m;
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) m(i, j) = a[static_cast<std::size_t>(3 * i + j)];
-  return m;
-}
-
-motor::CalibrationPlan calibration_plan(const CalibrationSettings& c) {
-  const auto dirs = calibration_directions();
-  return motor::make_calibration_plan({dirs.begin(), dirs.end()}, c.settle_s, c.dwell_s, c.peak_rate_deg_s * kDegToRad);
-}
-
-// The estimator thread's side of a calibration: averages each dwell of the
-// procedure that started at `start_s` (daemon time). No allocation.
-class DwellCollector {
- public:
-  // A new procedure (or none: start_s < 0) starts the averages over.
-  void follow(double start_s) {
-    if (start_s == start_s_) return;
-    start_s_ = start_s;
-    avg_ = {};
-    delivered_ = false;
-  }
-  // One accepted sample covering [t_s - dt_s, t_s] (daemon time). True once
-  // the last window is over and the dwells are due (once per procedure).
-  bool add(const ImuSample& s, double t_s, double dt_s, const TableAngles& table,
-           const std::vector<motor::DwellWindow>& windows) {
-    if (start_s_ < 0.0 || delivered_) return false;
-    const double t_plan_s = t_s - start_s_;
-    for (std::size_t i = 0; i < avg_.size() && i < windows.size(); ++i)
-      if (const double mid_s = t_plan_s - 0.5 * dt_s; mid_s >= windows[i].start_s && mid_s < windows[i].end_s)
-        avg_[i].add(s.accel_m_s2, s.gyro_rad_s, table, dt_s);
-    delivered_ = t_plan_s > windows.back().end_s;
-    return delivered_;
-  }
-  CalibrationDwell finish(std::size_t i, const TableAngles& commanded) const { return avg_[i].finish(commanded); }
-
- private:
-  double start_s_ = -1.0;
-  std::array<DwellAverager, 4> avg_{};
-  bool delivered_ = false;
-};
-
 }  // namespace
 
 struct Daemon::Impl {
@@ -166,9 +61,9 @@ struct Daemon::Impl {
         estimator_events(static_cast<std::size_t>(c.rings.event_capacity)),
         motor(c.motor, c.estimator.nav.encoder_delay_s, seq, *backends.table, encoder_ring, motor_events, t0_ns),
         estimator_requests(16),
-        cal_plan(calibration_plan(c.calibration)),
+        calibration(c.calibration),
         cpu_start_s(cpu_seconds()) {
-    motor.set_calibration(cal_plan, c.calibration.settle_s);
+    motor.set_calibration(calibration.plan, c.calibration.settle_s);
   }
 
   std::int64_t t0_ns;
@@ -176,7 +71,6 @@ struct Daemon::Impl {
   std::unique_ptr<SimWorld> world;  // the simulator's truth; only when a backend is simulated
   Backends backends;                // imu.backend, motor.backend
   ImuSource& imu_source() { return *backends.imu; }
-  TableDriver& table_driver() { return *backends.table; }
   const TruthSource* truth() const { return backends.simulated ? world.get() : nullptr; }
   std::unique_ptr<Recorder> recorder;  // record.enabled
 
@@ -196,12 +90,10 @@ struct Daemon::Impl {
   std::atomic<std::uint64_t> encoder_samples{0};
   // Housekeeping -> estimator (commands), estimator -> housekeeping (calibration dwells).
   Ring<EstimatorRequest> estimator_requests;
-  const motor::CalibrationPlan cal_plan;         // immutable once built: read by the estimator thread
-  std::array<CalibrationDwell, 4> cal_dwells{};  // written by the estimator, then cal_ready (release)
-  std::atomic<bool> cal_ready{false};
+  CalibrationHandoff calibration;
 
   double cpu_start_s;
-  double max_error_deg[3] = {0, 0, 0}, final_error_deg[3] = {0, 0, 0};
+  TruthError truth_error;  // housekeeping writes (Publisher)
 };
 
 Daemon::Daemon(DaemonConfig cfg) : cfg_(std::move(cfg)), state_dir_(resolve_state_dir(cfg_.daemon)) {}
@@ -214,17 +106,6 @@ Daemon::~Daemon() {
 }
 
 void Daemon::add_sink(std::unique_ptr<OutputSink> sink) { sinks_.push_back(std::move(sink)); }
-
-void Daemon::post_command(const DaemonCommand& command) {
-  const std::lock_guard<std::mutex> lock(command_mutex_);
-  commands_.push_back(command);
-}
-
-void Daemon::record_command_verdict(bool accepted, const std::string& reason) {
-  const std::lock_guard<std::mutex> lock(command_mutex_);
-  ++(accepted ? commands_accepted_ : commands_rejected_);
-  if (!accepted) command_detail_ = "command rejected: " + reason;
-}
 
 std::string Daemon::calibration_path() const {
   return cfg_.estimator.calibration_file.empty() ? state_dir_ + "/calibration.toml" : cfg_.estimator.calibration_file;
@@ -379,11 +260,7 @@ void Daemon::estimator_thread() {
           if (accepted) last_arrival_ns = now_ns;
           m.imu_samples.fetch_add(1, std::memory_order_relaxed);
           const double t_s = static_cast<double>(s.t_ns - m.t0_ns) * 1e-9;
-          if (accepted && dwells.add(s, t_s, imu_dt_s, table_now, m.cal_plan.windows)) {
-            for (std::size_t i = 0; i < m.cal_dwells.size(); ++i)
-              m.cal_dwells[i] = dwells.finish(i, m.cal_plan.windows[i].commanded);
-            m.cal_ready.store(true, std::memory_order_release);
-          }
+          if (accepted) dwells.add(s, t_s, imu_dt_s, table_now, m.calibration);
         },
         [&](const NavOutput& out) {
           m.latency.add(monotonic_ns() - out.t_ns);
@@ -406,79 +283,68 @@ void Daemon::estimator_thread() {
   }
 }
 
+void Daemon::read_realtime_status(DaemonStatus& st) const {
+  Impl& m = *impl_;
+  st.flags.imu_stale = m.imu_stale.load();
+  st.flags.rotation_stopped = m.motor.rotation_stopped();
+  st.flags.stall = m.motor.stalled();
+  st.flags.parked = m.motor.parked();
+  st.flags.realtime = m.realtime_ok.load();
+  st.flags.memory_locked = m.memory_locked.load();
+  DaemonCounters& c = st.counters;
+  c.imu_ring_overflows = m.imu_ring.overflows();
+  c.encoder_ring_overflows = m.encoder_ring.overflows();
+  c.output_ring_overflows = m.output_ring.overflows();
+  c.event_ring_overflows = m.imu_events.overflows() + m.motor_events.overflows() + m.estimator_events.overflows();
+  c.imu_deadline_misses = m.imu_source().loop_stats().deadline_misses.load();
+  c.motor_deadline_misses = m.motor_loop.deadline_misses.load();
+  c.estimator_deadline_misses = m.estimator_loop.deadline_misses.load();
+  c.stalls = m.motor.stalls();
+  c.imu_stale_episodes = m.stale_episodes.load();
+  c.imu_samples = m.imu_samples.load();
+  c.outputs = m.outputs.load();
+  c.encoder_samples = m.encoder_samples.load();
+}
+
+void Daemon::set_status(const DaemonStatus& st, const std::optional<Transition>& transition) {
+  const std::lock_guard<std::mutex> lock(status_mutex_);
+  if (transition) transitions_.push_back(*transition);
+  status_ = st;
+}
+
 void Daemon::housekeeping_thread() {
   Impl& m = *impl_;
   pthread_setname_np(pthread_self(), "rotahrs-hk");
-  DaemonState state = DaemonState::kStarting;
+  SystemdNotifier systemd;
+  Lifecycle lifecycle(cfg_.daemon.shutdown_bound_s);
+  Publisher publisher(m.output_ring, sinks_, rt_sinks_, m.truth(), m.truth_error);
+  CalibrationJob calibration(cfg_, calibration_path(), m.motor, m.calibration, m.estimator_requests);
+  CommandJob commands(commands_, m.motor, m.estimator_requests, calibration);
   DaemonStatus st;
-  std::uint64_t watchdog_usec = 0;
-  const bool watchdog = sd_watchdog_enabled(0, &watchdog_usec) > 0;
-  auto last_ping = std::chrono::steady_clock::now();
-  std::uint64_t seen[3] = {0, 0, 0};
-  std::int64_t stop_at_ns = -1;
-  const auto park_bound_ns = static_cast<std::int64_t>((cfg_.daemon.shutdown_bound_s - 1.0) * 1e9);
-  sd_notifyf(0, "READY=1\nSTATUS=%s", to_string(state));
-  spdlog::info("state: {} (config {}, state dir {})", to_string(state), cfg_.source, state_dir_);
+  systemd.ready(lifecycle.state());
+  spdlog::info("state: {} (config {}, state dir {})", to_string(lifecycle.state()), cfg_.source, state_dir_);
 
-  for (auto next = std::chrono::steady_clock::now();; next += kHousekeepingPeriod) {
+  for (auto next = std::chrono::steady_clock::now(); lifecycle.state() != DaemonState::kStopped;
+       next += kHousekeepingPeriod) {
     std::this_thread::sleep_until(next);
     const std::int64_t now_ns = monotonic_ns();
     st.uptime_s = static_cast<double>(now_ns - m.t0_ns) * 1e-9;
 
-    // Logs: SIGHUP reopens them (logrotate moved the file).
+    // Logs: SIGHUP reopens them (logrotate moved the file); the real-time threads' events.
     if (reopen_logs_.exchange(false)) {
       const std::string err = setup_logging(cfg_.daemon);
       spdlog::info("logs reopened{}", err.empty() ? "" : ": " + err);
     }
-    for (Ring<Event>* r : {&m.imu_events, &m.motor_events, &m.estimator_events})
-      for (Event e; r->pop(e);) log_event(e, m.t0_ns);
+    for (Ring<Event>* r : {&m.imu_events, &m.motor_events, &m.estimator_events}) log_events(*r, m.t0_ns);
 
-    // Status from the real-time threads.
-    st.flags.imu_stale = m.imu_stale.load();
-    st.flags.rotation_stopped = m.motor.rotation_stopped();
-    st.flags.stall = m.motor.stalled();
-    st.flags.parked = m.motor.parked();
-    st.flags.realtime = m.realtime_ok.load();
-    st.flags.memory_locked = m.memory_locked.load();
-    DaemonCounters& c = st.counters;
-    c.imu_ring_overflows = m.imu_ring.overflows();
-    c.encoder_ring_overflows = m.encoder_ring.overflows();
-    c.output_ring_overflows = m.output_ring.overflows();
-    c.event_ring_overflows = m.imu_events.overflows() + m.motor_events.overflows() + m.estimator_events.overflows();
-    c.imu_deadline_misses = m.imu_source().loop_stats().deadline_misses.load();
-    c.motor_deadline_misses = m.motor_loop.deadline_misses.load();
-    c.estimator_deadline_misses = m.estimator_loop.deadline_misses.load();
-    c.stalls = m.motor.stalls();
-    c.imu_stale_episodes = m.stale_episodes.load();
-    c.imu_samples = m.imu_samples.load();
-    c.outputs = m.outputs.load();
-    c.encoder_samples = m.encoder_samples.load();
+    read_realtime_status(st);
+    publisher.drain(st, lifecycle.state());
 
-    // Records to the sinks; error against the simulator's truth while the
-    // daemon navigates with rotation (parking and calibration moves are one
-    // way and leave an uncancelled error by design: not counted here).
-    for (NavOutput out; m.output_ring.pop(out);) {
-      st.last = out;
-      const bool navigating_with_rotation = state == DaemonState::kNavigating && out.state == NavState::kNavigating;
-      if (navigating_with_rotation && m.truth() != nullptr) {
-        const Attitude t = m.truth()->vehicle_attitude(out.t_ns);
-        const double e[3] = {out.pitch_deg - t.pitch_deg, out.roll_deg - t.roll_deg,
-                             wrap_deg_180(out.heading_deg - t.heading_deg)};
-        for (int i = 0; i < 3; ++i) {
-          m.final_error_deg[i] = e[i];
-          m.max_error_deg[i] = std::max(m.max_error_deg[i], std::abs(e[i]));
-        }
-      }
-      for (auto& sink : sinks_) sink->on_output(out, st);
-    }
-    for (const auto& sink : sinks_) sink->add_counters(st.counters);
-
-    // Lifecycle.
+    // Lifecycle: a stop parks the table; static levelling starts the scheme once levelled.
     if (cfg_.daemon.run_for_s > 0.0 && st.uptime_s >= cfg_.daemon.run_for_s) request_stop("run_for_s elapsed");
-    if (stop_requested_.load() && stop_at_ns < 0) {
-      stop_at_ns = now_ns;
+    if (stop_requested_.load() && lifecycle.begin_stop(now_ns)) {
       spdlog::info("stop requested ({}): stopping the scheme, parking the table", stop_reason_.load());
-      sd_notify(0, "STOPPING=1");
+      systemd.stopping();
       m.motor.request_park();
     }
     if (cfg_.estimator.level_mode == LevelMode::kStatic && m.nav_state.load() == NavState::kNavigating)
@@ -487,57 +353,35 @@ void Daemon::housekeeping_thread() {
     in.nav = m.nav_state.load();
     in.imu_stale = st.flags.imu_stale;
     in.rotation_stopped = st.flags.rotation_stopped;
-    in.stop_requested = stop_at_ns >= 0;
     in.parked = st.flags.parked;
-    in.park_timed_out = stop_at_ns >= 0 && now_ns - stop_at_ns > park_bound_ns;
-    in.park_commanded = park_commanded_;
-    in.calibrating = calibrating_;
-    st.flags.stopping = in.stop_requested;
-    const DaemonState next_st = next_state(state, in);
-    if (next_st != state) {
-      spdlog::info("state: {} -> {}", to_string(state), to_string(next_st));
-      {
-        const std::lock_guard<std::mutex> lock(status_mutex_);
-        transitions_.push_back({st.uptime_s, state, next_st});
-      }
+    in.park_commanded = commands.park_commanded();
+    in.calibrating = calibration.active();
+    st.flags.stopping = lifecycle.stopping();
+    const std::optional<Transition> transition = lifecycle.update(in, now_ns, st.uptime_s);
+    st.state = lifecycle.state();
+    if (transition) {
       if (m.recorder)
-        m.recorder->push_event(record::StateChangeRecord{now_ns, static_cast<std::uint16_t>(state),
-                                                         static_cast<std::uint16_t>(next_st),
-                                                         std::string(to_string(state)) + " -> " + to_string(next_st)});
-      state = next_st;
-      st.state = state;
-      sd_notifyf(0, "STATUS=%s", to_string(state));
-      for (auto& sink : sinks_) sink->on_state(st);
+        m.recorder->push_event(record::StateChangeRecord{
+            now_ns, static_cast<std::uint16_t>(transition->from), static_cast<std::uint16_t>(transition->to),
+            std::string(to_string(transition->from)) + " -> " + to_string(transition->to)});
+      systemd.status(st.state);
+      publisher.state_changed(st);
     }
-    st.state = state;
-    {
-      const std::lock_guard<std::mutex> lock(status_mutex_);
-      status_ = st;
-    }
+    set_status(st, transition);
+
     // Timed outputs, liveness and commands; what they post takes effect now.
-    for (auto& sink : rt_sinks_) sink->on_tick(st);
-    for (auto& sink : sinks_) sink->on_tick(st);
-    apply_commands(st);
-    calibration_housekeeping(st, now_ns);
+    publisher.tick(st);
+    commands.apply(st);
+    calibration.update(st, now_ns);
 
-    // Watchdog: only while every real-time loop makes progress.
-    const std::uint64_t now_seen[3] = {m.imu_source().loop_stats().iterations.load(), m.motor_loop.iterations.load(),
-                                       m.estimator_loop.iterations.load()};
-    const auto wall = std::chrono::steady_clock::now();
-    if (watchdog && wall - last_ping >= std::chrono::microseconds(watchdog_usec / 4)) {
-      const bool all_progress = now_seen[0] > seen[0] && now_seen[1] > seen[1] && now_seen[2] > seen[2];
-      if (all_progress)
-        sd_notify(0, "WATCHDOG=1");
-      else
-        spdlog::warn("watchdog withheld: a real-time loop made no progress");
-      for (int i = 0; i < 3; ++i) seen[i] = now_seen[i];
-      last_ping = wall;
-    }
-
-    if (state == DaemonState::kStopped) break;
+    systemd.watchdog({m.imu_source().loop_stats().iterations.load(), m.motor_loop.iterations.load(),
+                      m.estimator_loop.iterations.load()});
   }
+  teardown(st);
+}
 
-  // Teardown: persist, then let the real-time threads go.
+// Persist, then let the real-time threads go.
+void Daemon::teardown(const DaemonStatus& st) {
   exit_code_ = st.flags.parked ? 0 : 3;
   if (!st.flags.parked) spdlog::error("table not parked within {:.1f} s", cfg_.daemon.shutdown_bound_s - 1.0);
   if (const std::string err = write_state_file(state_dir_, persisted_from(st, stop_reason_.load())); !err.empty())
@@ -557,107 +401,6 @@ void Daemon::housekeeping_thread() {
   spdlog::info("exit: max |error| vs sim truth while navigating: pitch {:.3f} roll {:.3f} heading {:.3f} deg; code {}",
                sum.max_error_deg[0], sum.max_error_deg[1], sum.max_error_deg[2], exit_code_);
   finished_.store(true);
-}
-
-void Daemon::apply_commands(DaemonStatus& st) {
-  Impl& m = *impl_;
-  std::vector<DaemonCommand> todo;
-  {
-    const std::lock_guard<std::mutex> lock(command_mutex_);
-    todo.swap(commands_);
-    st.counters.commands_accepted = commands_accepted_;
-    st.counters.commands_rejected = commands_rejected_;
-    if (!command_detail_.empty()) st.detail = std::exchange(command_detail_, {});  // the latest news stays
-  }
-  for (const DaemonCommand& c : todo) {
-    switch (c.kind) {
-      case DaemonCommand::Kind::kSetHeading: {
-        EstimatorRequest r;
-        r.heading_deg = c.heading_deg;
-        if (!m.estimator_requests.push(r)) spdlog::error("set-heading lost: estimator request ring full");
-        st.flags.heading_set = true;
-        spdlog::info("command: set-heading {:.3f} deg", c.heading_deg);
-        break;
-      }
-      case DaemonCommand::Kind::kPark:
-        park_commanded_ = true;
-        m.motor.request_hold(true);
-        spdlog::info("command: park (table home and hold, estimator without rotation)");
-        break;
-      case DaemonCommand::Kind::kResume:
-        park_commanded_ = false;
-        m.motor.request_hold(false);
-        spdlog::info("command: resume (rotary scheme from home)");
-        break;
-      case DaemonCommand::Kind::kCalibrate:
-        calibrating_ = true;
-        calibration_left_ns_ = -1;
-        st.calibration = CalibrationState::kRunning;
-        st.calibration_progress = 0.0;
-        m.cal_ready.store(false, std::memory_order_relaxed);
-        m.motor.request_calibration();  // before releasing a park: the table goes straight to the procedure
-        park_commanded_ = false;
-        m.motor.request_hold(false);
-        spdlog::info("command: calibrate (installation, {:.1f} s on the table)", m.cal_plan.plan.duration_s());
-        break;
-    }
-  }
-}
-
-void Daemon::calibration_housekeeping(DaemonStatus& st, std::int64_t now_ns) {
-  if (!calibrating_) return;
-  Impl& m = *impl_;
-  st.calibration_progress = m.motor.calibration_progress();
-  auto fail = [&](const std::string& why) {
-    st.calibration = CalibrationState::kFailed;
-    st.detail = "calibration failed: " + why;
-    calibrating_ = false;
-    spdlog::error("{}", st.detail);
-  };
-  if (m.cal_ready.exchange(false, std::memory_order_acquire)) {
-    calibrating_ = false;
-    storage::CalibrationRecord rec;
-    try {
-      // The vehicle level and still (f_d = +z, the default); a dwell may come
-      // out a sample short of calibration.dwell_s at the window edges.
-      InstallCalibrationSettings settings;
-      settings.min_dwell_s = std::min(settings.min_dwell_s, cfg_.calibration.dwell_s - 2.0 / cfg_.imu.rate_hz);
-      rec.result = calibrate_installation(m.cal_dwells, settings);
-    } catch (const CalibrationError& e) {
-      fail(std::string("refused: ") + e.what());
-      return;
-    }
-    rec.created_utc = storage::utc_now_iso8601();
-    rec.imu_id = to_string(cfg_.imu.backend);
-    rec.table_id = to_string(cfg_.motor.backend);
-    try {
-      storage::save_calibration(calibration_path(), rec);
-    } catch (const std::exception& e) {
-      fail("not saved (" + calibration_path() + "): " + e.what());
-      return;
-    }
-    EstimatorRequest r;
-    r.kind = EstimatorRequest::Kind::kSetInstallation;
-    r.C_b_r = to_row_major(rec.result.C_b_r);
-    if (!m.estimator_requests.push(r)) {
-      fail("saved but not applied: estimator request ring full");
-      return;
-    }
-    st.calibration = CalibrationState::kDone;
-    st.calibration_progress = 1.0;
-    st.detail.clear();
-    spdlog::info("calibration done: {}; saved to {}", rec.result.verdict, calibration_path());
-    return;
-  }
-  // Out of the procedure before its last dwell: a stall, a park or a stop took the table.
-  constexpr std::int64_t kGraceNs = 1'000'000'000;  // the motor takes the request within a tick
-  if (m.motor.calibrating()) {
-    calibration_left_ns_ = -1;
-  } else if (calibration_left_ns_ < 0) {
-    calibration_left_ns_ = now_ns;
-  } else if (now_ns - calibration_left_ns_ > kGraceNs) {
-    fail("the table left the procedure before the last dwell (stall, park or stop)");
-  }
 }
 
 DaemonStatus Daemon::status() const {
@@ -684,8 +427,8 @@ RunSummary Daemon::summary() const {
   const double wall_s = static_cast<double>(monotonic_ns() - m.t0_ns) * 1e-9;
   s.cpu_percent = wall_s > 0.0 ? 100.0 * (cpu_seconds() - m.cpu_start_s) / wall_s : 0.0;
   for (int i = 0; i < 3; ++i) {
-    s.max_error_deg[i] = m.max_error_deg[i];
-    s.final_error_deg[i] = m.final_error_deg[i];
+    s.max_error_deg[i] = m.truth_error.max_deg[i];
+    s.final_error_deg[i] = m.truth_error.final_deg[i];
   }
   return s;
 }

@@ -6,25 +6,26 @@
 // Threads: IMU (samples -> imu ring), motor (scheme, encoders -> encoder
 // ring), estimator (rings -> Navigator -> output ring), and the non-real-time
 // housekeeping/publisher thread (events -> log, outputs -> sinks, state
-// machine, sd_notify, watchdog, state file).
+// machine, sd_notify, watchdog, state file). Housekeeping is a sequence of
+// jobs, each in its own unit: lifecycle.hpp (state machine), command_job.hpp
+// (commands), calibration_job.hpp, publishing.hpp (records and status to the
+// sinks), systemd_notify.hpp.
 #include <atomic>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "daemon/backends.hpp"
+#include "daemon/command_queue.hpp"
 #include "daemon/config.hpp"
+#include "daemon/lifecycle.hpp"
 #include "daemon/rings.hpp"
 #include "daemon/rt.hpp"
 
 namespace rotahrs::daemon {
-
-struct Transition {
-  double t_s = 0.0;
-  DaemonState from, to;
-};
 
 // Figures of a run, for the benchmark and the exit log.
 struct RunSummary {
@@ -35,23 +36,6 @@ struct RunSummary {
   double max_error_deg[3] = {0, 0, 0};  // vs the simulator's truth while navigating (pitch, roll, heading)
   double final_error_deg[3] = {0, 0, 0};
 };
-
-// The lifecycle: a pure function of the current state and what the threads report.
-struct LifecycleInputs {
-  NavState nav = NavState::kWaiting;
-  bool imu_stale = false, rotation_stopped = false, stop_requested = false, parked = false, park_timed_out = false;
-  bool park_commanded = false;  // a park command holds the table (until resume)
-  bool calibrating = false;     // the calibration procedure runs or its result is pending
-};
-
-// A command the daemon acts on, already validated (ipc::validate_command
-// against the published state): the DDS sink posts it, housekeeping applies it.
-struct DaemonCommand {
-  enum class Kind : std::uint8_t { kSetHeading, kCalibrate, kPark, kResume };
-  Kind kind = Kind::kPark;
-  double heading_deg = 0.0;  // kSetHeading, compass deg in [0, 360)
-};
-DaemonState next_state(DaemonState current, const LifecycleInputs& in);
 
 class Daemon {
  public:
@@ -70,11 +54,10 @@ class Daemon {
   void request_stop(const char* reason);
   void request_log_reopen() { reopen_logs_.store(true); }
   bool finished() const { return finished_.load(); }
-  // Thread-safe, never called from a real-time thread (takes a mutex): the
-  // command is applied on the housekeeping thread's next period.
-  void post_command(const DaemonCommand& command);
-  // Counts a command's verdict for the status; a rejection's reason becomes the status detail.
-  void record_command_verdict(bool accepted, const std::string& reason);
+  // Where command sources (the DDS sink, tests) post validated commands and
+  // their verdicts; thread-safe, never from a real-time thread. Applied on the
+  // housekeeping thread's next period.
+  CommandQueue& commands() { return commands_; }
   // Where the installation calibration is read at start and written by "calibrate".
   std::string calibration_path() const;
   // Joins all threads. 0: parked at home; 3: parking did not finish in the bound.
@@ -91,6 +74,9 @@ class Daemon {
   void motor_thread();
   void estimator_thread();
   void housekeeping_thread();
+  void read_realtime_status(DaemonStatus& st) const;
+  void set_status(const DaemonStatus& st, const std::optional<Transition>& transition);
+  void teardown(const DaemonStatus& st);
 
   DaemonConfig cfg_;
   std::string state_dir_;
@@ -102,16 +88,7 @@ class Daemon {
   int exit_code_ = 0;
   std::vector<std::thread> threads_;
 
-  void apply_commands(DaemonStatus& st);
-  void calibration_housekeeping(DaemonStatus& st, std::int64_t now_ns);
-
-  std::mutex command_mutex_;  // posters (DDS sink, tests) -> housekeeping
-  std::vector<DaemonCommand> commands_;
-  std::uint64_t commands_accepted_ = 0, commands_rejected_ = 0;  // under command_mutex_
-  std::string command_detail_;                                   // under command_mutex_
-  bool park_commanded_ = false;                                  // housekeeping only
-  bool calibrating_ = false;                                     // housekeeping only
-  std::int64_t calibration_left_ns_ = -1;                        // when the motor left the procedure, -1 while in it
+  CommandQueue commands_;  // posters (DDS sink, tests) -> housekeeping
 
   mutable std::mutex status_mutex_;  // housekeeping writes, anyone reads
   DaemonStatus status_;

@@ -4,7 +4,6 @@
 
 #include <spdlog/spdlog.h>
 
-#include "daemon/daemon.hpp"
 #include "daemon/rt.hpp"
 #include "daemon/snapshot_sink.hpp"
 
@@ -70,9 +69,9 @@ ipc::DdsSettings dds_settings(const OutputSettings& o) {
   return d;
 }
 
-DdsSink::DdsSink(const OutputSettings& outputs, Daemon& daemon, std::uint64_t writer_generation)
+DdsSink::DdsSink(const OutputSettings& outputs, CommandQueue& commands, std::uint64_t writer_generation)
     : settings_(outputs),
-      daemon_(daemon),
+      commands_(commands),
       writer_generation_(writer_generation),
       node_(dds_settings(outputs)),
       publisher_(node_, outputs.imu_raw_rate_hz > 0.0),
@@ -147,7 +146,7 @@ void DdsSink::handle_commands(const DaemonStatus& status) {
                                             : ipc::validate_command(*command, view);
     rotahrs_state after = view.state;
     if (verdict.accepted) {
-      daemon_.post_command(to_daemon_command(*command));
+      commands_.post(to_daemon_command(*command));
       after = state_after(command->kind, view.state);
       spdlog::info("command {} from '{}' (request {}) accepted", ipc::to_string(command->kind), command->client_id,
                    command->request_id);
@@ -155,7 +154,7 @@ void DdsSink::handle_commands(const DaemonStatus& status) {
       spdlog::warn("command {} from '{}' (request {}) rejected: {}", ipc::to_string(command->kind), command->client_id,
                    command->request_id, verdict.reason);
     }
-    daemon_.record_command_verdict(verdict.accepted, verdict.reason);
+    commands_.verdict(verdict.accepted, verdict.reason);
     guarded("command reply", [&] { publisher_.reply(*command, verdict, after); });
   }
 }

@@ -5,20 +5,19 @@
 // rotahrs/imu_raw at outputs.imu_raw_rate_hz (0 = off), rotahrs/status on
 // every state change and at outputs.status_rate_hz. Commands are taken each
 // period, validated against the published state (ipc::validate_command),
-// posted to the daemon when accepted, and answered in every case. A DDS
+// posted to the daemon's CommandQueue when accepted, and answered in every case. A DDS
 // failure at run time is logged and counted, never fatal.
 #include <cstdint>
 #include <memory>
 #include <string>
 
 #include "daemon/backends.hpp"
+#include "daemon/command_queue.hpp"
 #include "daemon/config.hpp"
 #include "daemon/snapshot_sink.hpp"
 #include "ipc/dds.hpp"
 
 namespace rotahrs::daemon {
-
-class Daemon;
 
 ipc::DdsSettings dds_settings(const OutputSettings& outputs);
 
@@ -26,7 +25,8 @@ class DdsSink : public OutputSink {
  public:
   // Creates the participant, writers and the command reader; throws
   // ipc::DdsError or std::invalid_argument (bad topic name) naming what.
-  DdsSink(const OutputSettings& outputs, Daemon& daemon, std::uint64_t writer_generation);
+  // commands: where accepted commands and every verdict go (Daemon::commands()).
+  DdsSink(const OutputSettings& outputs, CommandQueue& commands, std::uint64_t writer_generation);
 
   void on_output(const NavOutput& out, const DaemonStatus& status) override;
   void on_state(const DaemonStatus& status) override;
@@ -47,7 +47,7 @@ class DdsSink : public OutputSink {
   static constexpr int kMaxCommandsPerTick = 16;  // the rest wait a period: no command starves the outputs
 
   OutputSettings settings_;
-  Daemon& daemon_;
+  CommandQueue& commands_;
   std::uint64_t writer_generation_;
   ipc::DdsNode node_;
   ipc::DdsPublisher publisher_;

@@ -43,4 +43,14 @@ std::string setup_logging(const DaemonSettings& s) {
   return error;
 }
 
+void log_events(Ring<Event>& events, std::int64_t t0_ns) {
+  for (Event e; events.pop(e);) {
+    const double t = static_cast<double>(e.t_ns - t0_ns) * 1e-9;
+    const auto level = e.level == Event::Level::kError  ? spdlog::level::err
+                       : e.level == Event::Level::kWarn ? spdlog::level::warn
+                                                        : spdlog::level::info;
+    spdlog::log(level, "[t={:.3f} s] {} ({:.3f}, {:.3f})", t, e.what, e.a, e.b);
+  }
+}
+
 }  // namespace rotahrs::daemon

@@ -1,13 +1,19 @@
 #pragma once
 // spdlog for the non-real-time threads: stderr (the journal under systemd)
-// and optionally a file that SIGHUP reopens (logrotate).
+// and optionally a file that SIGHUP reopens (logrotate). The real-time
+// threads never log: their events come through a ring, logged here.
+#include <cstdint>
 #include <string>
 
 #include "daemon/config.hpp"
+#include "daemon/rings.hpp"
 
 namespace rotahrs::daemon {
 
 // (Re)creates the default logger. Returns an error text, or empty.
 std::string setup_logging(const DaemonSettings& settings);
+
+// Logs (and empties) one real-time thread's event ring; times from t0_ns, daemon time zero.
+void log_events(Ring<Event>& events, std::int64_t t0_ns);
 
 }  // namespace rotahrs::daemon

@@ -66,7 +66,7 @@ std::string add_outputs(Daemon& daemon, const OutputSettings& o) {
   }
   if (o.dds_enabled) {
     try {
-      daemon.add_sink(std::make_unique<DdsSink>(o, daemon, generation));
+      daemon.add_sink(std::make_unique<DdsSink>(o, daemon.commands(), generation));
       spdlog::info("DDS: domain {}, ROS Imu topic {}", o.dds_domain, o.ros_imu_topic);
     } catch (const std::exception& e) {
       return std::string("outputs.dds_enabled/dds_domain/ros_imu_topic: ") + e.what();

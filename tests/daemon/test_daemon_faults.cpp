@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <filesystem>
+#include <optional>
 #include <thread>
 
 #include "daemon/config.hpp"
@@ -125,4 +126,26 @@ TEST(Lifecycle, StatesFollowTheDocumentedPrecedence) {
   in.parked = true;
   EXPECT_EQ(next_state(DaemonState::kParking, in), DaemonState::kStopped);
   EXPECT_EQ(next_state(DaemonState::kStopped, LifecycleInputs{}), DaemonState::kStopped);
+}
+
+TEST(Lifecycle, AStopParksThenStopsOnceParkedOrAtTheParkingBound) {
+  Lifecycle life(3.0);  // parking gets 2 s
+  LifecycleInputs in;
+  in.nav = NavState::kNavigating;
+  std::optional<Transition> t = life.update(in, 0, 0.0);
+  ASSERT_TRUE(t.has_value());
+  EXPECT_EQ(t->from, DaemonState::kStarting);
+  EXPECT_EQ(t->to, DaemonState::kNavigating);
+  EXPECT_FALSE(life.update(in, 1, 0.0).has_value()) << "no change, no transition";
+  EXPECT_TRUE(life.begin_stop(1'000'000'000));
+  EXPECT_FALSE(life.begin_stop(1'500'000'000)) << "the first stop request counts";
+  EXPECT_TRUE(life.stopping());
+  t = life.update(in, 1'000'000'001, 1.0);
+  ASSERT_TRUE(t.has_value());
+  EXPECT_EQ(t->to, DaemonState::kParking);
+  EXPECT_FALSE(life.update(in, 3'000'000'000, 3.0).has_value()) << "within the bound, not parked yet";
+  t = life.update(in, 3'000'000'001, 3.0);
+  ASSERT_TRUE(t.has_value());
+  EXPECT_EQ(t->to, DaemonState::kStopped);
+  EXPECT_EQ(t->t_s, 3.0);
 }

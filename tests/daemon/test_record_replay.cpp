@@ -136,7 +136,7 @@ TEST(RecordReplay, ARunWithHeadingCommandsStillReplaysBitIdentically) {
   // it there and the replay applies it there.
   TempTree t;
   const RunResult run = record_run(t, 8.0, "", "cmd", {}, [](daemon::Daemon& d) {
-    d.post_command({daemon::DaemonCommand::Kind::kSetHeading, 123.5});
+    d.commands().post({daemon::DaemonCommand::Kind::kSetHeading, 123.5});
   });
   record::LogReader reader(run.files);
   const record::ReplayResult r = record::replay_log(reader, std::nullopt);

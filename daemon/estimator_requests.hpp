@@ -1,0 +1,34 @@
+#pragma once
+// Housekeeping -> estimator thread: what a command or a calibration changes
+// in the navigator. Fixed size, through a Ring; applied between passes (and
+// recorded there, so that a replay applies it at the same place).
+#include <array>
+#include <cstddef>
+#include <cstdint>
+
+#include "core/frames.hpp"
+
+namespace rotahrs::daemon {
+
+struct EstimatorRequest {
+  enum class Kind : std::uint8_t { kSetHeading, kSetInstallation };
+  Kind kind = Kind::kSetHeading;
+  double heading_deg = 0.0;       // kSetHeading, compass deg
+  std::array<double, 9> C_b_r{};  // kSetInstallation, row-major
+};
+
+inline std::array<double, 9> to_row_major(const Mat3& m) {
+  std::array<double, 9> a{};
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) a[static_cast<std::size_t>(3 * i + j)] = m(i, j);
+  return a;
+}
+
+inline Mat3 from_row_major(const std::array<double, 9>& a) {
+  Mat3 m;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) m(i, j) = a[static_cast<std::size_t>(3 * i + j)];
+  return m;
+}
+
+}  // namespace rotahrs::daemon

@@ -1,0 +1,44 @@
+#include "daemon/publishing.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace rotahrs::daemon {
+
+Publisher::Publisher(Ring<NavOutput>& outputs, const std::vector<std::unique_ptr<OutputSink>>& sinks,
+                     const std::vector<std::unique_ptr<RealtimeSink>>& realtime_sinks, const TruthSource* truth,
+                     TruthError& error)
+    : outputs_(outputs), sinks_(sinks), realtime_sinks_(realtime_sinks), truth_(truth), error_(error) {}
+
+void Publisher::track_error(const NavOutput& out) {
+  const Attitude t = truth_->vehicle_attitude(out.t_ns);
+  const double e[3] = {out.pitch_deg - t.pitch_deg, out.roll_deg - t.roll_deg,
+                       wrap_deg_180(out.heading_deg - t.heading_deg)};
+  for (int i = 0; i < 3; ++i) {
+    error_.final_deg[i] = e[i];
+    error_.max_deg[i] = std::max(error_.max_deg[i], std::abs(e[i]));
+  }
+}
+
+void Publisher::drain(DaemonStatus& st, DaemonState state) {
+  for (NavOutput out; outputs_.pop(out);) {
+    st.last = out;
+    // Only while the daemon navigates with rotation: parking and calibration
+    // moves are one way and leave an uncancelled error by design.
+    const bool navigating_with_rotation = state == DaemonState::kNavigating && out.state == NavState::kNavigating;
+    if (navigating_with_rotation && truth_ != nullptr) track_error(out);
+    for (const auto& sink : sinks_) sink->on_output(out, st);
+  }
+  for (const auto& sink : sinks_) sink->add_counters(st.counters);
+}
+
+void Publisher::state_changed(const DaemonStatus& st) {
+  for (const auto& sink : sinks_) sink->on_state(st);
+}
+
+void Publisher::tick(const DaemonStatus& st) {
+  for (const auto& sink : realtime_sinks_) sink->on_tick(st);
+  for (const auto& sink : sinks_) sink->on_tick(st);
+}
+
+}  // namespace rotahrs::daemon

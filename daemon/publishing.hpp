@@ -1,0 +1,44 @@
+#pragma once
+// Housekeeping's publishing job: the estimator's records from the output ring
+// to the OutputSinks (with the latest status), the status to every sink once
+// per period and on every state change, and the error against the
+// simulator's truth where there is one.
+#include <memory>
+#include <vector>
+
+#include "daemon/backends.hpp"
+#include "daemon/rings.hpp"
+
+namespace rotahrs::daemon {
+
+// Against the simulator's truth while navigating with rotation (pitch, roll, heading), deg.
+struct TruthError {
+  double max_deg[3] = {0, 0, 0};
+  double final_deg[3] = {0, 0, 0};
+};
+
+class Publisher {
+ public:
+  // truth: nullptr without a simulator. The sink lists are read at each call.
+  Publisher(Ring<NavOutput>& outputs, const std::vector<std::unique_ptr<OutputSink>>& sinks,
+            const std::vector<std::unique_ptr<RealtimeSink>>& realtime_sinks, const TruthSource* truth,
+            TruthError& error);
+
+  // The records queued since the last period to the sinks (st.last follows
+  // them); then the sinks' own counters into st.
+  void drain(DaemonStatus& st, DaemonState state);
+  void state_changed(const DaemonStatus& st);
+  // Timed outputs, liveness and commands of the sinks, once per period.
+  void tick(const DaemonStatus& st);
+
+ private:
+  void track_error(const NavOutput& out);
+
+  Ring<NavOutput>& outputs_;
+  const std::vector<std::unique_ptr<OutputSink>>& sinks_;
+  const std::vector<std::unique_ptr<RealtimeSink>>& realtime_sinks_;
+  const TruthSource* truth_;
+  TruthError& error_;
+};
+
+}  // namespace rotahrs::daemon
