@@ -14,7 +14,9 @@ void Publisher::track_error(const NavOutput& out) {
   const Attitude t = truth_->vehicle_attitude(out.t_ns);
   const double e[3] = {out.pitch_deg - t.pitch_deg, out.roll_deg - t.roll_deg,
                        wrap_deg_180(out.heading_deg - t.heading_deg)};
-  for (int i = 0; i < 3; ++i) {
+  // An unknown heading (no reference yet) is a placeholder, not an estimate.
+  const int angles = out.flags.heading_known ? 3 : 2;
+  for (int i = 0; i < angles; ++i) {
     error_.final_deg[i] = e[i];
     error_.max_deg[i] = std::max(error_.max_deg[i], std::abs(e[i]));
   }

@@ -11,7 +11,8 @@
 
 namespace rotahrs::daemon {
 
-// Against the simulator's truth while navigating with rotation (pitch, roll, heading), deg.
+// Against the simulator's truth while navigating with rotation (pitch, roll,
+// heading; the heading only while known), deg.
 struct TruthError {
   double max_deg[3] = {0, 0, 0};
   double final_deg[3] = {0, 0, 0};

@@ -1,11 +1,14 @@
 // The daemon in-process on the simulated rig, with injected faults: each
 // ends in its documented degraded state and recovers, and the attitude stays
 // right against the simulator's truth (the configured vehicle attitude).
+// Also the configuration's effect on a run: no heading reference
+// (heading_source = "none") and a rotary scheme from motor.scheme.
 #include <gtest/gtest.h>
 
 #include <chrono>
 #include <filesystem>
 #include <optional>
+#include <string>
 #include <thread>
 
 #include "daemon/config.hpp"
@@ -42,6 +45,22 @@ int run_until(Daemon& d, Done done) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   d.request_stop("test");
   return d.join();
+}
+
+// Waits (bounded by kMaxWait) until `done` holds for the status; the status then.
+template <typename Done>
+DaemonStatus wait_for(const Daemon& d, Done done) {
+  const auto until = std::chrono::steady_clock::now() + kMaxWait;
+  while (!done(d.status()) && std::chrono::steady_clock::now() < until)
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  return d.status();
+}
+
+// The short test config with more keys in one of its sections ("[motor]", "[estimator]").
+std::string with_keys(std::string config, const std::string& section, const std::string& keys) {
+  const std::size_t at = config.find(section + "\n");
+  config.insert(at + section.size() + 1, keys);
+  return config;
 }
 
 void expect_attitude_near_truth(const DaemonStatus& st, double tol_deg) {
@@ -148,4 +167,47 @@ TEST(Lifecycle, AStopParksThenStopsOnceParkedOrAtTheParkingBound) {
   ASSERT_TRUE(t.has_value());
   EXPECT_EQ(t->to, DaemonState::kStopped);
   EXPECT_EQ(t->t_s, 3.0);
+}
+
+TEST(DaemonHeading, WithoutAReferenceTheHeadingIsUnknownUntilSetHeading) {
+  Daemon d(
+      parse_config(with_keys(short_daemon_config(temp_dir("no-heading")), "[estimator]", "heading_source = \"none\"\n"),
+                   "no-heading"));
+  ASSERT_EQ(d.start(), "");
+  DaemonStatus st = wait_for(d, [](const DaemonStatus& s) {
+    return s.state == DaemonState::kNavigating && s.last.state == NavState::kNavigating && s.uptime_s > 3.0;
+  });
+  ASSERT_EQ(st.last.state, NavState::kNavigating);
+  EXPECT_FALSE(st.last.flags.heading_known);
+  EXPECT_EQ(st.last.sigma_deg[2], 180.0);
+  EXPECT_LT(st.last.sigma_deg[0], 5.0) << "pitch and roll are known (the 1-sigma model's 2 deg rotation residual)";
+  EXPECT_FALSE(st.flags.heading_set);
+  EXPECT_NEAR(st.last.pitch_deg, kTruthPitch, 0.1);
+  EXPECT_NEAR(st.last.roll_deg, kTruthRoll, 0.1);
+
+  d.commands().post({DaemonCommand::Kind::kSetHeading, kTruthHeading});
+  st = wait_for(d, [](const DaemonStatus& s) { return s.last.flags.heading_known; });
+  d.request_stop("test");
+  EXPECT_EQ(d.join(), 0);
+  EXPECT_TRUE(st.last.flags.heading_known);
+  EXPECT_LT(st.last.sigma_deg[2], 180.0);
+  EXPECT_TRUE(st.flags.heading_set);
+  expect_attitude_near_truth(st, 0.1);
+}
+
+TEST(DaemonScheme, TheConfiguredSchemeRunsAndSetsTheLevellingCycle) {
+  // Two 2 s steps: a 4 s cycle to level over (the paper's 16 would take 32 s).
+  std::string cfg = with_keys(short_daemon_config(temp_dir("scheme")), "[motor]", "scheme = [\"z+\", \"z-\"]\n");
+  cfg.replace(cfg.find("level_mode = \"static\""), 21, "level_mode = \"cycle\"");
+  Daemon d(parse_config(cfg, "scheme"));
+  const int code = run_until(d, [](const DaemonStatus& st, const std::vector<Transition>& ts) {
+    return saw(ts, DaemonState::kAligning, DaemonState::kNavigating) && st.uptime_s > 7.0;
+  });
+  double aligned_s = -1.0;
+  for (const Transition& t : d.transitions())
+    if (t.from == DaemonState::kAligning && t.to == DaemonState::kNavigating) aligned_s = t.t_s;
+  EXPECT_GT(aligned_s, 4.0);
+  EXPECT_LT(aligned_s, 10.0) << "the paper16 cycle would be 32 s";
+  EXPECT_EQ(code, 0);
+  expect_attitude_near_truth(d.status(), 0.1);
 }
