@@ -5,6 +5,25 @@
 #include <spdlog/spdlog.h>
 
 namespace rotahrs::daemon {
+namespace {
+
+spdlog::level::level_enum spdlog_level(LogLevel l) {
+  switch (l) {
+    case LogLevel::kTrace:
+      return spdlog::level::trace;
+    case LogLevel::kDebug:
+      return spdlog::level::debug;
+    case LogLevel::kInfo:
+      return spdlog::level::info;
+    case LogLevel::kWarn:
+      return spdlog::level::warn;
+    case LogLevel::kError:
+      return spdlog::level::err;
+  }
+  return spdlog::level::info;
+}
+
+}  // namespace
 
 std::string setup_logging(const DaemonSettings& s) {
   std::vector<spdlog::sink_ptr> sinks{std::make_shared<spdlog::sinks::stderr_sink_mt>()};
@@ -17,11 +36,21 @@ std::string setup_logging(const DaemonSettings& s) {
     }
   }
   auto logger = std::make_shared<spdlog::logger>("rotahrsd", sinks.begin(), sinks.end());
-  logger->set_level(spdlog::level::from_str(s.log_level));
+  logger->set_level(spdlog_level(s.log_level));
   logger->set_pattern("%Y-%m-%d %H:%M:%S.%e %^%l%$ %v");
   logger->flush_on(spdlog::level::info);
   spdlog::set_default_logger(logger);
   return error;
+}
+
+void log_events(Ring<Event>& events, std::int64_t t0_ns) {
+  for (Event e; events.pop(e);) {
+    const double t = static_cast<double>(e.t_ns - t0_ns) * 1e-9;
+    const auto level = e.level == Event::Level::kError  ? spdlog::level::err
+                       : e.level == Event::Level::kWarn ? spdlog::level::warn
+                                                        : spdlog::level::info;
+    spdlog::log(level, "[t={:.3f} s] {} ({:.3f}, {:.3f})", t, e.what, e.a, e.b);
+  }
 }
 
 }  // namespace rotahrs::daemon

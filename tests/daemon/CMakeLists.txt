@@ -22,3 +22,5 @@ rotahrs_test(test_seqlock SOURCES test_seqlock.cpp LIBS rotahrs_daemon LABELS un
 rotahrs_test(test_daemon_gyro_cal SOURCES test_daemon_gyro_cal.cpp LIBS rotahrs_daemon rotahrs_record LABELS integration)
 rotahrs_test(test_daemon_gyro_cal_long SOURCES test_daemon_gyro_cal.cpp LIBS rotahrs_daemon rotahrs_record LABELS long)
 target_compile_definitions(test_daemon_gyro_cal_long PRIVATE ROTAHRS_GYRO_CAL_LONG=1)
+# The configuration library alone (no daemon threads): modes, sim-only keys, heading source, gyro_cal, motor.scheme.
+rotahrs_test(test_daemon_config SOURCES test_daemon_config.cpp LIBS rotahrs_daemon_config LABELS unit)
