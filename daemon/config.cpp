@@ -329,6 +329,15 @@ const KeyTable& table() {
              FIELD(estimator.nav.gap_factor));
     k.number("estimator.clock_jump_tolerance_s", "s", 0.001, 60.0,
              "IMU vs encoder clock disagreement that is a clock jump", FIELD(estimator.nav.clock_jump_tolerance_s));
+    k.number("estimator.max_encoder_interval_s", "s", 0.001, 10.0,
+             "encoder samples further apart give no table angle between them (record table_unknown)",
+             FIELD(estimator.nav.max_encoder_interval_s));
+    k.number("estimator.max_bridge_s", "s", 0.0, 60.0,
+             "longest IMU gap the attitude is carried across; longer: level again, heading unknown",
+             FIELD(estimator.nav.max_bridge_s));
+    k.number("estimator.vehicle_rate_bound_deg_s", "deg/s", 0.0, 360.0,
+             "vehicle rate assumed at most in a bridged gap (the 1-sigma grows by it x gap)",
+             FIELD(estimator.nav.vehicle_rate_bound_deg_s));
     k.number("estimator.heading_sigma_deg", "deg", 0.0, 180.0, "1-sigma of the heading source",
              FIELD(estimator.nav.heading_sigma_deg));
     k.number("estimator.gyro_noise_rad_s_rthz", "rad/s/sqrt(Hz)", 0.0, 1.0, "angle random walk for the 1-sigma model",

@@ -158,7 +158,10 @@ bool Navigator::add_imu(const ImuSample& in) {
       const double disagreement_s =
           encoder_known ? std::abs(static_cast<double>(p.sample.t_ns + encoder_delay_ns_ - encoder(0).t_ns)) * kNsToS
                         : 0.0;
-      const bool jumped = encoder_known && disagreement_s > s_.clock_jump_tolerance_s;
+      // Samples stamped behind the encoder clock arrived late (a stall
+      // delivers them in a burst): lost ones make that a gap, not a jump.
+      const bool ahead = encoder_known && p.sample.t_ns + encoder_delay_ns_ > encoder(0).t_ns;
+      const bool jumped = encoder_known && disagreement_s > s_.clock_jump_tolerance_s && (ahead || dt_ns <= 0);
       if (jumped) {
         const std::int64_t corrected = newest_imu_t_ns_ + nominal_dt_ns_;
         imu_clock_offset_ns_ += p.sample.t_ns - corrected;
@@ -212,9 +215,10 @@ bool Navigator::next(NavOutput& out) {
 Navigator::Lookup Navigator::table_at(std::int64_t t_imu_ns) const {
   Lookup r;
   if (enc_count_ == 0) {
-    r.extrapolated = true;
+    r.extrapolated = r.unknown = true;
     return r;
   }
+  const auto max_interval_ns = static_cast<std::int64_t>(s_.max_encoder_interval_s * 1e9);
   const std::int64_t t_ns = t_imu_ns + encoder_delay_ns_;
   // Newest pair (a older, b newer) around t_ns, or the end pair to extrapolate from.
   std::size_t age = 0;
@@ -222,11 +226,14 @@ Navigator::Lookup Navigator::table_at(std::int64_t t_imu_ns) const {
   if (enc_count_ == 1) {
     r.angles = encoder(0).angles;
     r.extrapolated = encoder(0).t_ns != t_ns;
+    r.unknown = std::abs(encoder(0).t_ns - t_ns) > max_interval_ns;
     return r;
   }
   const EncoderSample& b = encoder(age == enc_count_ - 1 ? age - 1 : age);
   const EncoderSample& a = encoder(age == enc_count_ - 1 ? age : age + 1);
   r.extrapolated = t_ns > b.t_ns || t_ns < a.t_ns;
+  // Interpolated over a hole, or extrapolated far: the table may have turned meanwhile.
+  r.unknown = b.t_ns - a.t_ns > max_interval_ns || t_ns - b.t_ns > max_interval_ns || a.t_ns - t_ns > max_interval_ns;
   const double span_s = static_cast<double>(b.t_ns - a.t_ns) * kNsToS;
   const double u_s = static_cast<double>(t_ns - a.t_ns) * kNsToS;
   const double dz = wrap_rad_pi(b.angles.outer_z_rad - a.angles.outer_z_rad);
@@ -238,6 +245,7 @@ Navigator::Lookup Navigator::table_at(std::int64_t t_imu_ns) const {
 
 void Navigator::start_navigating(std::int64_t t_ns, double level_sigma_deg) {
   level_sigma_deg_ = level_sigma_deg;
+  bridge_sigma_deg_ = 0.0;
   aligned_t_ns_ = t_ns;
   state_ = NavState::kNavigating;
   flags_.aligned = true;
@@ -252,15 +260,19 @@ bool Navigator::process(const Pending& p, NavOutput& out) {
   const double nominal_dt_s = ns_to_s(nominal_dt_ns_);
   const Lookup table = table_at(s.t_ns);
   if (table.extrapolated) ++counters_.encoder_extrapolated;
+  if (table.unknown) ++counters_.table_unknown;
   flags_.encoder_extrapolated = table.extrapolated;
+  flags_.table_unknown = table.unknown;
   flags_.imu_gap = p.after_gap;
   flags_.clock_jump = p.after_jump;
   // The gyro gives the mean rate over the interval since the previous
   // sample; after a gap or at the first sample that interval is a nominal one.
   const bool fresh_start = p.after_gap || counters_.imu_accepted == 0;
   ++counters_.imu_accepted;
-  const Interval iv{fresh_start ? table_at(s.t_ns - nominal_dt_ns_).angles : last_table_, table.angles,
-                    fresh_start ? nominal_dt_s : ns_to_s(s.t_ns - last_imu_t_ns_)};
+  const Lookup before =
+      fresh_start ? table_at(s.t_ns - nominal_dt_ns_) : Lookup{last_table_, false, last_table_unknown_};
+  const Interval iv{before.angles, table.angles, fresh_start ? nominal_dt_s : ns_to_s(s.t_ns - last_imu_t_ns_)};
+  const double gap_s = ns_to_s(s.t_ns - last_imu_t_ns_);
 
   if (state_ == NavState::kAligning && s_.initial_attitude == InitialAttitude::kGiven) {
     // Known at the start of this sample's interval: integrate the sample from there.
@@ -272,7 +284,7 @@ bool Navigator::process(const Pending& p, NavOutput& out) {
   if (s_.gyro_cal) {
     // The table is the rate reference in every state: a fit from the
     // levelling cycle is ready when navigation starts (docs/design.md sec. 9).
-    if (p.after_gap || p.after_jump) gyro_cal_.interrupt();
+    if (p.after_gap || p.after_jump || table.unknown) gyro_cal_.interrupt();
     const Mat3 C_b_n = state_ == NavState::kNavigating ? ahrs_.q_b_n().toRotationMatrix() : provisional_C_b_n(iv.start);
     gyro_cal_.add(s.gyro_rad_s, iv.length_s, table.angles, C_b_n);
     gyro_rad_s = gyro_cal_.correct(s.gyro_rad_s);
@@ -280,9 +292,32 @@ bool Navigator::process(const Pending& p, NavOutput& out) {
     counters_.gyro_cal_steps_rejected = gyro_cal_.state().steps_rejected;
   }
 
+  if (state_ == NavState::kNavigating && (p.after_gap || p.after_jump)) {
+    // Carried across only when short and with the table known on both sides
+    // (the encoders give the table's motion in the gap); otherwise nothing
+    // is known of what the vehicle or the table did: level again, and the
+    // heading is unknown until a reference gives it again. A clock jump
+    // loses no time (the offset was re-estimated from the encoder clock).
+    const bool short_enough = p.after_jump || gap_s <= s_.max_bridge_s;
+    const bool bridgeable = short_enough && !before.unknown && !last_table_unknown_;
+    if (!bridgeable) {
+      // The heading of the last sample whose table angles were measured:
+      // the best guess to level with, flagged unknown all the same.
+      const Mat3 C_d_n_known =
+          last_known_q_b_n_.toRotationMatrix() * s_.ahrs.C_b_r.transpose() * C_r_d(last_known_table_).transpose();
+      s_.heading_deg = attitude_from_dcm(C_d_n_known).heading_deg;
+      s_.heading_known = flags_.heading_known = false;
+      restart_alignment();
+      ++counters_.realignments;
+    } else if (p.after_gap) {
+      bridge_sigma_deg_ = std::hypot(bridge_sigma_deg_, s_.vehicle_rate_bound_deg_s * gap_s);
+    }
+  }
+
   if (state_ == NavState::kAligning) {
-    // The vehicle is at rest while it levels: the table moves, the vehicle does not.
-    leveller_.add(s.accel_m_s2, table.angles, nominal_dt_s);
+    // The vehicle is at rest while it levels: the table moves, the vehicle
+    // does not. A sample whose table angles are a guess is left out.
+    if (!table.unknown) leveller_.add(s.accel_m_s2, table.angles, nominal_dt_s);
     if (leveller_.averaged_s() >= s_.level_window_s - 0.5 * nominal_dt_s) {
       const LevelEstimate level = leveller_.estimate();
       ahrs_.set_vehicle_attitude(C_d_n_from_level(level, s_.heading_deg), table.angles);
@@ -302,6 +337,11 @@ bool Navigator::process(const Pending& p, NavOutput& out) {
   }
   last_imu_t_ns_ = s.t_ns;
   last_table_ = table.angles;
+  last_table_unknown_ = table.unknown;
+  if (state_ == NavState::kNavigating && !table.unknown) {
+    last_known_table_ = table.angles;
+    last_known_q_b_n_ = ahrs_.q_b_n();
+  }
   if (++since_output_ < s_.output_decimation) return false;
   since_output_ = 0;
   fill_output(s, gyro_rad_s, iv, out);
@@ -370,7 +410,8 @@ void Navigator::fill_output(const ImuSample& s, const Vec3& gyro_rad_s, const In
 
 std::array<double, 3> Navigator::sigma_deg(double since_align_s) const {
   constexpr double kUnknown = 180.0;  // before levelling nothing is known
-  if (state_ != NavState::kNavigating) return {kUnknown, kUnknown, kUnknown};
+  // Without the table angle the vehicle attitude is not known either.
+  if (state_ != NavState::kNavigating || flags_.table_unknown) return {kUnknown, kUnknown, kUnknown};
   const double arw_deg = s_.gyro_noise_rad_s_rthz * std::sqrt(std::max(0.0, since_align_s)) * kRadToDeg;
   // With rotation the bias is modulated away and the scale-factor and
   // misalignment terms stay bounded; without it the bias integrates.
@@ -379,14 +420,14 @@ std::array<double, 3> Navigator::sigma_deg(double since_align_s) const {
     const double stopped_s = static_cast<double>(last_imu_t_ns_ - rotation_stopped_t_ns_) * kNsToS;
     systematic_deg += s_.gyro_bias_rad_s * std::max(0.0, stopped_s) * kRadToDeg;
   }
-  const double tilt =
-      std::sqrt(level_sigma_deg_ * level_sigma_deg_ + arw_deg * arw_deg + systematic_deg * systematic_deg);
+  const double tilt = std::sqrt(level_sigma_deg_ * level_sigma_deg_ + arw_deg * arw_deg +
+                                systematic_deg * systematic_deg + bridge_sigma_deg_ * bridge_sigma_deg_);
   // Without a heading reference (heading_known false, until set_heading) the
   // heading is a guess: its 1-sigma says so, as NavigatorSettings promises.
-  const double heading =
-      s_.heading_known
-          ? std::sqrt(s_.heading_sigma_deg * s_.heading_sigma_deg + arw_deg * arw_deg + systematic_deg * systematic_deg)
-          : kUnknown;
+  const double heading = s_.heading_known
+                             ? std::sqrt(s_.heading_sigma_deg * s_.heading_sigma_deg + arw_deg * arw_deg +
+                                         systematic_deg * systematic_deg + bridge_sigma_deg_ * bridge_sigma_deg_)
+                             : kUnknown;
   return {tilt, tilt, heading};
 }
 

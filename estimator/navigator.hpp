@@ -37,6 +37,13 @@ struct NavigatorSettings {
   double max_encoder_wait_s = 0.02;  // hold an IMU sample at most this long (IMU time) for a later encoder sample, s
   double gap_factor = 2.5;           // an interval above gap_factor / imu_rate_hz is a gap, -
   double clock_jump_tolerance_s = 0.25;  // IMU and encoder clocks disagreeing by more than this is a clock jump, s
+  // Encoder samples further apart than this do not give the table angle
+  // between them (the table may have turned through a whole step): records
+  // there are flagged table_unknown with a 1-sigma of 180 deg, s.
+  double max_encoder_interval_s = 0.1;
+  // --- interruptions (docs/design.md sec. 10.2) ---
+  double max_bridge_s = 2.0;  // longest IMU gap the attitude is carried across; a longer one levels again, s
+  double vehicle_rate_bound_deg_s = 5.0;  // vehicle rate assumed at most in a bridged gap: 1-sigma grows by it x gap
   // --- alignment ---
   InitialAttitude initial_attitude = InitialAttitude::kLevel;
   Attitude given_attitude;         // vehicle attitude for kGiven, deg
@@ -64,14 +71,16 @@ struct NavigatorSettings {
 template <FieldsOf<NavigatorSettings> T, typename F>
 void for_each_field(T& n, F&& f) {
   auto& [imu_rate_hz, gyro_range_rad_s, accel_range_m_s2, saturation_fraction, encoder_delay_s, max_encoder_wait_s,
-         gap_factor, clock_jump_tolerance_s, initial_attitude, given_attitude, level_window_s, level_whole_cycles,
-         heading_deg, heading_known, gyro_cal, gyro_cal_settings, output_decimation, heading_sigma_deg,
-         gyro_noise_rad_s_rthz, accel_noise_m_s2_rthz, accel_bias_m_s2, gyro_bias_rad_s, rotation_residual_deg, ahrs] =
-      n;
+         gap_factor, clock_jump_tolerance_s, max_encoder_interval_s, max_bridge_s, vehicle_rate_bound_deg_s,
+         initial_attitude, given_attitude, level_window_s, level_whole_cycles, heading_deg, heading_known, gyro_cal,
+         gyro_cal_settings, output_decimation, heading_sigma_deg, gyro_noise_rad_s_rthz, accel_noise_m_s2_rthz,
+         accel_bias_m_s2, gyro_bias_rad_s, rotation_residual_deg, ahrs] = n;
   f("imu_rate_hz", imu_rate_hz), f("gyro_range_rad_s", gyro_range_rad_s), f("accel_range_m_s2", accel_range_m_s2);
   f("saturation_fraction", saturation_fraction), f("encoder_delay_s", encoder_delay_s);
   f("max_encoder_wait_s", max_encoder_wait_s), f("gap_factor", gap_factor);
-  f("clock_jump_tolerance_s", clock_jump_tolerance_s), f("initial_attitude", initial_attitude);
+  f("clock_jump_tolerance_s", clock_jump_tolerance_s), f("max_encoder_interval_s", max_encoder_interval_s);
+  f("max_bridge_s", max_bridge_s), f("vehicle_rate_bound_deg_s", vehicle_rate_bound_deg_s);
+  f("initial_attitude", initial_attitude);
   f("given_attitude", given_attitude), f("level_window_s", level_window_s);
   f("level_whole_cycles", level_whole_cycles), f("heading_deg", heading_deg), f("heading_known", heading_known);
   f("gyro_cal", gyro_cal), f("gyro_cal_settings", gyro_cal_settings), f("output_decimation", output_decimation);
@@ -108,14 +117,15 @@ struct NavFlags {
   bool sample_rejected = false;       // the last input sample was rejected
   bool heading_known = true;          // the heading comes from a reference; false: its 1-sigma is 180 deg
   bool gyro_cal_valid = false;        // a gyro scale-factor/misalignment fit is being removed
+  bool table_unknown = false;         // no encoder sample near this IMU time: vehicle attitude unknown (1-sigma 180)
 };
 template <FieldsOf<NavFlags> T, typename F>
 void for_each_field(T& fl, F&& f) {
   auto& [aligned, rotation_active, imu_gap, clock_jump, encoder_extrapolated, sample_rejected, heading_known,
-         gyro_cal_valid] = fl;
+         gyro_cal_valid, table_unknown] = fl;
   f("aligned", aligned), f("rotation_active", rotation_active), f("imu_gap", imu_gap), f("clock_jump", clock_jump);
   f("encoder_extrapolated", encoder_extrapolated), f("sample_rejected", sample_rejected);
-  f("heading_known", heading_known), f("gyro_cal_valid", gyro_cal_valid);
+  f("heading_known", heading_known), f("gyro_cal_valid", gyro_cal_valid), f("table_unknown", table_unknown);
 }
 
 struct NavCounters {
@@ -132,6 +142,8 @@ struct NavCounters {
   std::uint64_t gyro_cal_steps_used = 0;      // table steps taken as rate references
   std::uint64_t gyro_cal_steps_rejected = 0;  // steps refused (too short, two gimbals, vehicle turning)
   std::uint64_t gyro_cal_updates = 0;         // fits applied at cycle ends
+  std::uint64_t table_unknown = 0;            // records without a near encoder sample
+  std::uint64_t realignments = 0;             // interruptions too long to carry the attitude across: levelled again
   std::uint64_t rejected() const {
     return rejected_nonfinite + rejected_out_of_range + rejected_saturated + rejected_non_monotonic;
   }
@@ -140,13 +152,14 @@ template <FieldsOf<NavCounters> T, typename F>
 void for_each_field(T& c, F&& f) {
   auto& [imu_accepted, rejected_nonfinite, rejected_out_of_range, rejected_saturated, rejected_non_monotonic, gaps,
          clock_jumps, encoder_extrapolated, encoder_rejected, pending_overflow, gyro_cal_steps_used,
-         gyro_cal_steps_rejected, gyro_cal_updates] = c;
+         gyro_cal_steps_rejected, gyro_cal_updates, table_unknown, realignments] = c;
   f("imu_accepted", imu_accepted), f("rejected_nonfinite", rejected_nonfinite);
   f("rejected_out_of_range", rejected_out_of_range), f("rejected_saturated", rejected_saturated);
   f("rejected_non_monotonic", rejected_non_monotonic), f("gaps", gaps), f("clock_jumps", clock_jumps);
   f("encoder_extrapolated", encoder_extrapolated), f("encoder_rejected", encoder_rejected);
   f("pending_overflow", pending_overflow), f("gyro_cal_steps_used", gyro_cal_steps_used);
   f("gyro_cal_steps_rejected", gyro_cal_steps_rejected), f("gyro_cal_updates", gyro_cal_updates);
+  f("table_unknown", table_unknown), f("realignments", realignments);
 }
 
 // One output record: fixed size, trivially copyable (rings, shared memory).
@@ -227,6 +240,7 @@ class Navigator {
   struct Lookup {
     TableAngles angles;
     bool extrapolated = false;
+    bool unknown = false;  // no encoder sample within max_encoder_interval_s: the angles are a guess
   };
   // The table over one IMU interval: angles at its start and end, length.
   struct Interval {
@@ -268,10 +282,14 @@ class Navigator {
   bool have_imu_ = false;
   std::int64_t imu_clock_offset_ns_ = 0;  // subtracted from IMU stamps after a clock jump
   std::int64_t aligned_t_ns_ = 0;
-  std::int64_t rotation_stopped_t_ns_ = -1;  // when rotation stopped, -1 while rotating
-  std::uint32_t cycles_seen_ = 0;            // TableStatus::cycles_completed at the last pass
-  int since_output_ = 0;                     // accepted samples since the last record
-  TableAngles last_table_;                   // table angles at the last accepted IMU time
+  std::int64_t rotation_stopped_t_ns_ = -1;   // when rotation stopped, -1 while rotating
+  std::uint32_t cycles_seen_ = 0;             // TableStatus::cycles_completed at the last pass
+  int since_output_ = 0;                      // accepted samples since the last record
+  TableAngles last_table_;                    // table angles at the last accepted IMU time
+  bool last_table_unknown_ = true;            // ... and whether they were a guess
+  TableAngles last_known_table_;              // the last navigating sample whose table angles were measured ...
+  Quat last_known_q_b_n_ = Quat::Identity();  // ... and the IMU attitude then
+  double bridge_sigma_deg_ = 0.0;             // what bridged gaps may have hidden (vehicle rate bound x gap), deg
   double level_sigma_deg_ = 0.0;
 };
 

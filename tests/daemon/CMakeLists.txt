@@ -1,7 +1,7 @@
 # The navigator (pure) and the daemon: faults, lifecycle, signals, config, unit file.
 rotahrs_test(test_navigator SOURCES test_navigator.cpp LIBS rotahrs_estimator rotahrs_sensors LABELS unit)
 rotahrs_test(test_daemon_faults SOURCES test_daemon_faults.cpp LIBS rotahrs_daemon LABELS integration)
-rotahrs_test(test_rotahrsd SOURCES test_rotahrsd.cpp LIBS rotahrs_daemon LABELS integration)
+rotahrs_test(test_rotahrsd SOURCES test_rotahrsd.cpp LIBS rotahrs_daemon rotahrs_record LABELS integration)
 target_compile_definitions(test_rotahrsd PRIVATE ROTAHRSD_PATH="$<TARGET_FILE:rotahrsd>" SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_rotahrsd rotahrsd)
 rotahrs_test(test_record_replay SOURCES test_record_replay.cpp LIBS rotahrs_daemon rotahrs_record LABELS integration)

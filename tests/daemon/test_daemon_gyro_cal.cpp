@@ -41,18 +41,20 @@ constexpr double kRunS = 3 * 16 * kStepS + 2.0;
 daemon::RunSummary run_daemon(const TempTree& t, bool gyro_cal, std::vector<std::filesystem::path>& files) {
   const std::string prefix = (t.root() / (gyro_cal ? "gcal" : "plain")).string();
   // [sim] keeps its defaults: the paper's constant errors.
-  daemon::DaemonConfig cfg =
-      daemon::parse_config("[daemon]\nstate_dir = \"" + (t.root() / "state").string() +
-                               "\"\nlock_memory = false\nshutdown_bound_s = 30.0\n"
-                               "[imu]\npriority = 0\nstale_timeout_s = 0.5\n"
-                               "[motor]\npriority = 0\nstep_duration_s = " +
-                               std::to_string(kStepS) +
-                               "\n"
-                               "[estimator]\npriority = 0\nlevel_mode = \"cycle\"\nheading_source = \"sim\"\n"
-                               "[record]\nenabled = true\nprefix = \"" +
-                               prefix + "\"\n[outputs]\nshm_name = \"\"\ndds_enabled = false\n",
-                           "gyro-cal test");
-  cfg.estimator.nav.gyro_cal = gyro_cal;
+  daemon::DaemonConfig cfg = daemon::parse_config(
+      "[daemon]\nstate_dir = \"" + (t.root() / "state").string() +
+          "\"\nlock_memory = false\nshutdown_bound_s = 30.0\n"
+          "[imu]\npriority = 0\nstale_timeout_s = 0.5\n"
+          "[motor]\npriority = 0\nstep_duration_s = " +
+          std::to_string(kStepS) +
+          "\n"
+          "[estimator]\npriority = 0\nlevel_mode = \"cycle\"\nheading_source = \"sim\"\ngyro_cal = " +
+          std::string(gyro_cal ? "true" : "false") +
+          "\n"
+          "[record]\nenabled = true\nprefix = \"" +
+          prefix + "\"\n[outputs]\nshm_name = \"\"\ndds_enabled = false\n",
+      "gyro-cal test");
+  EXPECT_EQ(cfg.estimator.nav.gyro_cal, gyro_cal);  // the daemon key reaches the navigator
   // A 2 s raised-cosine turn is below the calibrator's rest rate (0.5 deg/s)
   // for only 34 ms at each end, so a step must close after a shorter rest
   // than the 0.2 s that suits the paper's 8 s steps.

@@ -200,3 +200,97 @@ TEST(Navigator, SigmaGrowsWhenRotationStops) {
   EXPECT_GT(last_s.sigma_deg[2], last_r.sigma_deg[2]);
   EXPECT_LT(worst, 0.05);  // the ideal IMU has no bias: the attitude itself stays right
 }
+
+namespace {
+
+// A frozen process (SIGSTOP, a debugger, a VM pause) as the daemon's threads
+// deliver it afterwards: the motor loop skips the periods it missed (no
+// encoder samples inside the freeze), the IMU source catches up with its
+// old stamps until the IMU ring (256 samples) is full, losing the rest, and
+// the estimator then gets the newest encoder sample before the late burst.
+struct FreezeCheck {
+  std::uint64_t records = 0, judged = 0, violations = 0, realignments = 0;
+  double worst_ratio = 0.0;        // max |error| / (3 sigma) over records marked valid
+  double final_error_deg = 180.0;  // worst angle of the last record
+  NavState final_state = NavState::kWaiting;
+};
+
+FreezeCheck run_freeze(double freeze_at_s, double freeze_s, double duration_s) {
+  Feed f;
+  Navigator nav(settings_for(f));
+  const double dt = 1.0 / kImuRateHz, de = 1.0 / kEncoderRateHz;
+  const double thaw_s = freeze_at_s + freeze_s, ring_s = 256 * dt;
+  FreezeCheck c;
+  auto drain = [&] {
+    for (NavOutput out; nav.next(out);) {
+      ++c.records;
+      const double t_s = static_cast<double>(out.t_ns - kT0Ns) * 1e-9;
+      const Attitude truth = attitude_from_dcm(f.rig.at(t_s).C_d_n);
+      const double e[3] = {out.pitch_deg - truth.pitch_deg, out.roll_deg - truth.roll_deg,
+                           wrap_deg_180(out.heading_deg - truth.heading_deg)};
+      c.final_error_deg = std::max({std::abs(e[0]), std::abs(e[1]), std::abs(e[2])});
+      c.final_state = out.state;
+      if (out.state != NavState::kNavigating) continue;  // not marked valid
+      ++c.judged;
+      bool bad = false;
+      for (int a = 0; a < 3; ++a) {
+        const double ratio = std::abs(e[a]) / (3.0 * out.sigma_deg[static_cast<std::size_t>(a)]);
+        c.worst_ratio = std::max(c.worst_ratio, ratio);
+        bad = bad || ratio > 1.0;
+      }
+      if (bad) ++c.violations;
+    }
+  };
+  auto imu = [&](double t) {
+    const sensors::IdealImu ideal = f.rig.ideal_imu(t - dt, t);
+    nav.add_imu({Feed::ns(t), ideal.gyro_rad_s, ideal.accel_m_s2});
+  };
+  long k = 1, e = 0;
+  bool thawed = freeze_s <= 0.0;
+  while (static_cast<double>(k) * dt <= duration_s) {
+    const double t_imu = static_cast<double>(k) * dt, t_enc = static_cast<double>(e) * de;
+    const bool frozen = !thawed && t_imu > freeze_at_s && t_imu <= thaw_s;
+    if (frozen) {
+      // What the threads did meanwhile, delivered at the thaw.
+      while (static_cast<double>(e) * de <= thaw_s) ++e;  // motor: periods skipped
+      const double t_last_enc = static_cast<double>(e - 1) * de;
+      nav.add_encoder({Feed::ns(t_last_enc), f.rig.at(t_last_enc).table.angles});
+      for (; static_cast<double>(k) * dt <= thaw_s; ++k)
+        if (static_cast<double>(k) * dt <= freeze_at_s + ring_s) imu(static_cast<double>(k) * dt);  // ring full: lost
+      thawed = true;
+      drain();
+      continue;
+    }
+    if (t_enc <= t_imu) {
+      nav.add_encoder({Feed::ns(t_enc), f.rig.at(t_enc).table.angles});
+      ++e;
+    } else {
+      imu(t_imu);
+      ++k;
+    }
+    drain();
+  }
+  c.realignments = nav.counters().realignments;
+  return c;
+}
+
+}  // namespace
+
+TEST(Navigator, AFrozenProcessNeverGivesAWrongAttitudeMarkedValid) {
+  // Feed's 16 s cycle: a freeze mid-step, navigating since the first cycle.
+  for (const double freeze_s : {0.0, 0.5, 1.0, 3.0, 10.0, 30.0}) {
+    SCOPED_TRACE(freeze_s);
+    const FreezeCheck c = run_freeze(16.0 + 3.3, freeze_s, 16.0 + 3.3 + freeze_s + 2 * 16.0 + 1.0);
+    std::cout << "[ freeze ] " << freeze_s << " s: " << c.judged << " of " << c.records
+              << " records marked valid, worst |error| / 3 sigma " << c.worst_ratio << ", realignments "
+              << c.realignments << ", final error " << c.final_error_deg << " deg\n";
+    EXPECT_GT(c.judged, 0u);
+    EXPECT_EQ(c.violations, 0u) << "worst |error| / 3 sigma " << c.worst_ratio;
+    // Back to navigating (levelled again where it had to), and right: the
+    // heading kept is the last one measured with the table known.
+    EXPECT_EQ(c.final_state, NavState::kNavigating);
+    EXPECT_LT(c.final_error_deg, 0.02);
+    // Longer than the IMU ring holds, the gap cannot be carried across.
+    EXPECT_EQ(c.realignments, freeze_s > 256.0 / kImuRateHz ? 1u : 0u);
+  }
+}

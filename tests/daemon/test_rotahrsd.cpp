@@ -22,6 +22,8 @@
 
 #include "daemon/config.hpp"
 #include "daemon/state_file.hpp"
+#include "record/log_writer.hpp"
+#include "record/replay.hpp"
 #include "tests/daemon/daemon_test_config.hpp"
 
 extern char** environ;
@@ -205,4 +207,67 @@ TEST(SystemdUnit, Verifies) {
   const fs::path log = dir / "verify.txt";
   EXPECT_EQ(run_to_exit({analyze, "verify", (dir / "rotahrsd.service").string()}, log), 0) << read_text(log);
   EXPECT_EQ(read_text(log), "") << "systemd-analyze verify warned";
+}
+
+// The issue-12 freeze: the whole process stopped (SIGSTOP; a debugger or a VM
+// pause does the same) for 3 s, then again for 10 s, while the table turns.
+// Every record the daemon logged, replayed from its record log, is judged
+// against the simulator's truth: one marked valid (navigating) is within 3
+// sigma, the rest say they are not; the daemon comes back to navigating, and
+// the log replays bit for bit.
+TEST(Rotahrsd, AFrozenProcessNeverPublishesAWrongAttitudeMarkedValid) {
+  const fs::path dir = temp_dir("freeze");
+  const fs::path cfg = dir / "freeze.toml", log = dir / "log.txt";
+  const std::string prefix = (dir / "run").string();
+  std::ofstream(cfg) << short_daemon_config((dir / "state").string(),
+                                            "[record]\nenabled = true\nprefix = \"" + prefix + "\"\n");
+  const pid_t pid = spawn({ROTAHRSD_PATH, "--config", cfg.string()}, log);
+  ASSERT_GT(pid, 0);
+  ASSERT_TRUE(wait_for_text(log, "rotary scheme running", std::chrono::seconds(30))) << read_text(log);
+  for (const int freeze_s : {3, 10}) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(4300));  // mid-step: the table is turning
+    ASSERT_EQ(kill(pid, SIGSTOP), 0);
+    std::this_thread::sleep_for(std::chrono::seconds(freeze_s));
+    ASSERT_EQ(kill(pid, SIGCONT), 0);
+  }
+  std::this_thread::sleep_for(std::chrono::seconds(5));  // levels again (1 s) and navigates
+  ASSERT_EQ(kill(pid, SIGTERM), 0);
+  EXPECT_EQ(wait_exit(pid, std::chrono::seconds(40)), 0) << read_text(log);
+
+  std::vector<fs::path> files;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const std::string p = e.path().string();
+    if (p.starts_with(prefix + "-") && p.ends_with(".000000.rlog"))
+      files = rotahrs::record::log_files(p.substr(0, p.size() - std::string(".000000.rlog").size()));
+  }
+  ASSERT_FALSE(files.empty()) << read_text(log);
+  const SimSettings truth;  // the static vehicle of the [sim] defaults
+  std::uint64_t valid = 0, violations = 0, realignments = 0;
+  double worst_ratio = 0.0;
+  rotahrs::NavState last_state = rotahrs::NavState::kWaiting;
+  rotahrs::record::LogReader reader(files);
+  const rotahrs::record::ReplayResult r =
+      rotahrs::record::replay_log(reader, std::nullopt, [&](const rotahrs::NavOutput& o, const rotahrs::NavOutput*) {
+        last_state = o.state;
+        realignments = o.counters.realignments;
+        if (o.state != rotahrs::NavState::kNavigating) return;
+        ++valid;
+        const double e[3] = {o.pitch_deg - truth.pitch_deg, o.roll_deg - truth.roll_deg,
+                             rotahrs::wrap_deg_180(o.heading_deg - truth.heading_deg)};
+        bool bad = false;
+        for (std::size_t a = 0; a < 3; ++a) {
+          const double ratio = std::abs(e[a]) / (3.0 * o.sigma_deg[a]);
+          worst_ratio = std::max(worst_ratio, ratio);
+          bad = bad || ratio > 1.0;
+        }
+        if (bad) ++violations;
+      });
+  std::cout << "[ freeze ] " << valid << " of " << r.live_outputs << " records marked valid, worst |error| / 3 sigma "
+            << worst_ratio << ", " << violations << " violations, " << realignments << " realignments\n";
+  EXPECT_GT(valid, 1000u);
+  EXPECT_EQ(violations, 0u) << "worst |error| / 3 sigma " << worst_ratio;
+  EXPECT_GE(realignments, 1u) << "a 10 s freeze cannot be carried across";
+  EXPECT_EQ(last_state, rotahrs::NavState::kNavigating);
+  EXPECT_EQ(r.identical, r.live_outputs);
+  EXPECT_TRUE(r.clean());
 }
