@@ -162,9 +162,12 @@ typedef enum rotahrs_read_result {
   ROTAHRS_READ_OK = 0,               /* fresh, consistent copy */
   ROTAHRS_READ_STALE = 1,            /* writer alive but heartbeat old or nothing published yet;
                                         the copy (if any) is consistent but old */
-  ROTAHRS_READ_NO_WRITER = 2,        /* no segment, or its writer is gone */
-  ROTAHRS_READ_VERSION_MISMATCH = 3, /* a segment of another layout version or not ours */
-  ROTAHRS_READ_BUSY = 4              /* writer alive, retries exhausted; try again */
+  ROTAHRS_READ_NO_WRITER = 2,        /* no segment, or no live writer: nobody holds its lock, or
+                                        its heartbeat lies in the future */
+  ROTAHRS_READ_VERSION_MISMATCH = 3, /* a segment of another layout version or not ours (also
+                                        anything but a regular file at the name, e.g. a FIFO) */
+  ROTAHRS_READ_BUSY = 4,             /* writer alive, retries exhausted; try again */
+  ROTAHRS_READ_PERMISSION_DENIED = 5 /* the segment exists but this user may not open it (EACCES) */
 } rotahrs_read_result;
 
 typedef struct rotahrs_writer_info {
@@ -190,8 +193,13 @@ void rotahrs_reader_destroy(rotahrs_reader* reader);
  * use one reader per thread. */
 rotahrs_read_result rotahrs_reader_read(rotahrs_reader* reader, rotahrs_snapshot* out, rotahrs_writer_info* info);
 
-/* "ok", "stale", "no writer", "version mismatch", "busy". */
+/* "ok", "stale", "no writer", "version mismatch", "busy", "permission denied". */
 const char* rotahrs_read_result_name(rotahrs_read_result result);
+
+/* Why the last read was not OK, in words naming the file (e.g. "/dev/shm/rotahrs is
+ * a FIFO, not a regular file"); "" after OK or before the first read. Valid until
+ * the next read or destroy; never NULL. */
+const char* rotahrs_reader_reason(const rotahrs_reader* reader);
 
 #ifdef __cplusplus
 }

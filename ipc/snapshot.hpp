@@ -26,6 +26,7 @@ enum class ReadResult {
   kNoWriter = ROTAHRS_READ_NO_WRITER,
   kVersionMismatch = ROTAHRS_READ_VERSION_MISMATCH,
   kBusy = ROTAHRS_READ_BUSY,
+  kPermissionDenied = ROTAHRS_READ_PERMISSION_DENIED,
 };
 const char* to_string(ReadResult result);
 
@@ -37,9 +38,12 @@ struct WriterOptions {
 
 class SnapshotWriter {
  public:
-  // Refuses (std::runtime_error naming the segment) if another live writer
-  // holds the name; otherwise removes any old segment and creates a fresh one
-  // with generation = old generation + 1. Allocates; call before real time.
+  // Refuses (std::runtime_error naming the segment's path) if another live
+  // writer holds the name, if the name is not a regular file (a FIFO, say:
+  // never opened blocking), or if it is another user's file this user cannot
+  // replace (the message names its owner and what to do); otherwise removes
+  // any old segment and creates a fresh one with generation = old generation
+  // + 1. Allocates; call before real time.
   explicit SnapshotWriter(const WriterOptions& options);
   ~SnapshotWriter();  // releases the lock: readers see "no writer" at once
 
@@ -86,8 +90,12 @@ class SnapshotReader {
 
   // Copies the latest snapshot into `out` for kOk and kStale; fills `info`
   // whenever a segment is attached. Re-attaches after a writer restart.
-  // Not thread-safe: one reader per thread. Never blocks.
+  // Not thread-safe: one reader per thread. Never blocks, not even on a
+  // FIFO at the name (refused as not ours: kVersionMismatch).
   ReadResult read(Snapshot& out, WriterInfo* info = nullptr);
+
+  // Why the last read was not kOk, naming the file; empty after kOk.
+  const std::string& reason() const noexcept { return reason_; }
 
   // Seqlock retries so far (a write overlapped a copy): contention, for tools and tests.
   std::uint64_t retries() const noexcept { return retries_; }
@@ -105,7 +113,15 @@ class SnapshotReader {
   std::int64_t last_identity_check_ns_ = 0;
   std::uint64_t retries_ = 0;
   std::uint64_t found_version_ = 0;  // layout version of the segment last attached (0: not ours)
+  std::string reason_;
 };
+
+// A heartbeat further than this ahead of the reader's CLOCK_MONOTONIC was not
+// written by a live writer on this computer: the reader reports no writer.
+inline constexpr std::int64_t kHeartbeatFutureToleranceNs = 10'000'000;
+
+// Where glibc keeps the object of shm_open("/<name>"): for messages and checks.
+std::string segment_path(const std::string& name);
 
 // Throws std::invalid_argument unless `name` is a usable segment name
 // (1..200 characters, no '/').

@@ -33,6 +33,10 @@ rotahrs_read_result rotahrs_reader_read(rotahrs_reader* reader, rotahrs_snapshot
   }
 }
 
+const char* rotahrs_reader_reason(const rotahrs_reader* reader) {
+  return reader == nullptr ? "no reader" : reader->impl.reason().c_str();
+}
+
 const char* rotahrs_read_result_name(rotahrs_read_result result) {
   switch (result) {
     case ROTAHRS_READ_OK:
@@ -45,6 +49,8 @@ const char* rotahrs_read_result_name(rotahrs_read_result result) {
       return "version mismatch";
     case ROTAHRS_READ_BUSY:
       return "busy";
+    case ROTAHRS_READ_PERMISSION_DENIED:
+      return "permission denied";
   }
   return "unknown result";
 }

@@ -3,7 +3,11 @@
 //   snapshot_peer write NAME MAX_S            writer flat out with the test pattern
 //   snapshot_peer stuck NAME MAX_S            writer that dies "mid-write": seq left odd
 //   snapshot_peer read NAME READS MAX_S       reader verifying every copy
-// Prints "ready" once set up; "read" prints "reads=N torn=N busy=N other=N retries=N".
+//   snapshot_peer read-once NAME              one read with the C++ and the C reader
+//   snapshot_peer create NAME                 one writer start, and what it said
+// Prints "ready" once set up; "read" prints "reads=N torn=N busy=N other=N retries=N";
+// "read-once" prints "result R", "reason WHY", "c_result R", "c_reason WHY"; "create" prints "created"
+// or "error MESSAGE". The last two exist to run as another user.
 #include <sys/mman.h>
 
 #include <atomic>
@@ -23,12 +27,37 @@ using Clock = std::chrono::steady_clock;
 
 int main(int argc, char** argv) {
   // 1. Arguments.
-  if (argc < 4) {
-    std::fprintf(stderr, "usage: snapshot_peer write|stuck NAME MAX_S | read NAME READS MAX_S\n");
+  if (argc < 3) {
+    std::fprintf(stderr,
+                 "usage: snapshot_peer write|stuck NAME MAX_S | read NAME READS MAX_S | read-once|create NAME\n");
     return 2;
   }
   const std::string mode = argv[1];
   const std::string name = argv[2];
+  if (mode == "read-once") {
+    ipc::SnapshotReader reader({.name = name});
+    ipc::Snapshot s{};
+    std::printf("result %s\n", ipc::to_string(reader.read(s)));
+    std::printf("reason %s\n", reader.reason().c_str());
+    rotahrs_reader* c = rotahrs_reader_create(name.c_str(), 0, 0);
+    std::printf("c_result %s\n", rotahrs_read_result_name(rotahrs_reader_read(c, &s, nullptr)));
+    std::printf("c_reason %s\n", rotahrs_reader_reason(c));
+    rotahrs_reader_destroy(c);
+    return 0;
+  }
+  if (mode == "create") {
+    try {
+      ipc::SnapshotWriter writer({.name = name, .mode = 0600, .group = {}});
+      std::printf("created\n");
+    } catch (const std::exception& e) {
+      std::printf("error %s\n", e.what());
+    }
+    return 0;
+  }
+  if (argc < 4) {
+    std::fprintf(stderr, "snapshot_peer %s: missing MAX_S\n", mode.c_str());
+    return 2;
+  }
   const auto seconds = [](const char* s) { return std::chrono::seconds(std::strtol(s, nullptr, 10)); };
 
   // 2. Writer modes: announce, then publish until killed or the cap.

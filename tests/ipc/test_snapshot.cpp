@@ -3,6 +3,7 @@
 // own segment name (PID + test name) and removes it.
 #include <fcntl.h>
 #include <grp.h>
+#include <sys/file.h>
 #include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -19,6 +20,7 @@
 
 #include "ipc/snapshot.hpp"
 #include "tests/ipc/child_process.hpp"
+#include "tests/ipc/deadline.hpp"
 #include "tests/ipc/pattern.hpp"
 
 namespace rotahrs::ipc {
@@ -27,6 +29,7 @@ namespace {
 using namespace std::chrono_literals;
 using test::check_pattern;
 using test::ChildProcess;
+using test::Deadline;
 using test::make_pattern;
 using Clock = std::chrono::steady_clock;
 
@@ -50,6 +53,61 @@ struct stat stat_segment(const std::string& name) {
   const std::string path = "/dev/shm/" + name;  // where glibc's shm_open keeps names
   EXPECT_EQ(stat(path.c_str(), &st), 0) << path;
   return st;
+}
+
+std::string shm_path(const std::string& name) { return "/dev/shm/" + name; }
+
+// A segment made by hand, header words as given, no writer lock unless taken.
+class RawSegment {
+ public:
+  RawSegment(const std::string& name, std::uint64_t magic, std::uint64_t version, std::uint64_t segment_size,
+             std::uint64_t snapshot_size) {
+    namespace bip = boost::interprocess;
+    bip::shared_memory_object::remove(name.c_str());
+    shm_ = bip::shared_memory_object(bip::create_only, name.c_str(), bip::read_write, bip::permissions(0600));
+    shm_.truncate(static_cast<bip::offset_t>(segment_size));
+    region_ = bip::mapped_region(shm_, bip::read_write);
+    words_ = static_cast<std::uint64_t*>(region_.get_address());
+    words_[ROTAHRS_SHM_OFF_MAGIC / 8] = magic;
+    words_[ROTAHRS_SHM_OFF_LAYOUT_VERSION / 8] = version;
+    words_[ROTAHRS_SHM_OFF_SEGMENT_SIZE / 8] = segment_size;
+    words_[ROTAHRS_SHM_OFF_SNAPSHOT_SIZE / 8] = snapshot_size;
+  }
+  // A current-layout segment with one snapshot published (seq 2) and this heartbeat.
+  RawSegment(const std::string& name, std::int64_t heartbeat_ns)
+      : RawSegment(name, ROTAHRS_SHM_MAGIC, ROTAHRS_SHM_LAYOUT_VERSION, ROTAHRS_SHM_SEGMENT_SIZE, sizeof(Snapshot)) {
+    words_[ROTAHRS_SHM_OFF_HEARTBEAT / 8] = static_cast<std::uint64_t>(heartbeat_ns);
+    words_[ROTAHRS_SHM_OFF_SEQ / 8] = 2;
+  }
+  int fd() const { return shm_.get_mapping_handle().handle; }
+
+ private:
+  boost::interprocess::shared_memory_object shm_;
+  boost::interprocess::mapped_region region_;
+  std::uint64_t* words_ = nullptr;
+};
+
+std::int64_t monotonic_ns() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return std::int64_t{ts.tv_sec} * 1'000'000'000 + ts.tv_nsec;
+}
+
+// argv that runs the snapshot peer as another user (nobody) when we are
+// root, so that file permissions apply to it; as ourselves otherwise.
+std::vector<std::string> peer_as_other_user(std::vector<std::string> args) {
+  args.insert(args.begin(), ROTAHRS_SNAPSHOT_PEER);
+  if (geteuid() == 0)
+    args.insert(args.begin(), {"/usr/bin/setpriv", "--reuid=65534", "--regid=65534", "--clear-groups"});
+  return args;
+}
+
+// All lines the child prints (it exits by itself).
+std::string all_output(ChildProcess& child) {
+  std::string out;
+  while (const auto line = child.read_line(10s)) out += *line + "\n";
+  child.wait_exit();
+  return out;
 }
 
 // Reads until `want` or until the deadline; returns the last result.
@@ -184,7 +242,6 @@ TEST(Snapshot, NoSegmentMeansNoWriter) {
 }
 
 TEST(Snapshot, AnotherLayoutVersionIsReportedAsSuch) {
-  namespace bip = boost::interprocess;
   SegmentName name;
   struct Case {
     std::uint64_t magic, version, segment_size, snapshot_size, reported_version;
@@ -196,15 +253,7 @@ TEST(Snapshot, AnotherLayoutVersionIsReportedAsSuch) {
       {0x1234, ROTAHRS_SHM_LAYOUT_VERSION, ROTAHRS_SHM_SEGMENT_SIZE, sizeof(Snapshot), 0},  // not ours
   };
   for (const Case& c : cases) {
-    bip::shared_memory_object::remove(name.str().c_str());
-    bip::shared_memory_object shm(bip::create_only, name.str().c_str(), bip::read_write, bip::permissions(0600));
-    shm.truncate(static_cast<bip::offset_t>(c.segment_size));
-    bip::mapped_region region(shm, bip::read_write);
-    auto* w = static_cast<std::uint64_t*>(region.get_address());
-    w[0] = c.magic;
-    w[1] = c.version;
-    w[2] = c.segment_size;
-    w[3] = c.snapshot_size;
+    const RawSegment segment(name, c.magic, c.version, c.segment_size, c.snapshot_size);
     SnapshotReader reader({.name = name});
     Snapshot s{};
     WriterInfo info{};
@@ -377,6 +426,139 @@ TEST(Snapshot, NoTornReadsUnderAFlatOutWriter) {
   EXPECT_GT(changes, 2U * kThreads);
   EXPECT_EQ(torn, 0U);
   EXPECT_GE(total, 10'000'000U);
+}
+
+// ---------------------------------------------------------------- faults (issue 12)
+
+// Opening a FIFO read-only blocks until someone opens it for writing.
+TEST(SnapshotFaults, AFifoAtTheNameIsRefusedByTheReaderNotAHang) {
+  SegmentName name;
+  ASSERT_EQ(mkfifo(shm_path(name).c_str(), 0600), 0);
+  const Deadline deadline(10, "SnapshotReader::read of a FIFO");
+  SnapshotReader reader({.name = name});
+  Snapshot s{};
+  WriterInfo info{};
+  info.layout_version = 12345;
+  EXPECT_EQ(reader.read(s, &info), ReadResult::kVersionMismatch);
+  EXPECT_EQ(info.layout_version, 0U) << "not a rotahrs segment";
+  EXPECT_EQ(reader.reason(), shm_path(name) + " is a FIFO, not a regular file");
+}
+
+TEST(SnapshotFaults, AFifoAtTheNameIsRefusedByTheCReaderNotAHang) {
+  SegmentName name;
+  ASSERT_EQ(mkfifo(shm_path(name).c_str(), 0600), 0);
+  const Deadline deadline(10, "rotahrs_reader_read of a FIFO");
+  rotahrs_reader* reader = rotahrs_reader_create(name.str().c_str(), 0, 0);
+  ASSERT_NE(reader, nullptr);
+  Snapshot s{};
+  EXPECT_EQ(rotahrs_reader_read(reader, &s, nullptr), ROTAHRS_READ_VERSION_MISMATCH);
+  EXPECT_EQ(std::string(rotahrs_reader_reason(reader)), shm_path(name) + " is a FIFO, not a regular file");
+  rotahrs_reader_destroy(reader);
+}
+
+TEST(SnapshotFaults, AFifoAtTheNameIsRefusedByTheWriterNamingThePath) {
+  SegmentName name;
+  ASSERT_EQ(mkfifo(shm_path(name).c_str(), 0600), 0);
+  const Deadline deadline(10, "SnapshotWriter over a FIFO");
+  try {
+    SnapshotWriter writer({.name = name, .mode = 0600, .group = {}});
+    ADD_FAILURE() << "a writer started over a FIFO";
+  } catch (const std::runtime_error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find(shm_path(name)), std::string::npos) << what;
+    EXPECT_NE(what.find("FIFO"), std::string::npos) << what;
+  }
+  struct stat st {};
+  ASSERT_EQ(lstat(shm_path(name).c_str(), &st), 0);
+  EXPECT_TRUE(S_ISFIFO(st.st_mode)) << "what is not a segment is left alone";
+}
+
+TEST(SnapshotFaults, ANameReplacedByAFifoAfterAttachingIsNotAHang) {
+  SegmentName name;
+  SnapshotWriter writer({.name = name, .mode = 0600, .group = {}});
+  writer.publish(make_pattern(1));
+  SnapshotReader reader({.name = name, .identity_check_ns = 1});
+  Snapshot s{};
+  ASSERT_EQ(reader.read(s), ReadResult::kOk);
+  ASSERT_EQ(unlink(shm_path(name).c_str()), 0);
+  ASSERT_EQ(mkfifo(shm_path(name).c_str(), 0600), 0);
+  std::this_thread::sleep_for(1ms);
+  const Deadline deadline(10, "the reader's identity check of a FIFO");
+  EXPECT_EQ(reader.read(s), ReadResult::kVersionMismatch);
+  EXPECT_EQ(reader.reason(), shm_path(name) + " is a FIFO, not a regular file");
+}
+
+// A segment nobody holds the writer lock on is no writer, whatever its heartbeat says.
+TEST(SnapshotFaults, AHeartbeatWithoutTheWriterLockIsNoWriter) {
+  SegmentName name;
+  for (const std::int64_t ahead_ns : {std::int64_t{0}, std::int64_t{3600} * 1'000'000'000}) {
+    const RawSegment segment(name, monotonic_ns() + ahead_ns);
+    SnapshotReader reader({.name = name});
+    Snapshot s{};
+    EXPECT_EQ(reader.read(s), ReadResult::kNoWriter) << "heartbeat " << ahead_ns << " ns ahead, lock free";
+    EXPECT_EQ(reader.reason().find("no process holds the writer lock on " + shm_path(name)), 0U) << reader.reason();
+  }
+}
+
+TEST(SnapshotFaults, AHeartbeatInTheFutureIsNoWriterEvenWithTheLockHeld) {
+  SegmentName name;
+  const RawSegment segment(name, monotonic_ns() + std::int64_t{3600} * 1'000'000'000);
+  ASSERT_EQ(flock(segment.fd(), LOCK_EX | LOCK_NB), 0);
+  SnapshotReader reader({.name = name});
+  Snapshot s{};
+  EXPECT_EQ(reader.read(s), ReadResult::kNoWriter) << "an hour ahead of CLOCK_MONOTONIC: no live writer wrote it";
+  EXPECT_NE(reader.reason().find("ms in the future"), std::string::npos) << reader.reason();
+  // Within the tolerance, a writer's clock read just after ours: accepted.
+  const RawSegment close_ahead(name, monotonic_ns() + kHeartbeatFutureToleranceNs / 2);
+  ASSERT_EQ(flock(close_ahead.fd(), LOCK_EX | LOCK_NB), 0);
+  SnapshotReader second({.name = name});
+  EXPECT_EQ(second.read(s), ReadResult::kOk) << second.reason();
+}
+
+TEST(SnapshotFaults, AHandMadeSegmentWithTheLockAndAFreshHeartbeatIsOk) {
+  // The counterpart of the two above: the rules accept what a writer does.
+  SegmentName name;
+  const RawSegment segment(name, monotonic_ns());
+  ASSERT_EQ(flock(segment.fd(), LOCK_EX | LOCK_NB), 0);
+  SnapshotReader reader({.name = name});
+  Snapshot s{};
+  EXPECT_EQ(reader.read(s), ReadResult::kOk);
+  EXPECT_EQ(reader.reason(), "");
+}
+
+// As root everything is readable: the reader then runs as nobody.
+TEST(SnapshotFaults, NoPermissionToOpenIsPermissionDeniedInBothReaders) {
+  SegmentName name;
+  SnapshotWriter writer({.name = name, .mode = 0000, .group = {}});
+  writer.publish(make_pattern(1));
+  ChildProcess reader(peer_as_other_user({"read-once", name}));
+  const std::string out = all_output(reader);
+  EXPECT_NE(out.find("result permission denied\n"), std::string::npos) << out;
+  EXPECT_NE(out.find("c_result permission denied\n"), std::string::npos) << out;
+  const std::string why = "reason permission denied: " + shm_path(name) + " (owner uid ";
+  EXPECT_NE(out.find(why), std::string::npos) << out;
+  EXPECT_NE(out.find("c_" + why), std::string::npos) << out;
+  EXPECT_NE(out.find("mode 0000)"), std::string::npos) << out;
+}
+
+// A file of another user at the name: a non-root writer cannot replace it,
+// and must say whose it is and what to do.
+TEST(SnapshotFaults, ASegmentOfAnotherUserIsRefusedNamingItsOwner) {
+  if (geteuid() != 0) GTEST_SKIP() << "needs root to make a file of another user than the writer";
+  SegmentName name;
+  for (const mode_t mode : {mode_t{0644}, mode_t{0600}}) {  // readable or not by the writer
+    unlink(shm_path(name).c_str());
+    const int fd = open(shm_path(name).c_str(), O_CREAT | O_EXCL | O_WRONLY, mode);
+    ASSERT_GE(fd, 0);
+    close(fd);
+    ChildProcess writer(peer_as_other_user({"create", name}));
+    const std::string out = all_output(writer);
+    EXPECT_EQ(out.rfind("error ", 0), 0U) << out;
+    EXPECT_NE(out.find(shm_path(name)), std::string::npos) << out;
+    EXPECT_NE(out.find("uid 0 (root)"), std::string::npos) << out;
+    EXPECT_NE(out.find("outputs.shm_name"), std::string::npos) << out;
+    EXPECT_EQ(out.find("File exists"), std::string::npos) << out;
+  }
 }
 
 extern "C" int rotahrs_c_reader_check(const char* name, char* error, unsigned long error_size);
