@@ -27,6 +27,7 @@ namespace {
 constexpr int kExitNoWriter = 3;
 constexpr int kExitStale = 4;
 constexpr int kExitVersion = 5;
+constexpr int kExitPermission = 7;
 
 struct ClientArgs {
   std::string name = ROTAHRS_SHM_DEFAULT_NAME;
@@ -137,20 +138,25 @@ ipc::ReadResult read_once(ipc::SnapshotReader& reader, ipc::Snapshot& s, ipc::Wr
   return r;
 }
 
-int explain(ipc::ReadResult r, const std::string& name, const ipc::WriterInfo& w) {
+int explain(ipc::ReadResult r, const std::string& name, const ipc::WriterInfo& w, const std::string& reason) {
   switch (r) {
     case ipc::ReadResult::kNoWriter:
-      std::cerr << "rotahrs: rotahrsd is not running (no live writer on shared-memory segment '" << name << "')\n";
+      std::cerr << "rotahrs: rotahrsd is not running (no live writer on shared-memory segment '" << name
+                << "': " << reason << ")\n";
       return kExitNoWriter;
     case ipc::ReadResult::kVersionMismatch:
       if (w.layout_version == 0)
-        std::cerr << "rotahrs: segment '" << name << "' is not a rotahrs snapshot (wrong magic or size)\n";
+        std::cerr << "rotahrs: segment '" << name << "' is not a rotahrs snapshot: " << reason << "\n";
       else
         std::cerr << "rotahrs: segment '" << name << "' has layout version " << w.layout_version
                   << "; this rotahrs reads version " << ROTAHRS_SHM_LAYOUT_VERSION << ": update rotahrs or rotahrsd\n";
       return kExitVersion;
+    case ipc::ReadResult::kPermissionDenied:
+      std::cerr << "rotahrs: " << reason
+                << ": run as rotahrsd's user or a member of the segment's group (rotahrsd: outputs.shm_group)\n";
+      return kExitPermission;
     case ipc::ReadResult::kBusy:
-      std::cerr << "rotahrs: segment '" << name << "' kept changing during every read attempt\n";
+      std::cerr << "rotahrs: " << reason << "\n";
       return 1;
     default:
       return 0;
@@ -164,7 +170,7 @@ int run_get(const ClientArgs& a) {
   ipc::Snapshot s{};
   ipc::WriterInfo w{};
   const ipc::ReadResult r = read_once(reader, s, w);
-  if (r != ipc::ReadResult::kOk && r != ipc::ReadResult::kStale) return explain(r, a.name, w);
+  if (r != ipc::ReadResult::kOk && r != ipc::ReadResult::kStale) return explain(r, a.name, w, reader.reason());
   if (a.json) {
     std::cout << to_json(s, w, r).dump(2) << "\n";
   } else {
@@ -208,8 +214,10 @@ int run_watch(const ClientArgs& a) {
       last.emplace(s, w.generation);
       last_t = now;
     } else {
-      if (r == ipc::ReadResult::kVersionMismatch) return explain(r, a.name, w);
-      frame << "waiting for rotahrsd: " << ipc::to_string(r) << " (segment '" << a.name << "')\n";
+      // Waiting cannot mend these: say why and stop.
+      if (r == ipc::ReadResult::kVersionMismatch || r == ipc::ReadResult::kPermissionDenied)
+        return explain(r, a.name, w, reader.reason());
+      frame << "waiting for rotahrsd: " << ipc::to_string(r) << " (" << reader.reason() << ")\n";
     }
     const std::string text = frame.str();
     // Redraw in place on a terminal; plain lines into a pipe or file.

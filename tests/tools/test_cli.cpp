@@ -1,5 +1,6 @@
 // The rotahrs tool as a user runs it: exit codes, messages, files.
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -30,8 +31,11 @@ struct CliRun {
   std::string out;  // stdout and stderr together
 };
 
-CliRun run(const std::string& args) {
-  const std::string cmd = std::string(ROTAHRS_CLI) + " " + args + " 2>&1";
+// `prefix` goes before the program (another user, say); `timeout_s` > 0
+// kills a run that would hang (exit code 124).
+CliRun run(const std::string& args, int timeout_s = 0, const std::string& prefix = "") {
+  const std::string bound = timeout_s > 0 ? "timeout -s KILL " + std::to_string(timeout_s) + " " : "";
+  const std::string cmd = bound + prefix + std::string(ROTAHRS_CLI) + " " + args + " 2>&1";
   CliRun r;
   FILE* p = popen(cmd.c_str(), "r");
   if (!p) return r;
@@ -40,6 +44,11 @@ CliRun run(const std::string& args) {
   const int status = pclose(p);
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return r;
+}
+
+// As root every segment is readable: run as nobody so that permissions apply.
+std::string as_other_user() {
+  return geteuid() == 0 ? "/usr/bin/setpriv --reuid=65534 --regid=65534 --clear-groups " : "";
 }
 
 std::string temp_dir(const char* tag) {
@@ -218,4 +227,36 @@ TEST(Cli, WatchShowsTheSchemeStepPhaseAndTheRateOfEachTopic) {
   EXPECT_NEAR(std::stod(last[4]), 20.0, 4.0);
   EXPECT_NEAR(std::stod(last[5]), 2.0, 2.1);  // 1 or 2 status samples per half-second frame
   EXPECT_EQ(std::stod(last[6]), 0.0);
+}
+
+// ---------------------------------------------------------------- faults (issue 12)
+
+TEST(CliFaults, GetOnAFifoSaysWhatItIsInsteadOfHanging) {
+  const std::string name = "rotahrs-cli-fifo-" + std::to_string(::getpid());
+  const std::string path = "/dev/shm/" + name;
+  ASSERT_EQ(mkfifo(path.c_str(), 0600), 0);
+  for (const char* cmd : {"get", "watch --seconds 1"}) {
+    const CliRun r = run(std::string(cmd) + " --name " + name, 20);
+    EXPECT_EQ(r.exit_code, 5) << cmd << ": " << r.out;
+    EXPECT_NE(r.out.find(path + " is a FIFO, not a regular file"), std::string::npos) << r.out;
+  }
+  unlink(path.c_str());
+}
+
+TEST(CliFaults, GetWithoutPermissionSaysPermissionDenied) {
+  const std::string name = "rotahrs-cli-eacces-" + std::to_string(::getpid());
+  rotahrs::ipc::WriterOptions wo;
+  wo.name = name;
+  wo.mode = 0000;
+  {
+    rotahrs::ipc::SnapshotWriter writer(wo);
+    writer.publish(rotahrs::ipc::Snapshot{});
+    for (const char* cmd : {"get", "get --json", "watch --seconds 1"}) {
+      const CliRun r = run(std::string(cmd) + " --name " + name, 20, as_other_user());
+      EXPECT_EQ(r.exit_code, 7) << cmd << ": " << r.out;
+      EXPECT_NE(r.out.find("permission denied: /dev/shm/" + name), std::string::npos) << r.out;
+      EXPECT_EQ(r.out.find("not running"), std::string::npos) << r.out;
+    }
+  }
+  rotahrs::ipc::SnapshotWriter::remove(name);
 }
