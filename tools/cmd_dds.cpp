@@ -1,6 +1,8 @@
 // rotahrs dds-echo / rotahrs cmd: rotahrsd's DDS topics and commands.
 // DDS picks its network from CYCLONEDDS_URI; --dds-config sets it.
 #include <unistd.h>
+
+#include <charconv>
 #include <cmath>
 #include <csignal>
 #include <cstdlib>
@@ -8,6 +10,7 @@
 
 #include <map>
 #include <memory>
+#include <optional>
 
 #include <nlohmann/json.hpp>
 
@@ -145,10 +148,22 @@ int run_echo(const EchoArgs& a) {
 
 struct CmdArgs {
   std::string verb;
-  double heading_deg = std::nan("");
+  std::optional<std::string> heading;  // as typed; parsed by parse_heading_deg
   double timeout_s = 5.0;
   std::string dds_config;
 };
+
+// The whole argument as a finite number of degrees, or nothing: CLI11 took
+// '' for 0 and let "nan" through.
+std::optional<double> parse_heading_deg(const std::string& text) {
+  const char* first = text.data();
+  const char* last = text.data() + text.size();
+  if (first != last && *first == '+') ++first;  // from_chars takes '-' only
+  double deg = 0.0;
+  const auto [end, ec] = std::from_chars(first, last, deg);
+  if (ec != std::errc{} || end != last || first == last || !std::isfinite(deg)) return std::nullopt;
+  return deg;
+}
 
 int run_cmd(const CmdArgs& a) {
   static const std::map<std::string, ipc::CommandKind> verbs = {{"set-heading", ipc::CommandKind::kSetHeading},
@@ -161,8 +176,18 @@ int run_cmd(const CmdArgs& a) {
     return kExitBadInput;
   }
   const bool needs_heading = it->second == ipc::CommandKind::kSetHeading;
-  if (needs_heading && !std::isfinite(a.heading_deg)) {
+  std::optional<double> heading_deg;
+  if (needs_heading && !a.heading) {
     std::cerr << "rotahrs cmd: set-heading needs a heading in degrees, e.g. 'rotahrs cmd set-heading 90'\n";
+    return kExitBadInput;
+  }
+  if (needs_heading && !(heading_deg = parse_heading_deg(*a.heading))) {
+    std::cerr << "rotahrs cmd: set-heading: '" << *a.heading
+              << "' is not a heading in degrees (a finite number, e.g. 'rotahrs cmd set-heading 90')\n";
+    return kExitBadInput;
+  }
+  if (!needs_heading && a.heading) {
+    std::cerr << "rotahrs cmd: " << a.verb << " takes no argument (got '" << *a.heading << "')\n";
     return kExitBadInput;
   }
   use_dds_config(a.dds_config);
@@ -171,7 +196,7 @@ int run_cmd(const CmdArgs& a) {
   const auto timeout = static_cast<dds_duration_t>(a.timeout_s * 1e9);
   std::uint64_t id = 0;
   try {
-    id = client.send(it->second, needs_heading ? a.heading_deg : 0.0, timeout);
+    id = client.send(it->second, heading_deg.value_or(0.0), timeout);
   } catch (const ipc::DdsError& e) {
     std::cerr << "rotahrs cmd: " << e.what() << "\n";
     return kExitNoDaemon;
@@ -206,7 +231,7 @@ Command add_cmd_command(CLI::App& app) {
   auto a = std::make_shared<CmdArgs>();
   auto* sub = app.add_subcommand("cmd", "Send rotahrsd a command: set-heading DEG, calibrate, park, resume");
   sub->add_option("command", a->verb, "set-heading, calibrate, park or resume")->required();
-  sub->add_option("heading_deg", a->heading_deg, "set-heading: compass heading, deg");
+  sub->add_option("heading_deg", a->heading, "set-heading: compass heading, deg");
   sub->add_option("--timeout", a->timeout_s, "Wait this long for the daemon, s")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();

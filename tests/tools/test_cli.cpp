@@ -260,3 +260,14 @@ TEST(CliFaults, GetWithoutPermissionSaysPermissionDenied) {
   }
   rotahrs::ipc::SnapshotWriter::remove(name);
 }
+
+TEST(CliFaults, SetHeadingRefusesAnArgumentThatIsNoFiniteNumber) {
+  for (const std::string arg : {"", "abc", "nan", "inf", "1e400", "90deg", " 90"}) {
+    const CliRun r = run("cmd set-heading '" + arg + "' --timeout 0.5", 30);
+    EXPECT_EQ(r.exit_code, 2) << "'" << arg << "': " << r.out;
+    EXPECT_NE(r.out.find("set-heading: '" + arg + "' is not"), std::string::npos) << r.out;
+  }
+  const CliRun r = run("cmd park 3 --timeout 0.5", 30);
+  EXPECT_EQ(r.exit_code, 2) << r.out;
+  EXPECT_NE(r.out.find("park takes no argument (got '3')"), std::string::npos) << r.out;
+}
