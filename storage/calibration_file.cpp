@@ -18,6 +18,13 @@ void put_vec(std::ostream& o, const char* key, const Vec3& v) {
   o << key << " = [" << v.x() << ", " << v.y() << ", " << v.z() << "]\n";
 }
 
+// As a person would write it: 1.5, 1e+300, -1 (6 significant digits).
+std::string shortest(double v) {
+  std::ostringstream o;
+  o << v;
+  return o.str();
+}
+
 // Reads one required number; the error names the key.
 double need_number(const toml::table& t, const std::string& key, const std::string& source) {
   const toml::node* n = t.at_path(key).node();
@@ -55,6 +62,19 @@ Eigen::Matrix<double, N, 1> need_vector(const toml::table& t, const std::string&
     v[i] = *x;
   }
   return v;
+}
+
+// The format version: an integer. A float with an integral value (1.0) is
+// taken as that integer; 1.5 or 1e300 are refused for what they are.
+std::int64_t need_version(const toml::table& t, const std::string& source) {
+  const toml::node* n = t.at_path("version").node();
+  if (n != nullptr && n->is_integer()) return **n->as_integer();
+  const double v = need_number(t, "version", source);
+  if (std::trunc(v) != v)
+    throw CalibrationFileError(Kind::kCorrupt, source + ": 'version' " + shortest(v) + " is not an integer");
+  if (std::fabs(v) > 1e15)
+    throw CalibrationFileError(Kind::kCorrupt, source + ": 'version' " + shortest(v) + " is out of range");
+  return static_cast<std::int64_t>(v);
 }
 
 }  // namespace
@@ -108,10 +128,9 @@ CalibrationRecord parse_calibration(const std::string& text, const std::string& 
   const std::string format = need_string(t, "format", source);
   if (format != kCalibrationFormat)
     throw CalibrationFileError(Kind::kWrongFormat, source + ": not a calibration file (format '" + format + "')");
-  const double version = need_number(t, "version", source);
+  const std::int64_t version = need_version(t, source);
   if (version != kCalibrationVersion)
-    throw CalibrationFileError(Kind::kWrongVersion, source + ": calibration file version " +
-                                                        std::to_string(static_cast<long>(version)) +
+    throw CalibrationFileError(Kind::kWrongVersion, source + ": calibration file version " + std::to_string(version) +
                                                         ", this rotahrs reads version " +
                                                         std::to_string(kCalibrationVersion) + " (calibrate again)");
   CalibrationRecord rec;
@@ -138,10 +157,15 @@ CalibrationRecord parse_calibration(const std::string& text, const std::string& 
   // A DCM that is not a rotation, or angles that disagree with it, mean the
   // file was damaged or edited: refuse rather than output a skewed attitude.
   const double ortho = (r.C_b_r * r.C_b_r.transpose() - Mat3::Identity()).cwiseAbs().maxCoeff();
-  if (ortho > 1e-9 || r.C_b_r.determinant() < 0.0)
+  if (ortho > 1e-9)
     throw CalibrationFileError(
         Kind::kInvalid,
-        source + ": installation.C_b_r is not a rotation matrix (orthogonality error " + std::to_string(ortho) + ")");
+        source + ": installation.C_b_r is not a rotation matrix (largest |C C^T - I| " + shortest(ortho) + ")");
+  // Orthogonal with determinant -1: a mirrored axis (a left-handed frame).
+  if (r.C_b_r.determinant() < 0.0)
+    throw CalibrationFileError(Kind::kInvalid, source + ": installation.C_b_r is a reflection (determinant " +
+                                                   shortest(r.C_b_r.determinant()) +
+                                                   "), not a rotation: one axis is mirrored");
   if ((dcm_from_euler(r.euler) - r.C_b_r).cwiseAbs().maxCoeff() > 1e-9)
     throw CalibrationFileError(Kind::kInvalid, source + ": installation.euler_deg disagrees with installation.C_b_r");
   const double largest_deg =

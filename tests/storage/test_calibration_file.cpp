@@ -102,3 +102,39 @@ TEST_F(CalibrationFileTest, AtomicWriteReplacesWholeFile) {
   EXPECT_EQ(read_file(p), "second\n");
   EXPECT_THROW(write_file_atomically(dir_ / "no-such-dir" / "x", "y"), FileError);
 }
+
+// ---------------------------------------------------------------- faults (issue 12)
+
+TEST_F(CalibrationFileTest, AVersionThatIsNoIntegerSaysSo) {
+  using K = CalibrationFileError::Kind;
+  const std::string good = format_calibration(sample());
+  const auto with_version = [&](const std::string& v) {
+    std::string text = good;
+    text.replace(text.find("version = 1"), 11, "version = " + v);
+    return text;
+  };
+  EXPECT_EQ(kind_of(with_version("1.5")), K::kCorrupt);
+  EXPECT_NE(last_message_.find("'version' 1.5 is not an integer"), std::string::npos) << last_message_;
+  EXPECT_EQ(kind_of(with_version("1e300")), K::kCorrupt);
+  EXPECT_NE(last_message_.find("'version' 1e+300 is out of range"), std::string::npos) << last_message_;
+  EXPECT_EQ(kind_of(with_version("-9223372036854775808")), K::kWrongVersion);
+  EXPECT_NE(last_message_.find("version -9223372036854775808,"), std::string::npos) << last_message_;
+  EXPECT_EQ(kind_of(with_version("\"1\"")), K::kCorrupt);
+  EXPECT_NE(last_message_.find("'version' is not a number"), std::string::npos) << last_message_;
+}
+
+TEST_F(CalibrationFileTest, AReflectionIsReportedAsAReflection) {
+  CalibrationRecord rec = sample();
+  rec.result.C_b_r.row(2) *= -1.0;  // orthogonal, determinant -1: one axis mirrored
+  const fs::path p = dir_ / "mirror.toml";
+  save_calibration(p, rec);
+  try {
+    load_calibration(p);
+    FAIL() << "a reflection was accepted";
+  } catch (const CalibrationFileError& e) {
+    const std::string what = e.what();
+    EXPECT_EQ(e.kind(), CalibrationFileError::Kind::kInvalid);
+    EXPECT_NE(what.find("is a reflection (determinant -1"), std::string::npos) << what;
+    EXPECT_EQ(what.find("orthogonality error"), std::string::npos) << what;
+  }
+}
