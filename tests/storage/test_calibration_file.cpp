@@ -1,5 +1,7 @@
 // The calibration file: round trip and each kind of bad file.
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <sys/file.h>
 #include <unistd.h>
 
 #include <filesystem>
@@ -137,4 +139,39 @@ TEST_F(CalibrationFileTest, AReflectionIsReportedAsAReflection) {
     EXPECT_NE(what.find("is a reflection (determinant -1"), std::string::npos) << what;
     EXPECT_EQ(what.find("orthogonality error"), std::string::npos) << what;
   }
+}
+
+// What an interrupted write_file_atomically leaves: its temporary, unlocked.
+TEST_F(CalibrationFileTest, StaleTemporariesOfAnInterruptedWriteAreRemoved) {
+  const fs::path target = dir_ / "cal.toml";
+  const auto touch = [&](const std::string& name) {
+    std::ofstream(dir_ / name) << "partial";
+    return dir_ / name;
+  };
+  const fs::path stale = touch(".cal.toml.AbC123");
+  const fs::path not_ours[] = {touch(".cal.toml.AbC1234"), touch(".other.toml.AbC123"), touch("cal.toml.AbC123"),
+                               touch(".cal.toml.AbC12-")};
+  write_file_atomically(target, "new\n");
+  EXPECT_EQ(read_file(target), "new\n");
+  EXPECT_FALSE(fs::exists(stale)) << "left by an interrupted write: removed at the next write";
+  for (const fs::path& p : not_ours) EXPECT_TRUE(fs::exists(p)) << p << " is not a temporary of " << target;
+}
+
+// At start (the daemon's call) and at each write: what a write in progress
+// holds locked stays, what nobody holds goes.
+TEST_F(CalibrationFileTest, RemoveStaleTemporariesKeepsAWriteInProgress) {
+  const fs::path stale = dir_ / ".state.json.q1W2e3";
+  const fs::path busy = dir_ / ".state.json.Z9y8X7";
+  std::ofstream(stale) << "left by a crash";
+  std::ofstream(busy) << "being written";
+  const int fd = ::open(busy.c_str(), O_RDONLY);
+  ASSERT_GE(fd, 0);
+  ASSERT_EQ(::flock(fd, LOCK_EX | LOCK_NB), 0) << "as write_file_atomically holds its temporary";
+  EXPECT_EQ(remove_stale_temporaries(dir_, "state.json"), 1U);
+  EXPECT_FALSE(fs::exists(stale));
+  EXPECT_TRUE(fs::exists(busy));
+  ::close(fd);
+  EXPECT_EQ(remove_stale_temporaries(dir_, "state.json"), 1U) << "its writer gone, it is stale too";
+  EXPECT_FALSE(fs::exists(busy));
+  EXPECT_EQ(remove_stale_temporaries(dir_ / "no-such-dir", "state.json"), 0U);
 }
