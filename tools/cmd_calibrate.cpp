@@ -21,6 +21,7 @@ struct CalibrateArgs {
   std::string imu_id = "sim-imu";
   std::string table_id = "sim-table";
   long long seed = -1;
+  std::string check;  // a calibration file to validate instead of calibrating
 };
 
 void print_vec(const char* label, const Vec3& v, double scale, const char* unit) {
@@ -29,7 +30,21 @@ void print_vec(const char* label, const Vec3& v, double scale, const char* unit)
   std::cout << " " << unit << "\n";
 }
 
+// rotahrs calibrate --check FILE: the checks rotahrsd makes when it loads
+// the file at start; a bad file throws CalibrationFileError (exit 2).
+int run_check(const std::string& file) {
+  const storage::CalibrationRecord rec = storage::load_calibration(file);
+  const InstallCalibrationResult& r = rec.result;
+  std::cout << std::fixed << std::setprecision(4) << "calibration file " << file << ": created " << rec.created_utc
+            << ", imu " << rec.imu_id << ", table " << rec.table_id << "\n";
+  print_vec("C_b_r pitch, roll, yaw", Vec3(r.euler.pitch_rad, r.euler.roll_rad, r.euler.yaw_rad), kRadToDeg, "deg");
+  print_vec("accelerometer bias", r.accel_bias_m_s2, 1e3 / 9.80665, "mg");
+  std::cout << "  verdict: " << r.verdict << "\n";
+  return 0;
+}
+
 int run_calibrate(const CalibrateArgs& a) {
+  if (!a.check.empty()) return run_check(a.check);
   const std::string dir = a.scenario_dir.empty() ? sim::default_scenario_dir() : a.scenario_dir;
   const sim::Scenario sc = sim::load_scenario(a.scenario, dir, a.overrides);
   const std::uint64_t seed = a.seed >= 0 ? static_cast<std::uint64_t>(a.seed) : sc.seed;
@@ -103,6 +118,8 @@ Command add_calibrate_command(CLI::App& app) {
   sub->add_option("--imu-id", a->imu_id, "IMU identity recorded in the file")->capture_default_str();
   sub->add_option("--table-id", a->table_id, "Table identity recorded in the file")->capture_default_str();
   sub->add_option("--seed", a->seed, "Seed (default: the scenario's)")->check(CLI::NonNegativeNumber);
+  sub->add_option("--check", a->check,
+                  "Only validate this calibration file as rotahrsd loads it (exit 2 if it is bad), and show it");
   return {sub, [a] { return run_calibrate(*a); }};
 }
 

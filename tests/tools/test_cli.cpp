@@ -20,6 +20,7 @@
 
 #include "core/frames.hpp"
 #include "ipc/snapshot.hpp"
+#include "storage/atomic_file.hpp"
 #include "storage/calibration_file.hpp"
 
 namespace fs = std::filesystem;
@@ -270,4 +271,26 @@ TEST(CliFaults, SetHeadingRefusesAnArgumentThatIsNoFiniteNumber) {
   const CliRun r = run("cmd park 3 --timeout 0.5", 30);
   EXPECT_EQ(r.exit_code, 2) << r.out;
   EXPECT_NE(r.out.find("park takes no argument (got '3')"), std::string::npos) << r.out;
+}
+
+TEST(CliFaults, ABadCalibrationFileExitsTwoNamingFileAndKey) {
+  const std::string dir = temp_dir("calcheck");
+  const std::string good = dir + "/good.toml";
+  CliRun r = run("calibrate --out " + good, 300);
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  r = run("calibrate --check " + good, 30);
+  EXPECT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find("C_b_r"), std::string::npos) << r.out;
+
+  std::string text = rotahrs::storage::read_file(good);
+  text.replace(text.find("version = 1"), 11, "version = 1.5");
+  const std::string bad = dir + "/bad.toml";
+  rotahrs::storage::write_file_atomically(bad, text);
+  r = run("calibrate --check " + bad, 30);
+  EXPECT_EQ(r.exit_code, 2) << r.out;
+  EXPECT_NE(r.out.find(bad + ": 'version' 1.5 is not an integer"), std::string::npos) << r.out;
+  r = run("calibrate --check " + dir + "/missing.toml", 30);
+  EXPECT_EQ(r.exit_code, 2) << r.out;
+  EXPECT_NE(r.out.find(dir + "/missing.toml"), std::string::npos) << r.out;
+  fs::remove_all(dir);
 }
