@@ -24,6 +24,11 @@ int rotahrs_c_reader_check(const char* name, char* error, unsigned long error_si
     rotahrs_reader_destroy(missing);
     return 1;
   }
+  if (strcmp(rotahrs_reader_reason(missing), "no segment /dev/shm/rotahrs_test_no_such_segment") != 0) {
+    snprintf(error, error_size, "reason for a missing segment: '%s'", rotahrs_reader_reason(missing));
+    rotahrs_reader_destroy(missing);
+    return 1;
+  }
   rotahrs_reader_destroy(missing);
 
   reader = rotahrs_reader_create(name, 0, 0);
@@ -33,11 +38,13 @@ int rotahrs_c_reader_check(const char* name, char* error, unsigned long error_si
   }
   memset(&s, 0, sizeof s);
   r = rotahrs_reader_read(reader, &s, &info);
-  rotahrs_reader_destroy(reader);
-  if (r != ROTAHRS_READ_OK || strcmp(rotahrs_read_result_name(r), "ok") != 0) {
-    snprintf(error, error_size, "read: %s", rotahrs_read_result_name(r));
+  if (r != ROTAHRS_READ_OK || strcmp(rotahrs_read_result_name(r), "ok") != 0 ||
+      strcmp(rotahrs_reader_reason(reader), "") != 0) {
+    snprintf(error, error_size, "read: %s (%s)", rotahrs_read_result_name(r), rotahrs_reader_reason(reader));
+    rotahrs_reader_destroy(reader);
     return 1;
   }
+  rotahrs_reader_destroy(reader);
   if (s.t_ns != 1000 || s.heading_rad != 1.25 || s.state != ROTAHRS_STATE_RUNNING || s.imu_samples != 77 ||
       info.generation < 1) {
     snprintf(error, error_size, "unexpected content: t_ns %lld heading %g state %llu imu_samples %llu",
