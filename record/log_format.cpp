@@ -90,8 +90,6 @@ template <typename T>
 struct IsStdArray : std::false_type {};
 template <typename T, std::size_t N>
 struct IsStdArray<std::array<T, N>> : std::true_type {};
-template <typename>
-inline constexpr bool kUnsupported = false;
 
 // The payload fields of a record: all of its field list but t_ns, which the
 // record header carries.
@@ -130,7 +128,7 @@ std::size_t field_bytes(const T& v) {
     for_each_field(v, [&n](const char*, const auto& x) { n += field_bytes(x); });
     return n;
   } else {
-    static_assert(kUnsupported<T>, "no encoding for this field type");
+    static_assert(sizeof(T) == 0, "no encoding for this field type");  // false, but only when instantiated
   }
 }
 
