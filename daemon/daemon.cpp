@@ -1,11 +1,15 @@
 #include "daemon/daemon.hpp"
 
 #include <sys/resource.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <limits>
+#include <sstream>
 #include <utility>
 
 #include <spdlog/spdlog.h>
@@ -45,7 +49,60 @@ std::string resolve_state_dir(const DaemonSettings& s) {
   return "/var/lib/rotahrsd";
 }
 
+// Bytes of memory the daemon may still take: MemAvailable (or the physical
+// memory), at most what RLIMIT_AS leaves beyond the address space in use.
+double memory_available_bytes() {
+  double avail = static_cast<double>(sysconf(_SC_PHYS_PAGES)) * static_cast<double>(sysconf(_SC_PAGESIZE));
+  if (std::ifstream in("/proc/meminfo"); in) {
+    for (std::string name; in >> name;) {
+      double kib = 0.0;
+      in >> kib;
+      if (name == "MemAvailable:") {
+        avail = kib * 1024.0;
+        break;
+      }
+      in.ignore(std::numeric_limits<std::streamsize>::max(), '\n');
+    }
+  }
+  if (rlimit rl{}; getrlimit(RLIMIT_AS, &rl) == 0 && rl.rlim_cur != RLIM_INFINITY) {
+    double used = 0.0;
+    if (std::ifstream statm("/proc/self/statm"); statm) statm >> used;
+    used *= static_cast<double>(sysconf(_SC_PAGESIZE));
+    avail = std::min(avail, std::max(0.0, static_cast<double>(rl.rlim_cur) - used));
+  }
+  return avail;
+}
+
 }  // namespace
+
+std::string ring_memory_error(const DaemonConfig& c, double available_bytes) {
+  struct Part {
+    const char* key;
+    std::int64_t capacity;
+    std::size_t count, bytes;  // rings of this capacity, bytes per element
+  };
+  std::vector<Part> parts{{"rings.imu_capacity", c.rings.imu_capacity, 1, sizeof(ImuSample)},
+                          {"rings.encoder_capacity", c.rings.encoder_capacity, 1, sizeof(EncoderSample)},
+                          {"rings.output_capacity", c.rings.output_capacity, 1, sizeof(NavOutput)},
+                          {"rings.event_capacity", c.rings.event_capacity, 3, sizeof(Event)}};
+  if (c.record.enabled)
+    parts.push_back({"record.ring_capacity", c.record.ring_capacity, 1, Recorder::ring_element_bytes()});
+  double total = 0.0;
+  std::ostringstream what;
+  for (const Part& p : parts) {
+    const double b = static_cast<double>(p.count) * static_cast<double>(p.capacity + 1) * static_cast<double>(p.bytes);
+    total += b;
+    what << (what.tellp() > 0 ? ", " : "") << p.key << ' ' << p.capacity << (p.count > 1 ? " x 3 rings" : "") << " x "
+         << p.bytes << " B";
+  }
+  if (total <= 0.5 * available_bytes) return {};
+  std::ostringstream o;
+  o.setf(std::ios::fixed);
+  o.precision(0);
+  o << "the rings need " << total / 1048576.0 << " MiB (" << what.str() << "), more than half of the "
+    << available_bytes / 1048576.0 << " MiB of memory available: lower the capacities";
+  return o.str();
+}
 
 struct Daemon::Impl {
   explicit Impl(const DaemonConfig& c)
@@ -113,7 +170,9 @@ std::string Daemon::calibration_path() const {
 void Daemon::add_realtime_sink(std::unique_ptr<RealtimeSink> sink) { rt_sinks_.push_back(std::move(sink)); }
 
 std::string Daemon::start() {
-  // Backends and rings are allocated here, before any loop runs.
+  // Backends and rings are allocated here, before any loop runs; the rings
+  // only if they fit (a refusal naming the keys, not bad_alloc or the OOM killer).
+  if (std::string err = ring_memory_error(cfg_, memory_available_bytes()); !err.empty()) return err;
   try {
     impl_ = std::make_unique<Impl>(cfg_);
   } catch (const std::exception& e) {  // a backend that cannot start: names the device or file at fault
@@ -128,6 +187,7 @@ std::string Daemon::start() {
   }
   if (std::error_code ec; !std::filesystem::create_directories(state_dir_, ec) && ec)
     return "cannot create state directory " + state_dir_ + ": " + ec.message();
+  if (std::string err = state_file_problem(state_dir_); !err.empty()) return err;
   // The installation calibration: required if configured, else used if there.
   const std::string cal_path = calibration_path();
   if (std::error_code ec; !cfg_.estimator.calibration_file.empty() || std::filesystem::exists(cal_path, ec)) {

@@ -37,6 +37,10 @@ struct RunSummary {
   double final_error_deg[3] = {0, 0, 0};
 };
 
+// Empty if the rings of `cfg` ([rings], and record.ring_capacity when
+// recording) fit in half of available_bytes; else the refusal, naming the keys.
+std::string ring_memory_error(const DaemonConfig& cfg, double available_bytes);
+
 class Daemon {
  public:
   explicit Daemon(DaemonConfig cfg);

@@ -4,6 +4,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include "daemon/logging.hpp"
 #include "daemon/rt.hpp"
 #include "daemon/snapshot_sink.hpp"
 
@@ -60,6 +61,16 @@ rotahrs_dds_ImuRaw to_imu_raw(const NavOutput& out) {
 }
 
 }  // namespace
+
+void log_command(const ipc::Command& command, const ipc::CommandVerdict& verdict) {
+  // The client id and the reason come off the network: escaped (log_safe).
+  if (verdict.accepted)
+    spdlog::info("command {} from '{}' (request {}) accepted", ipc::to_string(command.kind),
+                 log_safe(command.client_id), command.request_id);
+  else
+    spdlog::warn("command {} from '{}' (request {}) rejected: {}", ipc::to_string(command.kind),
+                 log_safe(command.client_id), command.request_id, log_safe(verdict.reason));
+}
 
 ipc::DdsSettings dds_settings(const OutputSettings& o) {
   ipc::DdsSettings d;
@@ -148,12 +159,8 @@ void DdsSink::handle_commands(const DaemonStatus& status) {
     if (verdict.accepted) {
       commands_.post(to_daemon_command(*command));
       after = state_after(command->kind, view.state);
-      spdlog::info("command {} from '{}' (request {}) accepted", ipc::to_string(command->kind), command->client_id,
-                   command->request_id);
-    } else {
-      spdlog::warn("command {} from '{}' (request {}) rejected: {}", ipc::to_string(command->kind), command->client_id,
-                   command->request_id, verdict.reason);
     }
+    log_command(*command, verdict);
     commands_.verdict(verdict.accepted, verdict.reason);
     guarded("command reply", [&] { publisher_.reply(*command, verdict, after); });
   }

@@ -21,6 +21,9 @@ namespace rotahrs::daemon {
 
 ipc::DdsSettings dds_settings(const OutputSettings& outputs);
 
+// The log line of a command taken off DDS and its verdict; the client's text escaped (log_safe).
+void log_command(const ipc::Command& command, const ipc::CommandVerdict& verdict);
+
 class DdsSink : public OutputSink {
  public:
   // Creates the participant, writers and the command reader; throws

@@ -25,6 +25,38 @@ spdlog::level::level_enum spdlog_level(LogLevel l) {
 
 }  // namespace
 
+std::string log_safe(std::string_view text) {
+  static constexpr char kHex[] = "0123456789abcdef";
+  std::string out;
+  out.reserve(text.size());
+  for (const char ch : text) {
+    const auto u = static_cast<unsigned char>(ch);
+    switch (ch) {
+      case '\\':
+        out += "\\\\";
+        break;
+      case '\n':
+        out += "\\n";
+        break;
+      case '\r':
+        out += "\\r";
+        break;
+      case '\t':
+        out += "\\t";
+        break;
+      default:
+        if (u >= 0x20 && u < 0x7f) {
+          out += ch;
+        } else {
+          out += "\\x";
+          out += kHex[u >> 4];
+          out += kHex[u & 0xf];
+        }
+    }
+  }
+  return out;
+}
+
 std::string setup_logging(const DaemonSettings& s) {
   std::vector<spdlog::sink_ptr> sinks{std::make_shared<spdlog::sinks::stderr_sink_mt>()};
   std::string error;

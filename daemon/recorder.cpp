@@ -29,6 +29,8 @@ std::filesystem::path recording_prefix(const RecordSettings& s, const std::strin
   return p;
 }
 
+std::size_t Recorder::ring_element_bytes() { return sizeof(RtRecord); }
+
 Recorder::Recorder(const RecordSettings& s, const std::filesystem::path& prefix, const NavigatorSettings& nav,
                    std::int64_t t0_ns)
     : prefix_(prefix), rt_ring_(static_cast<std::size_t>(s.ring_capacity)) {

@@ -80,6 +80,8 @@ class Recorder {
   void push_event(record::Record r);
 
   std::uint64_t overflows() const { return rt_ring_.overflows(); }
+  // Bytes per element of the real-time ring (record.ring_capacity of them), for the memory check at start.
+  static std::size_t ring_element_bytes();
   std::uint64_t written() const { return written_.load(std::memory_order_relaxed); }
   bool failed() const { return failed_.load(); }
   const std::filesystem::path& prefix() const { return prefix_; }

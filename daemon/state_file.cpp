@@ -1,5 +1,6 @@
 #include "daemon/state_file.hpp"
 
+#include <filesystem>
 #include <fstream>
 
 #include <nlohmann/json.hpp>
@@ -52,10 +53,25 @@ std::string write_state_file(const std::string& dir, const PersistedState& s) {
   return {};
 }
 
+std::string state_file_problem(const std::string& dir) {
+  const std::string path = state_file_path(dir);
+  std::error_code ec;
+  const std::filesystem::file_status s = std::filesystem::symlink_status(path, ec);
+  if (ec || !std::filesystem::exists(s) || std::filesystem::is_regular_file(s)) return {};
+  return "state file " + path + " is " + (std::filesystem::is_directory(s) ? "a directory" : "not a regular file") +
+         ": remove it (the daemon writes the file there at exit)";
+}
+
 std::optional<PersistedState> read_state_file(const std::string& dir) {
+  if (!state_file_problem(dir).empty()) return std::nullopt;
   std::ifstream in(state_file_path(dir));
   if (!in) return std::nullopt;
-  const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+  nlohmann::json j;
+  try {  // a read error (EIO, or a race with a directory put there) throws from the stream
+    j = nlohmann::json::parse(in, nullptr, false);
+  } catch (const std::exception&) {
+    return std::nullopt;
+  }
   if (j.is_discarded() || !j.is_object() || j.value("version", 0) != 1) return std::nullopt;
   PersistedState s;
   try {

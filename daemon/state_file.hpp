@@ -21,6 +21,9 @@ std::string state_file_path(const std::string& dir);
 PersistedState persisted_from(const DaemonStatus& status, const std::string& reason);
 // Returns an error text, or empty.
 std::string write_state_file(const std::string& dir, const PersistedState& s);
+// Nothing if the file is missing, unreadable or not a state file.
 std::optional<PersistedState> read_state_file(const std::string& dir);
+// Empty, or why the state file's path cannot hold the file (a directory there).
+std::string state_file_problem(const std::string& dir);
 
 }  // namespace rotahrs::daemon

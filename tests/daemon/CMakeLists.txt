@@ -24,3 +24,5 @@ rotahrs_test(test_daemon_gyro_cal_long SOURCES test_daemon_gyro_cal.cpp LIBS rot
 target_compile_definitions(test_daemon_gyro_cal_long PRIVATE ROTAHRS_GYRO_CAL_LONG=1)
 # The configuration library alone (no daemon threads): modes, sim-only keys, heading source, gyro_cal, motor.scheme.
 rotahrs_test(test_daemon_config SOURCES test_daemon_config.cpp LIBS rotahrs_daemon_config LABELS unit)
+# Input from outside at start and run time (issue 12): the state file's path, ring memory, network text in the log.
+rotahrs_test(test_daemon_start SOURCES test_daemon_start.cpp LIBS rotahrs_daemon_outputs LABELS unit)

@@ -1,0 +1,104 @@
+// What the daemon does with input from outside it at start and at run time
+// (issue 12): a directory where the state file goes, rings larger than the
+// memory, and text from the network on its way to the log.
+#include <gtest/gtest.h>
+
+#include <spdlog/sinks/ostream_sink.h>
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <sstream>
+#include <string>
+
+#include "daemon/config.hpp"
+#include "daemon/daemon.hpp"
+#include "daemon/dds_sink.hpp"
+#include "daemon/logging.hpp"
+#include "daemon/state_file.hpp"
+#include "tests/daemon/daemon_test_config.hpp"
+
+using namespace rotahrs::daemon;
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path temp_dir(const char* name) {
+  const fs::path d =
+      fs::temp_directory_path() / (std::string("rotahrsd-start-") + name + "-" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+// The default logger into a string while it lives, with the daemon's pattern; the previous one back after.
+class CapturedLog {
+ public:
+  CapturedLog() : previous_(spdlog::default_logger()) {
+    auto logger = std::make_shared<spdlog::logger>("capture", std::make_shared<spdlog::sinks::ostream_sink_mt>(out_));
+    logger->set_pattern("%l %v");
+    spdlog::set_default_logger(logger);
+  }
+  ~CapturedLog() { spdlog::set_default_logger(previous_); }
+  std::string text() const { return out_.str(); }
+
+ private:
+  std::ostringstream out_;
+  std::shared_ptr<spdlog::logger> previous_;
+};
+
+}  // namespace
+
+// Issue 12, defect 4: a directory at <state_dir>/rotahrsd.state.json aborted
+// the start (an exception out of the stream reading it); now a start error naming it.
+TEST(DaemonStart, ADirectoryAtTheStateFilePathIsAStartErrorNamingIt) {
+  const fs::path dir = temp_dir("state-dir");
+  fs::create_directories(dir / "rotahrsd.state.json");
+  EXPECT_FALSE(read_state_file(dir.string()).has_value());
+  Daemon d(parse_config(short_daemon_config(dir.string()), "state-dir"));
+  EXPECT_EQ(d.start(), "state file " + (dir / "rotahrsd.state.json").string() +
+                           " is a directory: remove it (the daemon writes the file there at exit)");
+  EXPECT_EQ(state_file_problem(temp_dir("state-ok").string()), "");
+}
+
+// Issue 12, defect 4: the rings are checked against the memory before they are allocated.
+TEST(DaemonStart, RingsAreCheckedAgainstTheMemoryBeforeAllocating) {
+  DaemonConfig c = parse_config(
+      "[rings]\nimu_capacity = 1048576\nencoder_capacity = 1048576\noutput_capacity = 1048576\nevent_capacity = "
+      "1048576\n",
+      "big");
+  const std::string err = ring_memory_error(c, 64.0 * 1048576.0);
+  EXPECT_EQ(err.rfind("the rings need ", 0), 0u) << err;
+  for (const char* key : {"rings.imu_capacity 1048576 x ", "rings.encoder_capacity 1048576 x ",
+                          "rings.output_capacity 1048576 x ", "rings.event_capacity 1048576 x 3 rings x "})
+    EXPECT_NE(err.find(key), std::string::npos) << key << ": " << err;
+  EXPECT_NE(err.find("more than half of the 64 MiB of memory available: lower the capacities"), std::string::npos)
+      << err;
+  EXPECT_EQ(ring_memory_error(parse_config("", "default"), 64.0 * 1048576.0), "") << "the defaults fit in 64 MiB";
+  c = parse_config("[record]\nenabled = true\nring_capacity = 4194304\n", "record");
+  EXPECT_NE(ring_memory_error(c, 1024.0 * 1048576.0).find("record.ring_capacity 4194304 x "), std::string::npos);
+}
+
+// Issue 12, defect 7: a command's client id (and a reason) reached the log
+// unescaped: a "\n" forged a log line, "\x1b[" sent terminal escapes.
+TEST(DaemonLog, ClientTextIsEscapedInTheCommandLogLine) {
+  rotahrs::ipc::Command c;
+  c.client_id = "evil\n2026-01-01 00:00:00.000 info state: navigating -> parked\x1b[2J\x7f\xff\\";
+  c.request_id = 7;
+  c.kind = rotahrs::ipc::CommandKind::kPark;
+  std::string text;
+  {
+    CapturedLog log;
+    log_command(c, {true, {}});
+    log_command(c, {false, "reason with\r\nnew line and \x1b[31m"});
+    text = log.text();
+  }
+  EXPECT_EQ(
+      text,
+      "info command park from 'evil\\n2026-01-01 00:00:00.000 info state: navigating -> parked\\x1b[2J\\x7f\\xff\\\\' "
+      "(request 7) accepted\n"
+      "warning command park from 'evil\\n2026-01-01 00:00:00.000 info state: navigating -> parked\\x1b[2J\\x7f"
+      "\\xff\\\\' (request 7) rejected: reason with\\r\\nnew line and \\x1b[31m\n");
+  EXPECT_EQ(log_safe("plain id-1.2_3 ok"), "plain id-1.2_3 ok");
+  EXPECT_EQ(log_safe(std::string("a\0b\tc", 5)), "a\\x00b\\tc");
+}
