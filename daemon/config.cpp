@@ -1,10 +1,17 @@
 #include "daemon/config.hpp"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <functional>
 #include <limits>
 #include <map>
+#include <set>
 #include <sstream>
 #include <string>
 
@@ -80,12 +87,17 @@ class KeyTable {
         });
   }
 
-  void string(const char* key, const char* help, std::string& (*field)(Cfg&)) {
+  // check: empty for a good value, else what is wrong with it.
+  void string(const char* key, const char* help, std::string& (*field)(Cfg&),
+              std::string (*check)(const std::string&) = nullptr, const char* range = "any") {
     Cfg defaults;
-    add(key, "string", "-", "\"" + field(defaults) + "\"", "any", help,
+    add(key, "string", "-", "\"" + field(defaults) + "\"", range, help,
         [=](Cfg& c, const toml::node& n, const std::string& w) {
           if (!n.is_string()) fail(w, key, "expected a string");
-          field(c) = std::string(**n.as_string());
+          std::string v(**n.as_string());
+          if (check != nullptr)
+            if (const std::string bad = check(v); !bad.empty()) fail(w, key, bad);
+          field(c) = std::move(v);
         });
   }
 
@@ -157,6 +169,21 @@ class KeyTable {
 };
 
 // Field accessors as captureless lambdas (convertible to function pointers).
+// outputs.shm_name: "" (off) or what the snapshot writer's shm_open takes
+// (ipc/snapshot.cpp: 1..200 characters, no '/'), printable, no blanks at the ends.
+std::string check_shm_name(const std::string& v) {
+  if (v.empty()) return {};
+  std::ostringstream got;  // not operator+: GCC 12 -Wrestrict (see range_text)
+  got << ", got \"" << v << "\" (" << v.size() << " characters)";
+  if (v.size() > 200) return "must be at most 200 characters (shm_open name)" + got.str();
+  if (v.find('/') != std::string::npos) return "must not contain '/' (a shm_open name, not a path)" + got.str();
+  for (const char ch : v)
+    if (const auto u = static_cast<unsigned char>(ch); u < 0x21 || u > 0x7e)
+      return std::string("must be printable ASCII without blanks") + got.str();
+  if (v == "." || v == "..") return "must not be \".\" or \"..\"" + got.str();
+  return {};
+}
+
 #define FIELD(expr)                \
   +[](DaemonConfig & c) -> auto& { \
     return c.expr;                 \
@@ -386,7 +413,7 @@ const KeyTable& table() {
              FIELD(calibration.peak_rate_deg_s));
     // [outputs]
     k.string("outputs.shm_name", "shared-memory snapshot name (shm_open, no '/'); \"\" = no snapshot",
-             FIELD(outputs.shm_name));
+             FIELD(outputs.shm_name), check_shm_name, "1..200 printable, no '/' or blank; \"\"");
     k.integer("outputs.shm_mode", "-", 0, 0777, "snapshot permissions, exactly (write 0o640 in TOML)",
               FIELD(outputs.shm_mode));
     k.string("outputs.shm_group", "snapshot group owner by name; \"\" = the daemon's group", FIELD(outputs.shm_group));
@@ -436,11 +463,26 @@ const KeyTable& table() {
 // The keys the file gives, with where: for the checks across keys.
 using GivenKeys = std::map<std::string, std::string>;  // key -> "file:line"
 
-// Every leaf must be a known key; every table a known section.
+// The sections of the key table: every proper prefix of a key ("motor", "motor.gpiod", ...).
+const std::set<std::string>& sections() {
+  static const std::set<std::string> s = [] {
+    std::set<std::string> out;
+    for (const auto& [key, k] : table().keys())
+      for (std::size_t dot = key.find('.'); dot != std::string::npos; dot = key.find('.', dot + 1))
+        out.insert(key.substr(0, dot));
+    return out;
+  }();
+  return s;
+}
+
+// Every leaf must be a known key; every table, even an empty one, a known section.
 void read_tree(const toml::table& t, const std::string& prefix, DaemonConfig& cfg, GivenKeys& given) {
   for (const auto& [k, node] : t) {
     const std::string key = prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
     if (const toml::table* sub = node.as_table()) {
+      if (!sections().contains(key))
+        throw ConfigError(where_of(cfg.source, node) + ": section [" + key +
+                          "]: unknown section (see rotahrsd --list-keys)");
       read_tree(*sub, key, cfg, given);
       continue;
     }
@@ -493,9 +535,77 @@ void check_relations(const DaemonConfig& c, const GivenKeys& given) {
             number_text(park_s + 1.0) + " s)");
 }
 
-}  // namespace
+// Before the TOML parser (recursive: a key of 40,000 dotted parts overflows
+// its stack): the text's size, and the depth of its keys and values. Depth:
+// dotted-key parts ('.' outside strings and comments, counted from the last
+// '=', ',', bracket, brace or line end; a float's point counts too, harmless)
+// and open brackets and braces. Strings are skipped; the parser checks them.
+void check_bounds(const std::string& text, const std::string& source) {
+  if (text.size() > kMaxConfigBytes)
+    throw ConfigError(source + ": " + std::to_string(text.size()) + " bytes, more than the " +
+                      std::to_string(kMaxConfigBytes) + " a configuration may have");
+  int line = 1, open = 0, dots = 0;
+  auto too_deep = [&](const char* what) {
+    throw ConfigError(source + ":" + std::to_string(line) + ": " + what + " deeper than " +
+                      std::to_string(kMaxConfigDepth) + " levels; not a rotahrsd configuration");
+  };
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (c == '"' || c == '\'') {  // a string: to its closing quote (three for a multi-line one)
+      const bool triple = i + 2 < text.size() && text[i + 1] == c && text[i + 2] == c;
+      std::size_t j = i + (triple ? 3 : 1);
+      for (; j < text.size(); ++j) {
+        const char d = text[j];
+        if (d == '\\' && c == '"') {  // an escape in a basic string
+          if (++j < text.size() && text[j] == '\n') ++line;
+          continue;
+        }
+        if (d == '\n') {
+          if (!triple) break;  // unterminated: the parser says so
+          ++line;
+          continue;
+        }
+        if (d == c && (!triple || text.compare(j, 3, std::string(3, c)) == 0)) {
+          j += triple ? 2 : 0;
+          break;
+        }
+      }
+      i = j < text.size() && text[j] == '\n' ? j - 1 : j;  // a newline is counted below
+      continue;
+    }
+    switch (c) {
+      case '#':
+        while (i + 1 < text.size() && text[i + 1] != '\n') ++i;
+        break;
+      case '\n':
+        ++line;
+        dots = 0;
+        break;
+      case '.':
+        if (++dots >= kMaxConfigDepth) too_deep("a dotted key");
+        break;
+      case '[':
+      case '{':
+        if (++open > kMaxConfigDepth) too_deep("arrays or inline tables nested");
+        dots = 0;
+        break;
+      case ']':
+      case '}':
+        open = std::max(0, open - 1);
+        dots = 0;
+        break;
+      case '=':
+      case ',':
+        dots = 0;
+        break;
+      default:
+        break;
+    }
+  }
+}
 
-DaemonConfig parse_config(const std::string& text, const std::string& source) {
+DaemonConfig parse_text(const std::string& text, const std::string& source, bool require_content) {
+  check_bounds(text, source);
   DaemonConfig cfg;
   cfg.source = source;
   toml::table root;
@@ -504,6 +614,10 @@ DaemonConfig parse_config(const std::string& text, const std::string& source) {
   } catch (const toml::parse_error& e) {
     throw ConfigError(source + ":" + std::to_string(e.source().begin.line) + ": " + std::string(e.description()));
   }
+  if (require_content && root.empty())
+    throw ConfigError(source +
+                      ": no keys or sections (an empty file); give at least one key, or no --config for the "
+                      "built-in simulated rig");
   GivenKeys given;
   read_tree(root, "", cfg, given);
   check_sim_only(cfg, given);
@@ -511,13 +625,43 @@ DaemonConfig parse_config(const std::string& text, const std::string& source) {
   return cfg;
 }
 
-DaemonConfig load_config(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw ConfigError(path + ": cannot read the file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parse_config(text.str(), path);
+// At most kMaxConfigBytes + 1 bytes of the file: a device (/dev/zero) or a
+// huge file is refused without reading it all.
+std::string read_bounded(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NOCTTY | O_NONBLOCK);
+  if (fd < 0) throw ConfigError(path + ": cannot read the file: " + std::strerror(errno));
+  struct Closer {
+    int fd;
+    ~Closer() { ::close(fd); }
+  } closer{fd};
+  struct stat sb {};
+  if (::fstat(fd, &sb) != 0) throw ConfigError(path + ": cannot read the file: " + std::strerror(errno));
+  if (S_ISDIR(sb.st_mode)) throw ConfigError(path + ": is a directory, not a configuration file");
+  if (!S_ISREG(sb.st_mode) && !S_ISFIFO(sb.st_mode) && !S_ISCHR(sb.st_mode))
+    throw ConfigError(path + ": not a regular file");
+  if (S_ISFIFO(sb.st_mode) || S_ISCHR(sb.st_mode)) ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) & ~O_NONBLOCK);
+  std::string text;
+  char buf[65536];
+  while (text.size() <= kMaxConfigBytes) {
+    const ssize_t n = ::read(fd, buf, sizeof buf);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) throw ConfigError(path + ": cannot read the file: " + std::strerror(errno));
+    if (n == 0) break;
+    text.append(buf, static_cast<std::size_t>(n));
+  }
+  if (text.size() > kMaxConfigBytes)
+    throw ConfigError(path + ": more than " + std::to_string(kMaxConfigBytes) +
+                      " bytes; not a configuration file (a configuration is a few KiB)");
+  return text;
 }
+
+}  // namespace
+
+DaemonConfig parse_config(const std::string& text, const std::string& source) {
+  return parse_text(text, source, false);
+}
+
+DaemonConfig load_config(const std::string& path) { return parse_text(read_bounded(path), path, true); }
 
 std::vector<KeyDoc> config_keys() {
   std::vector<KeyDoc> out;

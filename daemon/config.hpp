@@ -282,6 +282,11 @@ inline bool uses_sim_world(const DaemonConfig& c) {
 }
 
 // Parses and checks a file / text. Throws ConfigError naming key and line.
+// A file must be a regular file (or a readable stream) of at most
+// kMaxConfigBytes holding at least one key or section; text is bounded in
+// size and in key depth before the TOML parser sees it.
+inline constexpr std::size_t kMaxConfigBytes = std::size_t{1} << 20;
+inline constexpr int kMaxConfigDepth = 16;  // dotted-key parts, nested arrays and inline tables
 DaemonConfig load_config(const std::string& path);
 DaemonConfig parse_config(const std::string& toml_text, const std::string& source);
 

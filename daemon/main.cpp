@@ -4,6 +4,7 @@
 
 #include <cstdio>
 #include <iostream>
+#include <utility>
 
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
@@ -97,13 +98,19 @@ int main(int argc, char** argv) {
   }
   // Configuration: --check-config only parses and checks.
   DaemonConfig cfg;
+  for (const auto& [opt, path] : {std::pair<const char*, const std::string&>{"--config", config_path},
+                                  std::pair<const char*, const std::string&>{"--check-config", check_path}})
+    if (app.count(opt) > 0 && path.empty()) {
+      std::cerr << "rotahrsd: " << opt << " \"\": no file named (without --config: the built-in simulated rig)\n";
+      return kExitConfig;
+    }
   try {
-    if (!check_path.empty()) {
+    if (app.count("--check-config") > 0) {
       load_config(check_path);
       std::cout << check_path << ": configuration OK\n";
       return 0;
     }
-    if (!config_path.empty()) cfg = load_config(config_path);
+    if (app.count("--config") > 0) cfg = load_config(config_path);
   } catch (const ConfigError& e) {
     std::cerr << "rotahrsd: " << e.what() << "\n";
     return kExitConfig;

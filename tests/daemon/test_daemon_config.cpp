@@ -5,6 +5,10 @@
 // navigator's settings. Truth: the documented messages and the paper's scheme.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
 #include <map>
 #include <string>
 
@@ -154,4 +158,98 @@ TEST(DaemonConfig, MotorSchemeIsParsedByTheSchemeParserAndDrivesTheLevellingWind
             "t.toml:2: key 'motor.scheme': expected an array of step tokens, e.g. [\"z+\", \"y+\", \"z-\", \"y-\"]");
   EXPECT_EQ(error_of("[motor]\nscheme = [\n  \"z+\",\n  7,\n]\n"),
             "t.toml:4: key 'motor.scheme': expected step tokens (strings) such as \"z+\"");
+}
+
+// Issue 12, defect 4: a key of 40,000 dotted parts overflowed the TOML
+// parser's stack. Size and depth are bounded before it, naming file and line.
+TEST(DaemonConfig, DeepKeysNestingAndHugeTextAreRefusedBeforeTheParser) {
+  std::string deep = "a";
+  for (int i = 1; i < 40000; ++i) deep += ".a";
+  EXPECT_EQ(error_of("[imu]\nrate_hz = 200.0\n" + deep + " = 1\n"),
+            "t.toml:3: a dotted key deeper than 16 levels; not a rotahrsd configuration");
+  EXPECT_EQ(error_of("[" + deep + "]\n"), "t.toml:1: a dotted key deeper than 16 levels; not a rotahrsd configuration");
+  EXPECT_EQ(error_of("x = " + std::string(40000, '[') + std::string(40000, ']') + "\n"),
+            "t.toml:1: arrays or inline tables nested deeper than 16 levels; not a rotahrsd configuration");
+  EXPECT_EQ(error_of("x = " + std::string(40000, '{') + "\n"),
+            "t.toml:1: arrays or inline tables nested deeper than 16 levels; not a rotahrsd configuration");
+  // Dots and brackets inside strings and comments are not structure.
+  EXPECT_EQ(error_of("[daemon]\nlog_file = \"" + deep + "\" # " + std::string(100, '[') + "\n[replay]\nlog = '''\n" +
+                     deep + "\n'''\n"),
+            "no error");
+  EXPECT_EQ(error_of("[motor.encoder.outer]\noffset_deg = 1.5\n"), "no error");  // the deepest real section
+  const std::string huge = "# " + std::string(kMaxConfigBytes, 'x') + "\n";
+  EXPECT_EQ(error_of(huge), "t.toml: " + std::to_string(huge.size()) +
+                                " bytes, more than the 1048576 a configuration "
+                                "may have");
+}
+
+// Issue 12, defect 9: [evil] and other unknown sections, even empty, were accepted.
+TEST(DaemonConfig, UnknownSectionsAreRefusedEvenEmptyNamingSectionAndLine) {
+  EXPECT_EQ(error_of("[evil]\n"), "t.toml:1: section [evil]: unknown section (see rotahrsd --list-keys)");
+  EXPECT_EQ(error_of("[imu]\nrate_hz = 200.0\n\n[evil]\n[motor]\n"),
+            "t.toml:4: section [evil]: unknown section (see rotahrsd --list-keys)");
+  EXPECT_EQ(error_of("[motor.evil]\n"), "t.toml:1: section [motor.evil]: unknown section (see rotahrsd --list-keys)");
+  EXPECT_EQ(error_of("[imu.rate_hz]\n"),
+            "t.toml:1: section [imu.rate_hz]: unknown section (see rotahrsd --list-keys)");  // a key, not a section
+  EXPECT_EQ(error_of("[imu]\nevil = {}\n"), "t.toml:2: section [imu.evil]: unknown section (see rotahrsd --list-keys)");
+  EXPECT_EQ(error_of("[imu]\n[motor.gpiod.outer]\n[motor.encoder]\n"), "no error");  // known ones, empty
+}
+
+// Issue 12, defect 14: a shm_name with '/' passed the check and failed at start.
+TEST(DaemonConfig, ShmNameMustBeASharedMemoryNameNamingKeyAndLine) {
+  auto shm = [](const std::string& name) { return error_of("[outputs]\nshm_name = \"" + name + "\"\n"); };
+  EXPECT_EQ(shm("a/b"),
+            "t.toml:2: key 'outputs.shm_name': must not contain '/' (a shm_open name, not a path), got "
+            "\"a/b\" (3 characters)");
+  EXPECT_NE(shm("/rotahrs").find("t.toml:2: key 'outputs.shm_name': must not contain '/'"), std::string::npos);
+  for (const std::string bad : {" ", "  rotahrs", "rotahrs ", "a\\tb", "a\\nb", "\\u00e9t\\u00e9"})
+    EXPECT_NE(shm(bad).find("t.toml:2: key 'outputs.shm_name': must be printable ASCII without blanks"),
+              std::string::npos)
+        << bad << ": " << shm(bad);
+  EXPECT_NE(shm("..").find("t.toml:2: key 'outputs.shm_name': must not be \".\" or \"..\""), std::string::npos);
+  EXPECT_NE(shm(std::string(201, 'x')).find("t.toml:2: key 'outputs.shm_name': must be at most 200 characters"),
+            std::string::npos);
+  EXPECT_EQ(shm(std::string(200, 'x')), "no error");
+  EXPECT_EQ(shm(""), "no error");  // off
+  EXPECT_EQ(shm("rotahrs-test_2.a"), "no error");
+}
+
+namespace {
+
+std::string load_error(const std::string& path) {
+  try {
+    load_config(path);
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+std::filesystem::path temp_dir(const char* name) {
+  const auto d = std::filesystem::temp_directory_path() /
+                 (std::string("rotahrs-config-") + name + "-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(d);
+  return d;
+}
+
+}  // namespace
+
+// Issue 12, defects 4 and 8: an empty file or a directory passed as a valid
+// configuration (the built-in simulator); /dev/zero was read until bad_alloc.
+TEST(DaemonConfig, LoadRefusesEmptyFilesDirectoriesAndEndlessDevicesNamingThePath) {
+  const auto dir = temp_dir("load");
+  const std::string empty = (dir / "empty.toml").string(), comments = (dir / "comments.toml").string();
+  std::ofstream(empty).flush();
+  std::ofstream(comments) << "# nothing but a comment\n\n";
+  EXPECT_EQ(load_error(empty), empty +
+                                   ": no keys or sections (an empty file); give at least one key, or no --config for "
+                                   "the built-in simulated rig");
+  EXPECT_NE(load_error(comments).find(comments + ": no keys or sections"), std::string::npos);
+  EXPECT_EQ(load_error(dir.string()), dir.string() + ": is a directory, not a configuration file");
+  EXPECT_EQ(load_error("/dev/zero"),
+            "/dev/zero: more than 1048576 bytes; not a configuration file (a configuration is a few KiB)");
+  EXPECT_NE(load_error((dir / "missing.toml").string()).find("missing.toml: cannot read the file"), std::string::npos);
+  const std::string ok = (dir / "ok.toml").string();
+  std::ofstream(ok) << "[imu]\n";
+  EXPECT_EQ(load_error(ok), "no error");
 }

@@ -154,6 +154,71 @@ TEST(Rotahrsd, CheckConfigRefusesASimOnlyKeyOnHardwareNamingKeyAndLine) {
       << text;
 }
 
+// Issue 12, defects 4, 8, 9, 14: files that passed --check-config (or crashed
+// it) are refused with exit 2 and a message naming the path; an empty file or
+// a directory given to --config does not run the built-in simulator.
+TEST(Rotahrsd, CheckConfigAndConfigRefuseFilesThatAreNoConfiguration) {
+  const fs::path dir = temp_dir("not-config");
+  std::string deep = "a";
+  for (int i = 1; i < 40000; ++i) deep += ".a";
+  const std::pair<const char*, std::string> files[] = {
+      {"empty.toml", ""},
+      {"deep.toml", deep + " = 1\n"},
+      {"evil.toml", "[imu]\nrate_hz = 200.0\n[evil]\n"},
+      {"shm.toml", "[outputs]\nshm_name = \"a/b\"\n"},
+  };
+  const std::pair<const char*, const char*> says[] = {
+      {"empty.toml", ": no keys or sections"},
+      {"deep.toml", ":1: a dotted key deeper than 16 levels"},
+      {"evil.toml", ":3: section [evil]: unknown section"},
+      {"shm.toml", ":2: key 'outputs.shm_name': must not contain '/'"},
+  };
+  for (std::size_t i = 0; i < std::size(files); ++i) {
+    const fs::path cfg = dir / files[i].first;
+    std::ofstream(cfg) << files[i].second;
+    for (const char* mode : {"--check-config", "--config"}) {
+      const int code = run_to_exit({ROTAHRSD_PATH, mode, cfg.string()}, dir / "log.txt");
+      const std::string text = read_text(dir / "log.txt");
+      EXPECT_EQ(code, 2) << mode << " " << cfg << ": " << text;
+      EXPECT_NE(text.find(cfg.string() + says[i].second), std::string::npos) << mode << ": " << text;
+    }
+  }
+  const fs::path sub = dir / "a-directory";
+  fs::create_directories(sub);
+  for (const std::string& path : {sub.string(), std::string("/dev/zero")})
+    for (const char* mode : {"--check-config", "--config"}) {
+      const int code = run_to_exit({ROTAHRSD_PATH, mode, path}, dir / "log.txt");  // bounded: 30 s
+      const std::string text = read_text(dir / "log.txt");
+      EXPECT_EQ(code, 2) << mode << " " << path << ": " << text;
+      EXPECT_NE(text.find("rotahrsd: " + path + ": "), std::string::npos) << mode << ": " << text;
+      EXPECT_EQ(text.find("state:"), std::string::npos) << "the daemon ran: " << text;
+    }
+  for (const char* mode : {"--check-config", "--config"}) {
+    EXPECT_EQ(run_to_exit({ROTAHRSD_PATH, mode, ""}, dir / "log.txt"), 2) << mode << ": " << read_text(dir / "log.txt");
+    EXPECT_NE(read_text(dir / "log.txt").find("no file named"), std::string::npos);
+  }
+}
+
+// Issue 12, defect 4: rings of 1<<20 large records were allocated blindly
+// (bad_alloc, or the OOM killer later); the start now checks them against the
+// memory there is (here an address-space limit) and names the keys.
+TEST(Rotahrsd, RingsLargerThanTheMemoryAreAStartErrorNamingTheKeys) {
+  const fs::path dir = temp_dir("rings");
+  const fs::path cfg = dir / "rings.toml", log = dir / "log.txt";
+  std::ofstream(cfg) << short_daemon_config((dir / "state").string(),
+                                            "[rings]\nimu_capacity = 1048576\nencoder_capacity = 1048576\n"
+                                            "output_capacity = 1048576\nevent_capacity = 1048576\n");
+  // 400 MiB of address space: the binary runs, the rings (528 MiB) do not fit.
+  const std::string sh = std::string("ulimit -v 409600 && exec ") + ROTAHRSD_PATH + " --config " + cfg.string();
+  const int code = run_to_exit({"/bin/sh", "-c", sh}, log);
+  const std::string text = read_text(log);
+  EXPECT_EQ(code, 1) << text;
+  EXPECT_NE(text.find("start failed: the rings need "), std::string::npos) << text;
+  EXPECT_NE(text.find("rings.output_capacity 1048576 x "), std::string::npos) << text;
+  EXPECT_NE(text.find("MiB of memory available: lower the capacities"), std::string::npos) << text;
+  EXPECT_EQ(text.find("bad_alloc"), std::string::npos) << text;
+}
+
 TEST(Rotahrsd, HardwareTemplateStartsWithoutAHeadingReference) {
   const std::string path = std::string(SOURCE_DIR) + "/config/hardware.toml.template";
   const DaemonConfig c = parse_config(read_text(path), path);
@@ -184,7 +249,9 @@ TEST(Config, OutOfRangeWrongTypeAndSyntaxErrorsNameKeyAndLine) {
   EXPECT_EQ(error_of("[estimator]\nlevel_mode = \"sometimes\"\n"),
             "t.toml:2: key 'estimator.level_mode': must be one of cycle, static, got \"sometimes\"");
   EXPECT_EQ(error_of("[rings]\nimu_capacity = \"big\"\n"), "t.toml:2: key 'rings.imu_capacity': expected an integer");
-  EXPECT_EQ(error_of("[nonsense]\nx = 1\n"), "t.toml:2: key 'nonsense.x': unknown key (see rotahrsd --list-keys)");
+  EXPECT_EQ(error_of("[nonsense]\nx = 1\n"),
+            "t.toml:1: section [nonsense]: unknown section (see rotahrsd --list-keys)");
+  EXPECT_EQ(error_of("[imu]\nx = 1\n"), "t.toml:2: key 'imu.x': unknown key (see rotahrsd --list-keys)");
   EXPECT_NE(error_of("[imu\nrate_hz = 1\n").find("t.toml:1"), std::string::npos);
   EXPECT_NE(error_of("[motor]\nrate_hz = 100.0\n").find("motor.rate_hz"), std::string::npos);  // below the IMU rate
   // Parking from mid-turn: up to one 8 s step, then 180 deg at a 45 deg/s peak (8 s), + 1 s: 17 s.
