@@ -50,7 +50,7 @@ class CalibrationJob {
  public:
   CalibrationJob(const DaemonConfig& cfg, std::string calibration_path, MotorController& motor,
                  CalibrationHandoff& handoff, Ring<EstimatorRequest>& estimator_requests);
-  // The calibrate command: the table goes to the procedure (from a park too).
+  // The calibrate command: the table goes to the procedure (CommandJob refuses it while parked).
   void start(DaemonStatus& st);
   // Each period: progress, the result once the dwells are in, or the failure.
   void update(DaemonStatus& st, std::int64_t now_ns);

@@ -26,7 +26,11 @@ void CommandJob::apply(DaemonStatus& st) {
         spdlog::info("command: resume (rotary scheme from home)");
         break;
       case DaemonCommand::Kind::kCalibrate:
-        park_commanded_ = false;  // the procedure takes the table from a park too
+        if (park_commanded_) {  // parking or parked: the table stays parked until resume
+          st.detail = "calibrate refused: the table is parked until resume; send resume first";
+          spdlog::warn("command: {}", st.detail);
+          break;
+        }
         calibration_.start(st);
         break;
     }

@@ -19,7 +19,7 @@ class CommandJob {
 
   // Applies what was posted since the last period; flags, counters and detail into st.
   void apply(DaemonStatus& st);
-  // A park command holds the table (until resume or calibrate): the lifecycle's input.
+  // A park command holds the table until resume (calibrate is refused meanwhile): the lifecycle's input.
   bool park_commanded() const { return park_commanded_; }
 
  private:

@@ -55,9 +55,9 @@ CommandVerdict validate_command(const Command& command, const DaemonStateView& d
       break;
     case CommandKind::kStartCalibration:
       // Calibration turns the table: the rotating mode and a settled estimator are needed.
-      if (s != ROTAHRS_STATE_RUNNING && s != ROTAHRS_STATE_PARKED) {
-        return wrong_state(command, daemon, "running or parked");
-      }
+      // A parked table (parking, parked) stays parked until resume.
+      if (s == ROTAHRS_STATE_PARKED) return reject("calibrate: the table is parked until resume; send resume first");
+      if (s != ROTAHRS_STATE_RUNNING) return wrong_state(command, daemon, "running");
       if (daemon.mode != ROTAHRS_MODE_ROTATING) return reject("calibrate needs the rotating table mode");
       break;
     case CommandKind::kPark:

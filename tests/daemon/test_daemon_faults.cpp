@@ -211,3 +211,44 @@ TEST(DaemonScheme, TheConfiguredSchemeRunsAndSetsTheLevellingCycle) {
   EXPECT_EQ(code, 0);
   expect_attitude_near_truth(d.status(), 0.1);
 }
+
+// Issue 12, defect 5: calibrate while the table homed after a park failed
+// with a wrong reason and restarted the rotation. Parked means parked until
+// resume: calibrate is refused while parking and while parked, saying so,
+// and the table stays home; resume then restarts the scheme.
+TEST(DaemonCommands, CalibrateWhileParkingOrParkedIsRefusedAndTheTableStaysParked) {
+  Daemon d(parse_config(short_daemon_config(temp_dir("park-cal")), "park-cal"));
+  ASSERT_EQ(d.start(), "");
+  DaemonStatus st = wait_for(d, [](const DaemonStatus& s) { return s.state == DaemonState::kNavigating; });
+  ASSERT_EQ(st.state, DaemonState::kNavigating);
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));  // into the scheme's first 2 s step: turning
+  d.commands().post({DaemonCommand::Kind::kPark, 0.0});
+  st = wait_for(d, [](const DaemonStatus& s) { return s.state == DaemonState::kParking; });
+  ASSERT_EQ(st.state, DaemonState::kParking);
+
+  d.commands().post({DaemonCommand::Kind::kCalibrate, 0.0});  // while homing
+  st = wait_for(d, [](const DaemonStatus& s) { return s.state == DaemonState::kParked; });
+  EXPECT_EQ(st.state, DaemonState::kParked);
+  EXPECT_TRUE(st.flags.parked);
+  EXPECT_EQ(st.calibration, CalibrationState::kNone);
+  EXPECT_EQ(st.detail, "calibrate refused: the table is parked until resume; send resume first");
+
+  d.commands().post({DaemonCommand::Kind::kCalibrate, 0.0});  // and once parked
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(3);
+  bool stayed = true;
+  while (std::chrono::steady_clock::now() < until) {
+    st = d.status();
+    stayed = stayed && st.state == DaemonState::kParked && st.flags.parked && st.calibration == CalibrationState::kNone;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  EXPECT_TRUE(stayed) << "state " << to_string(st.state) << ", calibration " << static_cast<int>(st.calibration);
+  EXPECT_FALSE(saw(d.transitions(), DaemonState::kParking, DaemonState::kCalibrating));
+  EXPECT_FALSE(saw(d.transitions(), DaemonState::kParked, DaemonState::kCalibrating));
+  EXPECT_FALSE(saw(d.transitions(), DaemonState::kParking, DaemonState::kNavigating));
+
+  d.commands().post({DaemonCommand::Kind::kResume, 0.0});
+  st = wait_for(d, [](const DaemonStatus& s) { return s.state == DaemonState::kNavigating; });
+  EXPECT_EQ(st.state, DaemonState::kNavigating);
+  d.request_stop("test");
+  EXPECT_EQ(d.join(), 0);
+}

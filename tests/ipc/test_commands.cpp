@@ -21,7 +21,7 @@ TEST(ValidateCommand, AcceptsTheNormalCases) {
     EXPECT_TRUE(validate_command(cmd(CommandKind::kSetHeading, h), in(ROTAHRS_STATE_RUNNING)).accepted) << h;
   }
   EXPECT_TRUE(validate_command(cmd(CommandKind::kSetHeading, 10), in(ROTAHRS_STATE_ALIGNING)).accepted);
-  EXPECT_TRUE(validate_command(cmd(CommandKind::kStartCalibration), in(ROTAHRS_STATE_PARKED)).accepted);
+  EXPECT_TRUE(validate_command(cmd(CommandKind::kStartCalibration), in(ROTAHRS_STATE_RUNNING)).accepted);
   EXPECT_TRUE(validate_command(cmd(CommandKind::kPark), in(ROTAHRS_STATE_RUNNING)).accepted);
   EXPECT_TRUE(validate_command(cmd(CommandKind::kPark), in(ROTAHRS_STATE_FAULT)).accepted)
       << "parking is the safe action";
@@ -44,6 +44,9 @@ TEST(ValidateCommand, RejectsCommandsInTheWrongState) {
   expect_rejected(validate_command(cmd(CommandKind::kSetHeading, 5), in(ROTAHRS_STATE_CALIBRATING)), "calibrating");
   expect_rejected(validate_command(cmd(CommandKind::kSetHeading, 5), in(ROTAHRS_STATE_FAULT)), "fault");
   expect_rejected(validate_command(cmd(CommandKind::kStartCalibration), in(ROTAHRS_STATE_CALIBRATING)), "calibrating");
+  // Issue 12: parked (parking or parked after a park command) means parked until resume.
+  expect_rejected(validate_command(cmd(CommandKind::kStartCalibration), in(ROTAHRS_STATE_PARKED)),
+                  "parked until resume; send resume first");
   expect_rejected(validate_command(cmd(CommandKind::kStartCalibration), in(ROTAHRS_STATE_RUNNING, ROTAHRS_MODE_FIXED)),
                   "rotating");
   expect_rejected(validate_command(cmd(CommandKind::kResume), in(static_cast<rotahrs_state>(7))), "unknown");
