@@ -1,11 +1,15 @@
 #include "daemon/daemon.hpp"
 
+#include <fcntl.h>
+#include <sys/file.h>
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -71,6 +75,34 @@ double memory_available_bytes() {
     avail = std::min(avail, std::max(0.0, static_cast<double>(rl.rlim_cur) - used));
   }
   return avail;
+}
+
+// One daemon per state directory: an exclusive flock on <dir>/rotahrsd.lock,
+// held while the daemon lives (the kernel drops it when the process ends),
+// the holder's PID in the file. Returns the descriptor, or -1 and why.
+int lock_state_dir(const std::string& dir, std::string& error) {
+  const std::string path = dir + "/rotahrsd.lock";
+  const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0644);
+  if (fd < 0) {
+    error = "cannot open the lock file " + path + ": " + std::strerror(errno);
+    return -1;
+  }
+  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    const int err = errno;
+    char buf[32] = {};
+    const ssize_t n = ::pread(fd, buf, sizeof buf - 1, 0);
+    ::close(fd);
+    std::string pid = n > 0 ? std::string(buf, static_cast<std::size_t>(n)) : "unknown";
+    while (!pid.empty() && (pid.back() == '\n' || pid.back() == ' ')) pid.pop_back();
+    error = err == EWOULDBLOCK ? "state directory " + dir + " is in use by another rotahrsd (PID " + log_safe(pid) +
+                                     ", lock " + path + "); give each daemon its own daemon.state_dir"
+                               : "cannot lock " + path + ": " + std::strerror(err);
+    return -1;
+  }
+  const std::string pid = std::to_string(::getpid()) + "\n";
+  if (::ftruncate(fd, 0) != 0 || ::pwrite(fd, pid.data(), pid.size(), 0) != static_cast<ssize_t>(pid.size()))
+    spdlog::warn("lock file {}: cannot write the PID: {}", path, std::strerror(errno));
+  return fd;
 }
 
 }  // namespace
@@ -160,6 +192,7 @@ Daemon::~Daemon() {
     request_stop("destructor");
     join();
   }
+  if (lock_fd_ >= 0) ::close(lock_fd_);
 }
 
 void Daemon::add_sink(std::unique_ptr<OutputSink> sink) { sinks_.push_back(std::move(sink)); }
@@ -173,6 +206,15 @@ std::string Daemon::start() {
   // Backends and rings are allocated here, before any loop runs; the rings
   // only if they fit (a refusal naming the keys, not bad_alloc or the OOM killer).
   if (std::string err = ring_memory_error(cfg_, memory_available_bytes()); !err.empty()) return err;
+  // The state directory first, locked: a second daemon on it stops here, before it opens any device.
+  if (std::error_code ec; !std::filesystem::create_directories(state_dir_, ec) && ec)
+    return "cannot create state directory " + state_dir_ + ": " + ec.message();
+  if (lock_fd_ < 0) {
+    std::string err;
+    lock_fd_ = lock_state_dir(state_dir_, err);
+    if (lock_fd_ < 0) return err;
+  }
+  if (std::string err = state_file_problem(state_dir_); !err.empty()) return err;
   try {
     impl_ = std::make_unique<Impl>(cfg_);
   } catch (const std::exception& e) {  // a backend that cannot start: names the device or file at fault
@@ -185,9 +227,6 @@ std::string Daemon::start() {
       impl_->memory_locked = false;
     }
   }
-  if (std::error_code ec; !std::filesystem::create_directories(state_dir_, ec) && ec)
-    return "cannot create state directory " + state_dir_ + ": " + ec.message();
-  if (std::string err = state_file_problem(state_dir_); !err.empty()) return err;
   // The installation calibration: required if configured, else used if there.
   const std::string cal_path = calibration_path();
   if (std::error_code ec; !cfg_.estimator.calibration_file.empty() || std::filesystem::exists(cal_path, ec)) {

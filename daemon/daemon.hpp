@@ -84,6 +84,7 @@ class Daemon {
 
   DaemonConfig cfg_;
   std::string state_dir_;
+  int lock_fd_ = -1;  // <state_dir>/rotahrsd.lock, flock(LOCK_EX) from start() to the destructor
   std::unique_ptr<Impl> impl_;
   std::vector<std::unique_ptr<OutputSink>> sinks_;
   std::vector<std::unique_ptr<RealtimeSink>> rt_sinks_;

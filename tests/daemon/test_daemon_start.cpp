@@ -102,3 +102,27 @@ TEST(DaemonLog, ClientTextIsEscapedInTheCommandLogLine) {
   EXPECT_EQ(log_safe("plain id-1.2_3 ok"), "plain id-1.2_3 ok");
   EXPECT_EQ(log_safe(std::string("a\0b\tc", 5)), "a\\x00b\\tc");
 }
+
+// Issue 12, defect 11: nothing kept a second daemon (another snapshot name,
+// the same state directory) from overwriting the live one's state file. The
+// first holds an exclusive flock on <state_dir>/rotahrsd.lock; the second's
+// start is refused naming the directory and the first one's PID.
+TEST(DaemonStart, ASecondDaemonOnTheSameStateDirectoryIsRefusedNamingItAndThePid) {
+  const fs::path dir = temp_dir("lock");
+  {
+    Daemon first(parse_config(short_daemon_config(dir.string()), "first"));
+    ASSERT_EQ(first.start(), "");
+    Daemon second(
+        parse_config(short_daemon_config(dir.string(), "", "shm_name = \"other\"\ndds_enabled = false\n"), "second"));
+    EXPECT_EQ(second.start(), "state directory " + dir.string() + " is in use by another rotahrsd (PID " +
+                                  std::to_string(::getpid()) + ", lock " + (dir / "rotahrsd.lock").string() +
+                                  "); give each daemon its own daemon.state_dir");
+    first.request_stop("test");
+    EXPECT_EQ(first.join(), 0);
+  }
+  // Once the first is gone, the directory is free again.
+  Daemon third(parse_config(short_daemon_config(dir.string()), "third"));
+  EXPECT_EQ(third.start(), "");
+  third.request_stop("test");
+  EXPECT_EQ(third.join(), 0);
+}
