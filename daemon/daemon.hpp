@@ -37,6 +37,10 @@ struct RunSummary {
   double final_error_deg[3] = {0, 0, 0};
 };
 
+// Empty if the rings of `cfg` ([rings], and record.ring_capacity when
+// recording) fit in half of available_bytes; else the refusal, naming the keys.
+std::string ring_memory_error(const DaemonConfig& cfg, double available_bytes);
+
 class Daemon {
  public:
   explicit Daemon(DaemonConfig cfg);
@@ -80,6 +84,7 @@ class Daemon {
 
   DaemonConfig cfg_;
   std::string state_dir_;
+  int lock_fd_ = -1;  // <state_dir>/rotahrsd.lock, flock(LOCK_EX) from start() to the destructor
   std::unique_ptr<Impl> impl_;
   std::vector<std::unique_ptr<OutputSink>> sinks_;
   std::vector<std::unique_ptr<RealtimeSink>> rt_sinks_;
