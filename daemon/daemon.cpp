@@ -32,6 +32,7 @@
 #include "daemon/systemd_notify.hpp"
 #include "estimator/estimator_step.hpp"
 #include "record/log_writer.hpp"
+#include "storage/atomic_file.hpp"
 #include "storage/calibration_file.hpp"
 
 namespace rotahrs::daemon {
@@ -215,6 +216,17 @@ std::string Daemon::start() {
     if (lock_fd_ < 0) return err;
   }
   if (std::string err = state_file_problem(state_dir_); !err.empty()) return err;
+  // What interrupted atomic writes (a crash, a power cut) left of the files
+  // this daemon replaces: the state file and the calibration file.
+  try {
+    const std::filesystem::path state = state_file_path(state_dir_), cal = calibration_path();
+    std::size_t removed = 0;
+    for (const std::filesystem::path& p : {state, cal})
+      removed += storage::remove_stale_temporaries(p.parent_path(), p.filename().string());
+    if (removed > 0) spdlog::info("removed {} temporary file(s) left by interrupted writes", removed);
+  } catch (const std::exception& e) {
+    spdlog::warn("leftover temporary files not removed: {}", e.what());
+  }
   try {
     impl_ = std::make_unique<Impl>(cfg_);
   } catch (const std::exception& e) {  // a backend that cannot start: names the device or file at fault

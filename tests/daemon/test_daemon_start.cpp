@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <filesystem>
+#include <fstream>
 #include <sstream>
 #include <string>
 
@@ -125,4 +126,21 @@ TEST(DaemonStart, ASecondDaemonOnTheSameStateDirectoryIsRefusedNamingItAndThePid
   EXPECT_EQ(third.start(), "");
   third.request_stop("test");
   EXPECT_EQ(third.join(), 0);
+}
+
+// Issue 12, defect 13: temporaries that interrupted atomic writes left of the
+// state file and the calibration file are removed when the daemon starts;
+// other files in the folder are not touched.
+TEST(DaemonStart, TemporariesLeftByInterruptedWritesAreRemovedAtStart) {
+  const fs::path dir = temp_dir("temporaries");
+  const fs::path stale_state = dir / ".rotahrsd.state.json.a1B2c3", stale_cal = dir / ".calibration.toml.Zz9Yy8";
+  const fs::path other = dir / ".unrelated.txt.a1B2c3";
+  for (const fs::path& p : {stale_state, stale_cal, other}) std::ofstream(p) << "half written";
+  Daemon d(parse_config(short_daemon_config(dir.string()), "temporaries"));
+  ASSERT_EQ(d.start(), "");
+  EXPECT_FALSE(fs::exists(stale_state));
+  EXPECT_FALSE(fs::exists(stale_cal));
+  EXPECT_TRUE(fs::exists(other));
+  d.request_stop("test");
+  EXPECT_EQ(d.join(), 0);
 }
