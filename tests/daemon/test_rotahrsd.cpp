@@ -28,6 +28,15 @@
 
 extern char** environ;
 
+// AddressSanitizer builds (gcc says __SANITIZE_ADDRESS__, clang __has_feature).
+#if defined(__SANITIZE_ADDRESS__)
+#define ROTAHRS_TEST_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define ROTAHRS_TEST_ASAN 1
+#endif
+#endif
+
 namespace fs = std::filesystem;
 using namespace rotahrs::daemon;
 
@@ -205,6 +214,12 @@ TEST(Rotahrsd, CheckConfigAndConfigRefuseFilesThatAreNoConfiguration) {
 // (bad_alloc, or the OOM killer later); the start now checks them against the
 // memory there is (here an address-space limit) and names the keys.
 TEST(Rotahrsd, RingsLargerThanTheMemoryAreAStartErrorNamingTheKeys) {
+#ifdef ROTAHRS_TEST_ASAN
+  // AddressSanitizer reserves terabytes of shadow address space at start,
+  // which no ulimit -v leaves it; DaemonStart.RingsAreCheckedAgainstTheMemory
+  // BeforeAllocating covers the same check in-process.
+  GTEST_SKIP() << "the binary cannot start under ulimit -v with AddressSanitizer";
+#endif
   const fs::path dir = temp_dir("rings");
   const fs::path cfg = dir / "rings.toml", log = dir / "log.txt";
   std::ofstream(cfg) << short_daemon_config((dir / "state").string(),
@@ -309,7 +324,7 @@ TEST(Rotahrsd, AFrozenProcessNeverPublishesAWrongAttitudeMarkedValid) {
   }
   ASSERT_FALSE(files.empty()) << read_text(log);
   const SimSettings truth;  // the static vehicle of the [sim] defaults
-  std::uint64_t valid = 0, violations = 0, realignments = 0;
+  std::uint64_t valid = 0, violations = 0, realignments = 0, table_unknown = 0;
   double worst_ratio = 0.0;
   rotahrs::NavState last_state = rotahrs::NavState::kWaiting;
   rotahrs::record::LogReader reader(files);
@@ -317,6 +332,7 @@ TEST(Rotahrsd, AFrozenProcessNeverPublishesAWrongAttitudeMarkedValid) {
       rotahrs::record::replay_log(reader, std::nullopt, [&](const rotahrs::NavOutput& o, const rotahrs::NavOutput*) {
         last_state = o.state;
         realignments = o.counters.realignments;
+        table_unknown = o.counters.table_unknown;
         if (o.state != rotahrs::NavState::kNavigating) return;
         ++valid;
         const double e[3] = {o.pitch_deg - truth.pitch_deg, o.roll_deg - truth.roll_deg,
@@ -330,10 +346,14 @@ TEST(Rotahrsd, AFrozenProcessNeverPublishesAWrongAttitudeMarkedValid) {
         if (bad) ++violations;
       });
   std::cout << "[ freeze ] " << valid << " of " << r.live_outputs << " records marked valid, worst |error| / 3 sigma "
-            << worst_ratio << ", " << violations << " violations, " << realignments << " realignments\n";
+            << worst_ratio << ", " << violations << " violations, " << realignments << " realignments, "
+            << table_unknown << " records without the table angle\n";
   EXPECT_GT(valid, 1000u);
   EXPECT_EQ(violations, 0u) << "worst |error| / 3 sigma " << worst_ratio;
-  EXPECT_GE(realignments, 1u) << "a 10 s freeze cannot be carried across";
+  // It said so: records inside the freeze have no table angle (flagged, 1-sigma
+  // 180 deg), and where the IMU ring overflowed (how far depends on how fast
+  // the source catches up: under ASan it may not) the gap is not carried across.
+  EXPECT_GT(table_unknown, 0u);
   EXPECT_EQ(last_state, rotahrs::NavState::kNavigating);
   EXPECT_EQ(r.identical, r.live_outputs);
   EXPECT_TRUE(r.clean());
