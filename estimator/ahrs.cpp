@@ -31,8 +31,10 @@ void Ahrs::align(const Vec3& mean_accel_b, double vehicle_heading_deg, const Tab
   set_vehicle_attitude(C_d_n_from_level(level_vehicle(f_d), vehicle_heading_deg), table);
 }
 
-Mat3 Ahrs::C_d_n(const TableAngles& table) const {
-  return strapdown_.C_b_n() * settings_.C_b_r.transpose() * rotahrs::C_r_d(table).transpose();
+Mat3 vehicle_dcm(const Mat3& C_b_n, const Mat3& C_b_r, const TableAngles& table) {
+  return C_b_n * C_b_r.transpose() * C_r_d(table).transpose();
 }
+
+Mat3 Ahrs::C_d_n(const TableAngles& table) const { return vehicle_dcm(strapdown_.C_b_n(), settings_.C_b_r, table); }
 
 }  // namespace rotahrs

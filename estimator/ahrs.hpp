@@ -22,6 +22,10 @@ void for_each_field(T& s, F&& f) {
   f("strapdown", strapdown), f("C_b_r", C_b_r);
 }
 
+// C_d_n = C_b_n C_b_r^T C_r_d^T (docs/design.md sec. 4.3): the vehicle
+// attitude from an IMU attitude, the installation and the table angles.
+Mat3 vehicle_dcm(const Mat3& C_b_n, const Mat3& C_b_r, const TableAngles& table);
+
 // Pitch and roll of the IMU from a specific force averaged at rest (m/s^2 or
 // any unit: only directions matter). ENU, right-forward-up body axes.
 Euler level_from_accel(const Vec3& mean_accel_b);

@@ -303,8 +303,7 @@ bool Navigator::process(const Pending& p, NavOutput& out) {
     if (!bridgeable) {
       // The heading of the last sample whose table angles were measured:
       // the best guess to level with, flagged unknown all the same.
-      const Mat3 C_d_n_known =
-          last_known_q_b_n_.toRotationMatrix() * s_.ahrs.C_b_r.transpose() * C_r_d(last_known_table_).transpose();
+      const Mat3 C_d_n_known = vehicle_dcm(last_known_q_b_n_.toRotationMatrix(), s_.ahrs.C_b_r, last_known_table_);
       s_.heading_deg = attitude_from_dcm(C_d_n_known).heading_deg;
       s_.heading_known = flags_.heading_known = false;
       restart_alignment();
