@@ -35,10 +35,12 @@ Mat3 C_d_n_from_level(const LevelEstimate& level, double heading_deg) {
   return dcm_from_euler({level.pitch_rad, level.roll_rad, yaw_rad_from_heading(heading_deg)});
 }
 
-LevelAccuracy expected_level_accuracy(double noise, double bias, double averaged_s, bool whole_cycles, double g) {
+LevelAccuracy expected_level_accuracy(double noise, double bias, double averaged_s, bool whole_cycles, double missing_s,
+                                      double g) {
   LevelAccuracy a;
   a.noise_deg = averaged_s > 0.0 ? noise / (g * std::sqrt(averaged_s)) * kRadToDeg : 0.0;
-  a.bias_deg = whole_cycles ? 0.0 : std::atan2(bias, g) * kRadToDeg;
+  const double left_m_s2 = averaged_s > 0.0 ? std::min(bias, 2.0 * missing_s * bias / averaged_s) : bias;
+  a.bias_deg = std::atan2(whole_cycles ? left_m_s2 : bias, g) * kRadToDeg;
   a.total_deg = std::hypot(a.noise_deg, a.bias_deg);
   return a;
 }

@@ -46,7 +46,11 @@ struct LevelAccuracy {
   double bias_deg = 0.0;
   double total_deg = 0.0;
 };
+// missing_s: time the window lost (gaps, samples whose table angles were a
+// guess). Over whole cycles the bias cancels except over the lost time and
+// the time the window ran on to make up for it: at most 2 x missing_s x bias
+// over the averaged time.
 LevelAccuracy expected_level_accuracy(double accel_noise_m_s2_rthz, double accel_bias_m_s2, double averaged_s,
-                                      bool whole_cycles, double g_m_s2 = 9.80665);
+                                      bool whole_cycles, double missing_s = 0.0, double g_m_s2 = 9.80665);
 
 }  // namespace rotahrs

@@ -128,6 +128,7 @@ void Navigator::set_table_status(const TableStatus& table) {
 void Navigator::restart_levelling() {
   leveller_.reset();
   level_table_rotated_ = true;
+  level_missing_s_ = 0.0;
 }
 
 void Navigator::restart_alignment() {
@@ -381,20 +382,23 @@ bool Navigator::process(const Pending& p, NavOutput& out) {
     // The vehicle is at rest while it levels: the table moves, the vehicle
     // does not. The accelerometer bias cancels only over a whole cycle of
     // table positions: samples lost in a gap, or left out because their
-    // table angles are a guess, would leave part of it, so the window starts
-    // over (the fault matrix found a freeze mid-levelling 4 sigma off). The
-    // gyrocompass fits the gyro bias with the Earth rate, so it takes the
-    // intervals it has and goes on.
-    if (p.after_gap || table.unknown) restart_levelling();
+    // table angles are a guess, leave part of it. A little lost time grows
+    // the 1-sigma; more starts the window over (the fault matrix found a
+    // freeze mid-levelling 4 sigma off). The gyrocompass fits the gyro bias
+    // with the Earth rate, so it takes the intervals it has and goes on.
+    if (p.after_gap) level_missing_s_ += std::max(0.0, gap_s - nominal_dt_s);
+    if (table.unknown) level_missing_s_ += nominal_dt_s;
+    if (level_missing_s_ > s_.level_max_missing_fraction * s_.level_window_s) {
+      restart_levelling();
+      ++counters_.level_restarts;
+    }
     if (!table.unknown) leveller_.add(s.accel_m_s2, table.angles, nominal_dt_s);
     level_table_rotated_ = level_table_rotated_ && flags_.rotation_active;
     if (gyrocompassing() && !table.unknown && !before.unknown)
       gyrocompass_.add(gyro_rad_s, iv.start, iv.end, iv.length_s);
     if (alignment_done(nominal_dt_s)) {
       const LevelEstimate level = leveller_.estimate();
-      // With the table held the bias stays in the tilt: the sigma says so.
-      const LevelAccuracy acc = expected_level_accuracy(s_.accel_noise_m_s2_rthz, s_.accel_bias_m_s2, level.averaged_s,
-                                                        s_.level_whole_cycles && level_table_rotated_);
+      const LevelAccuracy acc = level_accuracy(level);
       if (gyrocompassing()) {
         // North found: it is the heading reference from now on, with its own 1-sigma.
         const GyrocompassEstimate g = gyrocompass_.estimate(level.mean_f_d_m_s2, acc.total_deg * kDegToRad);
@@ -448,11 +452,17 @@ bool Navigator::alignment_done(double nominal_dt_s) {
   return gyrocompass_estimate().sigma_deg <= s_.gyrocompass_target_sigma_deg;
 }
 
+LevelAccuracy Navigator::level_accuracy(const LevelEstimate& level) const {
+  // With the table held the bias stays in the tilt: the sigma says so.
+  return expected_level_accuracy(s_.accel_noise_m_s2_rthz, s_.accel_bias_m_s2, level.averaged_s,
+                                 s_.level_whole_cycles && level_table_rotated_, level_missing_s_);
+}
+
 GyrocompassEstimate Navigator::gyrocompass_estimate() const {
+  // The same tilt sigma as the levelling that ends the alignment, so the
+  // target is tested with the sigma the heading will be reported with.
   const LevelEstimate level = leveller_.estimate();
-  const LevelAccuracy acc =
-      expected_level_accuracy(s_.accel_noise_m_s2_rthz, s_.accel_bias_m_s2, level.averaged_s, s_.level_whole_cycles);
-  return gyrocompass_.estimate(level.mean_f_d_m_s2, acc.total_deg * kDegToRad);
+  return gyrocompass_.estimate(level.mean_f_d_m_s2, level_accuracy(level).total_deg * kDegToRad);
 }
 
 void Navigator::ekf_step(const Vec3& gyro_rad_s, const Vec3& accel_m_s2, double dt_s, const TableAngles& table) {

@@ -69,7 +69,13 @@ struct NavigatorSettings {
   Attitude given_attitude;         // vehicle attitude for kGiven, deg
   double level_window_s = 128.0;   // levelling averages this much data, s (one rotation cycle: bias cancels)
   bool level_whole_cycles = true;  // the window spans whole rotation cycles (for the sigma model)
-  double heading_deg = 0.0;        // heading from the external heading source, deg compass
+  // A levelling window that lost time (gaps, samples with the table angles a
+  // guess) goes on, its 1-sigma grown by the bias left uncancelled there
+  // (expected_level_accuracy: 2 x 5 mg x the lost fraction, 0.03 deg at
+  // 5 %); beyond this fraction of level_window_s it starts over. Starting
+  // over on every lost sample could keep levelling from ever ending, -.
+  double level_max_missing_fraction = 0.25;
+  double heading_deg = 0.0;  // heading from the external heading source, deg compass
   // False: no heading reference yet (a hardware run without one). The output
   // then flags the heading not known and gives it a 1-sigma of 180 deg until
   // set_heading() provides one; pitch and roll are unaffected.
@@ -103,10 +109,11 @@ template <FieldsOf<NavigatorSettings> T, typename F>
 void for_each_field(T& n, F&& f) {
   auto& [imu_rate_hz, gyro_range_rad_s, accel_range_m_s2, saturation_fraction, encoder_delay_s, encoder_resolution_deg,
          max_encoder_wait_s, gap_factor, clock_jump_tolerance_s, max_encoder_interval_s, max_bridge_s,
-         vehicle_rate_bound_deg_s, initial_attitude, given_attitude, level_window_s, level_whole_cycles, heading_deg,
-         heading_known, heading_source, gyrocompass_budget_s, gyrocompass_target_sigma_deg, gyro_cal, gyro_cal_settings,
-         filter, ekf, output_decimation, heading_sigma_deg, gyro_noise_rad_s_rthz, accel_noise_m_s2_rthz,
-         accel_bias_m_s2, gyro_bias_rad_s, rotation_residual_deg, ahrs] = n;
+         vehicle_rate_bound_deg_s, initial_attitude, given_attitude, level_window_s, level_whole_cycles,
+         level_max_missing_fraction, heading_deg, heading_known, heading_source, gyrocompass_budget_s,
+         gyrocompass_target_sigma_deg, gyro_cal, gyro_cal_settings, filter, ekf, output_decimation, heading_sigma_deg,
+         gyro_noise_rad_s_rthz, accel_noise_m_s2_rthz, accel_bias_m_s2, gyro_bias_rad_s, rotation_residual_deg, ahrs] =
+      n;
   f("imu_rate_hz", imu_rate_hz), f("gyro_range_rad_s", gyro_range_rad_s), f("accel_range_m_s2", accel_range_m_s2);
   f("saturation_fraction", saturation_fraction), f("encoder_delay_s", encoder_delay_s);
   f("encoder_resolution_deg", encoder_resolution_deg);
@@ -115,7 +122,8 @@ void for_each_field(T& n, F&& f) {
   f("max_bridge_s", max_bridge_s), f("vehicle_rate_bound_deg_s", vehicle_rate_bound_deg_s);
   f("initial_attitude", initial_attitude);
   f("given_attitude", given_attitude), f("level_window_s", level_window_s);
-  f("level_whole_cycles", level_whole_cycles), f("heading_deg", heading_deg), f("heading_known", heading_known);
+  f("level_whole_cycles", level_whole_cycles), f("level_max_missing_fraction", level_max_missing_fraction);
+  f("heading_deg", heading_deg), f("heading_known", heading_known);
   f("heading_source", heading_source), f("gyrocompass_budget_s", gyrocompass_budget_s);
   f("gyrocompass_target_sigma_deg", gyrocompass_target_sigma_deg);
   f("gyro_cal", gyro_cal), f("gyro_cal_settings", gyro_cal_settings), f("filter", filter), f("ekf", ekf);
@@ -182,6 +190,7 @@ struct NavCounters {
   std::uint64_t gyro_cal_updates = 0;         // fits applied at cycle ends
   std::uint64_t table_unknown = 0;            // records without a near encoder sample
   std::uint64_t realignments = 0;             // interruptions too long to carry the attitude across: levelled again
+  std::uint64_t level_restarts = 0;           // levelling windows started over: lost over level_max_missing_fraction
   std::uint64_t gravity_updates = 0;          // ekf: gravity measurements applied
   std::uint64_t gravity_rejected_norm = 0;    // ... refused: | |f| - g | beyond the gate
   std::uint64_t gravity_rejected_chi2 = 0;    // ... refused by the innovation test
@@ -194,15 +203,16 @@ template <FieldsOf<NavCounters> T, typename F>
 void for_each_field(T& c, F&& f) {
   auto& [imu_accepted, rejected_nonfinite, rejected_out_of_range, rejected_saturated, rejected_non_monotonic, gaps,
          clock_jumps, encoder_extrapolated, encoder_rejected, pending_overflow, gyro_cal_steps_used,
-         gyro_cal_steps_rejected, gyro_cal_updates, table_unknown, realignments, gravity_updates, gravity_rejected_norm,
-         gravity_rejected_chi2, filter_resets] = c;
+         gyro_cal_steps_rejected, gyro_cal_updates, table_unknown, realignments, level_restarts, gravity_updates,
+         gravity_rejected_norm, gravity_rejected_chi2, filter_resets] = c;
   f("imu_accepted", imu_accepted), f("rejected_nonfinite", rejected_nonfinite);
   f("rejected_out_of_range", rejected_out_of_range), f("rejected_saturated", rejected_saturated);
   f("rejected_non_monotonic", rejected_non_monotonic), f("gaps", gaps), f("clock_jumps", clock_jumps);
   f("encoder_extrapolated", encoder_extrapolated), f("encoder_rejected", encoder_rejected);
   f("pending_overflow", pending_overflow), f("gyro_cal_steps_used", gyro_cal_steps_used);
   f("gyro_cal_steps_rejected", gyro_cal_steps_rejected), f("gyro_cal_updates", gyro_cal_updates);
-  f("table_unknown", table_unknown), f("realignments", realignments), f("gravity_updates", gravity_updates);
+  f("table_unknown", table_unknown), f("realignments", realignments), f("level_restarts", level_restarts);
+  f("gravity_updates", gravity_updates);
   f("gravity_rejected_norm", gravity_rejected_norm), f("gravity_rejected_chi2", gravity_rejected_chi2);
   f("filter_resets", filter_resets);
 }
@@ -324,6 +334,9 @@ class Navigator {
   bool gyrocompassing() const { return s_.heading_source == InitialHeading::kGyrocompass; }
   // Levelled long enough, and the gyrocompass (if on) has spent its budget or met its target.
   bool alignment_done(double nominal_dt_s);
+  // The tilt 1-sigma of the levelling so far (accelerometer noise, the bias
+  // the window did not cancel).
+  LevelAccuracy level_accuracy(const LevelEstimate& level) const;
 
   NavigatorSettings s_;
   Ahrs ahrs_;
@@ -331,6 +344,7 @@ class Navigator {
   // The table ran the scheme through every sample of the levelling window:
   // only then does the accelerometer bias cancel (the whole-cycle sigma).
   bool level_table_rotated_ = true;
+  double level_missing_s_ = 0.0;  // time this levelling window lost, s
   Gyrocompass gyrocompass_;
   double gyrocompass_next_check_s_ = 0.0;  // the next whole cycle to test the target sigma at, s
   Vec3 w_ie_n_rad_s_;

@@ -26,7 +26,7 @@ SimLevelling simulate_levelling(const Scenario& sc, const Mat3& C_b_r_assumed, s
   out.pitch_error_deg = out.estimate.pitch_rad * kRadToDeg - sc.motion.initial.pitch_deg;
   out.roll_error_deg = out.estimate.roll_rad * kRadToDeg - sc.motion.initial.roll_deg;
   out.expected = expected_level_accuracy(sc.accel.noise_density, sc.accel.bias.head<2>().cwiseAbs().maxCoeff(),
-                                         out.estimate.averaged_s, rotating, rig.gravity_m_s2());
+                                         out.estimate.averaged_s, rotating, 0.0, rig.gravity_m_s2());
   return out;
 }
 

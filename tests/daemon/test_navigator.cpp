@@ -26,6 +26,8 @@ struct Feed {
   double encoder_late_s = 0.0;  // encoder stamps are this late
   // Return false to drop the sample; may modify it.
   std::function<bool(ImuSample&)> imu_hook = [](ImuSample&) { return true; };
+  // Sees every record and its time since the start, s.
+  std::function<void(const NavOutput&, double t_s)> on_record = [](const NavOutput&, double) {};
   Feed()
       : rig(sensors::RigSettings{}, sensors::VehicleMotion([] {
               sensors::VehicleMotionSettings m;
@@ -56,6 +58,7 @@ struct Feed {
       for (NavOutput out; nav.next(out);) {
         last = out;
         const double t_s = static_cast<double>(out.t_ns - kT0Ns) * 1e-9;
+        on_record(out, t_s);
         if (t_s < check_from_s || out.state != NavState::kNavigating) continue;
         const Attitude truth = attitude_from_dcm(rig.at(t_s).C_d_n);
         worst = std::max({worst, std::abs(out.pitch_deg - truth.pitch_deg), std::abs(out.roll_deg - truth.roll_deg),
@@ -154,6 +157,84 @@ TEST(Navigator, GapIsBridgedWithTheEncoders) {
   const double worst = f.run(nav, 2 * f.seq.cycle_s(), 0.0, last);
   EXPECT_EQ(nav.counters().gaps, 1u);
   EXPECT_LT(worst, 0.02);
+}
+
+namespace {
+
+// Levelling with a 5 mg accelerometer bias while the IMU loses the samples
+// `lost` names: when the first navigating record came, the worst tilt error
+// over the next 2 s against the truth, and the worst error / 1-sigma. The
+// gyro terms of the paper's sigma are zeroed (the gyros are ideal), so the
+// 1-sigma is the levelling's own.
+struct LossyLevelling {
+  double navigating_from_s = -1.0, worst_tilt_deg = 0.0, worst_ratio = 0.0, start_sigma_deg = 0.0;
+  NavCounters counters;
+};
+LossyLevelling level_losing(const std::function<bool(double t_s, long n)>& lost) {
+  Feed f;
+  long n = 0;
+  f.imu_hook = [&](ImuSample& x) {
+    x.accel_m_s2 += Vec3(0.035, -0.03, 0.014);  // 4.9 mg in b: the table turns it through every direction
+    return !lost(static_cast<double>(x.t_ns - kT0Ns) * 1e-9, ++n);
+  };
+  LossyLevelling r;
+  f.on_record = [&](const NavOutput& out, double t_s) {
+    if (out.state != NavState::kNavigating) return;
+    if (r.navigating_from_s < 0.0) {
+      r.navigating_from_s = t_s;
+      r.start_sigma_deg = out.sigma_deg[0];
+    }
+    if (t_s > r.navigating_from_s + 2.0) return;
+    const Attitude truth = attitude_from_dcm(f.rig.at(t_s).C_d_n);
+    const double pitch_err = std::abs(out.pitch_deg - truth.pitch_deg),
+                 roll_err = std::abs(out.roll_deg - truth.roll_deg);
+    r.worst_tilt_deg = std::max({r.worst_tilt_deg, pitch_err, roll_err});
+    r.worst_ratio = std::max({r.worst_ratio, pitch_err / out.sigma_deg[0], roll_err / out.sigma_deg[1]});
+    r.counters = out.counters;
+  };
+  NavigatorSettings s = settings_for(f);
+  s.rotation_residual_deg = 0.0;
+  s.gyro_noise_rad_s_rthz = 0.0;
+  Navigator nav(s);
+  NavOutput last;
+  f.run(nav, 3 * f.seq.cycle_s(), 0.0, last);
+  return r;
+}
+
+}  // namespace
+
+// Review finding: a levelling window that started over on every lost sample
+// might never end on an IMU that drops samples. Lost time now grows the
+// 1-sigma by the bias it leaves (2 x b x lost / averaged), and only past a
+// quarter of the window starts it over.
+TEST(Navigator, LevellingRidesOutLostSamplesWithAnHonestSigma) {
+  const double cycle_s = motor::RotaryScheme::paper16(1.0).cycle_s();
+  // Every tenth sample of the first cycle lost: 10 % of the window.
+  const LossyLevelling dispersed = level_losing([&](double t_s, long n) { return t_s < cycle_s && n % 10 == 0; });
+  EXPECT_EQ(dispersed.counters.level_restarts, 0u);
+  EXPECT_GT(dispersed.counters.gaps, 100u);
+  // The window runs on by the lost time, and no further.
+  EXPECT_NEAR(dispersed.navigating_from_s, 1.1 * cycle_s, 0.05);
+  // 2 x 4.9 mg x 10 %: up to 0.057 deg left, and the noise-free window says so.
+  EXPECT_GT(dispersed.start_sigma_deg, 0.05);
+  EXPECT_LE(dispersed.worst_ratio, 3.0);
+
+  // 3 s lost at once mid-window: 19 %, most of three steps' bias left in.
+  const LossyLevelling gap = level_losing([&](double t_s, long) { return t_s > 5.0 && t_s < 8.0; });
+  EXPECT_EQ(gap.counters.level_restarts, 0u);
+  EXPECT_NEAR(gap.navigating_from_s, cycle_s + 3.0, 0.05);
+  EXPECT_GT(gap.worst_tilt_deg, 1e-3);  // a real error to judge the sigma by
+  EXPECT_LE(gap.worst_ratio, 3.0);
+}
+
+TEST(Navigator, LevellingStartsOverWhenItLostMoreThanAQuarter) {
+  const double cycle_s = motor::RotaryScheme::paper16(1.0).cycle_s();
+  // 5 s of a 16 s window: over the quarter. The window starts over after it
+  // and, whole again, cancels the bias.
+  const LossyLevelling r = level_losing([&](double t_s, long) { return t_s > 5.0 && t_s < 10.0; });
+  EXPECT_EQ(r.counters.level_restarts, 1u);
+  EXPECT_NEAR(r.navigating_from_s, 10.0 + cycle_s, 0.05);
+  EXPECT_LT(r.worst_tilt_deg, 1e-3);
 }
 
 TEST(Navigator, ClockJumpIsDetectedAndAbsorbed) {

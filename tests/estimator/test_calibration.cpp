@@ -123,4 +123,9 @@ TEST(Levelling, ExpectedAccuracyClosedForms) {
   const LevelAccuracy c = expected_level_accuracy(1e-3, 5e-3 * kG, 100.0, true);
   EXPECT_DOUBLE_EQ(c.bias_deg, 0.0);
   EXPECT_NEAR(c.noise_deg, 1e-3 / (kG * 10.0) * kRadToDeg, 1e-15);
+  // 5 s lost of 100 s: the bias over the lost time and over the 5 s run on to
+  // make it up, 2 x 5 / 100 of it; never more than the whole bias.
+  const LevelAccuracy lost = expected_level_accuracy(0.0, 5e-3 * kG, 100.0, true, 5.0, kG);
+  EXPECT_NEAR(lost.bias_deg, std::atan(0.1 * 5e-3) * kRadToDeg, 1e-12);
+  EXPECT_NEAR(expected_level_accuracy(0.0, 5e-3 * kG, 100.0, true, 80.0, kG).bias_deg, s.bias_deg, 1e-12);
 }
