@@ -128,23 +128,30 @@ class PassRecorder {
     if (r_ != nullptr) {
       mark();
       r_->push(s);
+      ++pushed_;
     }
     return true;
   }
   void produced(const NavOutput& out) {
-    if (r_ != nullptr) r_->push(out);
+    if (r_ != nullptr) {
+      r_->push(out);
+      ++pushed_;
+    }
   }
+  std::uint64_t pushed() const { return pushed_; }  // records handed to the recorder in this pass
 
  private:
   void mark() {
     if (r_ == nullptr || marked_) return;
     marked_ = true;
     r_->push(record::EstimatorStepRecord{t_ns_, table_});
+    ++pushed_;
   }
   Recorder* r_;
   std::int64_t t_ns_;
   TableStatus table_;
   bool marked_ = false;
+  std::uint64_t pushed_ = 0;
 };
 
 }  // namespace rotahrs::daemon

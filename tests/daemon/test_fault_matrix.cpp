@@ -20,24 +20,38 @@
 // with the table stopped (rotation inactive, a degraded state of the daemon).
 // Both filters run: the daemon's default (ekf) and the paper's.
 //
+// The daemon's recorder logs every ekf case as the daemon's estimator
+// thread does (daemon/recorder.hpp), and record::replay_log, what `rotahrs
+// replay` runs, replays the log: it must reproduce every record bit for bit,
+// and the replayed records are judged against the truth again, so a found
+// case is a regression test of the replay as well.
+//
 // The long variant (ROTAHRS_FAULT_MATRIX_LONG, ctest -L long) runs the
 // daemon's default 8 s steps; the CI one 2 s steps, a shorter cycle that
 // keeps every phase and fault (levelling is one cycle, so 4x faster).
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <deque>
+#include <filesystem>
+#include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "daemon/config.hpp"
+#include "daemon/recorder.hpp"
 #include "daemon/sim_backends.hpp"
 #include "estimator/estimator_step.hpp"
 #include "estimator/navigator.hpp"
+#include "record/log_writer.hpp"
+#include "record/replay.hpp"
 #include "sensors/error_model.hpp"
 #include "sensors/sim_rig.hpp"
+#include "tests/hardware/temp_tree.hpp"
 
 using namespace rotahrs;
 using namespace rotahrs::daemon;
@@ -103,6 +117,10 @@ struct Outcome {
   double final_sigma_deg = 180.0;  // largest 1-sigma of the last record
   NavState final_state = NavState::kWaiting;
   std::uint64_t realignments = 0, gaps = 0, clock_jumps = 0, table_unknown = 0;
+  // The recorded log's replay (recorded cases only).
+  bool replayed = false;
+  record::ReplayResult replay;
+  std::uint64_t replay_violations = 0;
 };
 
 // The daemon's configuration as shipped, on its simulated rig, with white
@@ -114,6 +132,9 @@ DaemonConfig rig_config(FilterKind filter) {
   cfg.estimator.nav.filter = filter;
   return cfg;
 }
+
+// Every record kept: a ring large enough for the test's pace (see run()).
+const RecordSettings kRecording{.enabled = true, .prefix = "", .max_file_bytes = 64 << 20, .ring_capacity = 1 << 16};
 
 class Harness {
  public:
@@ -128,8 +149,9 @@ class Harness {
 
   const motor::Sequencer& sequencer() const { return seq_; }
 
-  // Runs [0, duration_s] with `fault` starting at fault_at_s.
-  Outcome run(Fault fault, double fault_at_s, double duration_s) {
+  // Runs [0, duration_s] with `fault` starting at fault_at_s; with a
+  // record_prefix, records it as the daemon does and replays the log.
+  Outcome run(Fault fault, double fault_at_s, double duration_s, const std::filesystem::path& record_prefix = {}) {
     const double dt = 1.0 / cfg_.imu.rate_hz, de = 1.0 / cfg_.motor.rate_hz, tick = 1.0 / cfg_.estimator.poll_rate_hz;
     const auto imu_capacity = static_cast<std::size_t>(cfg_.rings.imu_capacity);
     const auto encoder_capacity = static_cast<std::size_t>(cfg_.rings.encoder_capacity);
@@ -141,6 +163,13 @@ class Harness {
     std::deque<EncoderSample> encoder_ring;
     long k = 1, e = 0, nth = 0;
     bool froze = false;
+    std::optional<Recorder> recorder;
+    if (!record_prefix.empty()) {
+      recorder.emplace(kRecording, record_prefix, nav_.settings(), kT0Ns);
+      recorder->start();
+    }
+    std::uint64_t pushed = 0;  // records handed to the recorder
+    TableStatus last_table;
     const auto push_imu = [&](const ImuSample& s) {
       if (imu_ring.size() < imu_capacity) imu_ring.push_back(s);  // a full SPSC ring refuses the newest
     };
@@ -183,22 +212,49 @@ class Harness {
       TableStatus table;
       table.rotation_active = t < stop_table_at_s_;
       table.cycles_completed = static_cast<std::uint32_t>(std::min(t, stop_table_at_s_) / seq_.cycle_s());
+      // As the daemon's estimator thread records a pass (daemon/daemon.cpp).
+      const bool table_changed =
+          table.rotation_active != last_table.rotation_active || table.cycles_completed != last_table.cycles_completed;
+      last_table = table;
+      PassRecorder rec(recorder ? &*recorder : nullptr, ns(t), table, table_changed);
       estimator_step(
           nav_, table,
           [&](EncoderSample& s) {
             if (encoder_ring.empty()) return false;
             s = encoder_ring.front();
             encoder_ring.pop_front();
-            return true;
+            return rec.consumed(s);
           },
           [&](ImuSample& s) {
             if (imu_ring.empty()) return false;
             s = imu_ring.front();
             imu_ring.pop_front();
-            return true;
+            return rec.consumed(s);
           },
           [](const ImuSample&, bool) {},
-          [&](const NavOutput& out) { judge(out, fault_at_s, o, last_not_navigating_s); });
+          [&](const NavOutput& out) {
+            judge(out, fault_at_s, o, last_not_navigating_s);
+            rec.produced(out);
+          });
+      // The test runs far faster than real time; the daemon's recorder
+      // drains every 20 ms. Wait for it rather than overflow its ring (a
+      // loss would be marked in the log and fail the replay check).
+      if (recorder) {
+        pushed = rec.pushed() + pushed;
+        while (pushed > recorder->written() + kRecording.ring_capacity / 2)
+          std::this_thread::sleep_for(std::chrono::milliseconds(2));
+      }
+    }
+    if (recorder) {
+      recorder->stop();
+      o.replayed = true;
+      record::LogReader reader(record::log_files(record_prefix));
+      Outcome again;
+      double unused = -1.0;
+      o.replay = record::replay_log(reader, std::nullopt, [&](const NavOutput& replayed, const NavOutput*) {
+        judge(replayed, fault_at_s, again, unused);
+      });
+      o.replay_violations = again.violations;
     }
     o.recovery_s = std::max(0.0, last_not_navigating_s - fault_end_s);
     o.realignments = nav_.counters().realignments;
@@ -311,7 +367,9 @@ void run_kind(FaultKind kind, const std::vector<double>& lengths) {
         // Room to level again (one cycle) and navigate a cycle after it.
         const double duration = at + lasting + 2.0 * cycle_s + 5.0;
         Harness h(cfg, stop_at);
-        const Outcome o = h.run({kind, length}, at, duration);
+        // The daemon's default filter is recorded and replayed.
+        rotahrs::testing::TempTree logs;
+        const Outcome o = h.run({kind, length}, at, duration, filter == FilterKind::kEkf ? logs.root() / "matrix" : "");
         char text[256];
         std::snprintf(text, sizeof text, "%-5s %-13s %-7s %6.1f s  at %6.1f s", to_string(filter), name(phase),
                       name(kind), length, at);
@@ -319,14 +377,14 @@ void run_kind(FaultKind kind, const std::vector<double>& lengths) {
       }
   std::printf(
       "[ matrix ] filter phase         fault    length   start      records   valid  violations  "
-      "worst|e|/3s  recovery  realign  final err/sigma\n");
+      "worst|e|/3s  recovery  realign  final err/sigma  replayed identical\n");
   for (const Row& r : rows) {
     const Outcome& o = r.o;
-    std::printf("[ matrix ] %s  %7llu %7llu  %10llu  %10.3f  %6.1f s  %7llu  %.3f/%.2f deg %s\n", r.text.c_str(),
+    std::printf("[ matrix ] %s  %7llu %7llu  %10llu  %10.3f  %6.1f s  %7llu  %.3f/%.2f deg %s  %s\n", r.text.c_str(),
                 static_cast<unsigned long long>(o.records), static_cast<unsigned long long>(o.judged),
                 static_cast<unsigned long long>(o.violations), o.worst_ratio, o.recovery_s,
                 static_cast<unsigned long long>(o.realignments), o.final_error_deg, o.final_sigma_deg,
-                to_string(o.final_state));
+                to_string(o.final_state), o.replayed ? std::to_string(o.replay.identical).c_str() : "-");
     SCOPED_TRACE(r.text);
     EXPECT_GT(o.judged, 0u);
     EXPECT_EQ(o.violations, 0u) << "worst |error| / 3 sigma " << o.worst_ratio;
@@ -335,6 +393,14 @@ void run_kind(FaultKind kind, const std::vector<double>& lengths) {
     // And right again: the last record within 3 sigma (the heading kept is
     // the last one measured with the table known, or the source's).
     EXPECT_LE(o.final_error_deg, 3.0 * o.final_sigma_deg);
+    if (o.replayed) {
+      // The log replays bit for bit, every record, nothing lost or skipped,
+      // and the replayed records are as honest.
+      EXPECT_TRUE(o.replay.clean()) << o.replay.mismatches << " mismatches, " << o.replay.recorder_losses
+                                    << " recorder losses, " << o.replay.issue_count << " log issues";
+      EXPECT_EQ(o.replay.replayed_outputs, o.records);
+      EXPECT_EQ(o.replay_violations, 0u);
+    }
   }
 }
 
