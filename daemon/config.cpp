@@ -424,6 +424,52 @@ const KeyTable& table() {
              FIELD(estimator.nav.gyro_bias_rad_s));
     k.number("estimator.rotation_residual_deg", "deg", 0.0, 180.0,
              "bounded error with rotation (scale factor, misalignment)", FIELD(estimator.nav.rotation_residual_deg));
+    k.number("estimator.level_max_missing_fraction", "-", 0.0, 1.0,
+             "a levelling window that lost more than this fraction of itself (gaps, table angles unknown) starts "
+             "over; less grows its 1-sigma (docs/design.md sec. 8)",
+             FIELD(estimator.nav.level_max_missing_fraction));
+    // [estimator.ekf]: the filter's sensor specification, gates and start (docs/estimator.md)
+    k.number("estimator.ekf.gyro_bias_drift_rad_s", "rad/s", 0.0, 1.0,
+             "ekf: gyro bias instability, Gauss-Markov 1-sigma", FIELD(estimator.nav.ekf.gyro_bias_drift_rad_s));
+    k.number("estimator.ekf.gyro_bias_tau_s", "s", 1.0, 1e6, "ekf: gyro bias correlation time",
+             FIELD(estimator.nav.ekf.gyro_bias_tau_s));
+    k.number("estimator.ekf.accel_bias_walk_m_s2_rts", "m/s^2/sqrt(s)", 0.0, 1.0, "ekf: accelerometer bias random walk",
+             FIELD(estimator.nav.ekf.accel_bias_walk_m_s2_rts));
+    k.number("estimator.ekf.scale_factor_sigma", "-", 0.0, 0.1, "ekf: gyro scale factor 1-sigma before any data",
+             FIELD(estimator.nav.ekf.scale_factor_sigma));
+    k.number("estimator.ekf.misalignment_sigma_rad", "rad", 0.0, 0.2, "ekf: gyro misalignment 1-sigma before any data",
+             FIELD(estimator.nav.ekf.misalignment_sigma_rad));
+    k.number("estimator.ekf.scale_misalignment_sigma_calibrated", "-", 0.0, 0.1,
+             "ekf: scale factor and misalignment 1-sigma left after a gyro_cal fit",
+             FIELD(estimator.nav.ekf.scale_misalignment_sigma_calibrated));
+    k.number("estimator.ekf.update_interval_s", "s", 0.005, 10.0,
+             "ekf: accelerometer residuals averaged this long per gravity update",
+             FIELD(estimator.nav.ekf.update_interval_s));
+    k.number("estimator.ekf.accel_floor_m_s2", "m/s^2", 1e-4, 10.0,
+             "ekf: 1-sigma of specific force that is not gravity at rest (vibration, lever arms)",
+             FIELD(estimator.nav.ekf.accel_floor_m_s2));
+    k.number("estimator.ekf.norm_gate_m_s2", "m/s^2", 1e-3, 10.0,
+             "ekf: no gravity update when the mean specific force's norm is further than this from g (the vehicle "
+             "accelerates)",
+             FIELD(estimator.nav.ekf.norm_gate_m_s2));
+    k.number("estimator.ekf.norm_noise_gain", "-", 0.0, 100.0,
+             "ekf: measurement noise grows by this x the distance of the specific force's norm from g",
+             FIELD(estimator.nav.ekf.norm_noise_gain));
+    k.number("estimator.ekf.turn_speed_m_s", "m/s", 0.0, 100.0,
+             "ekf: measurement noise grows by this x the vehicle rate (centripetal acceleration of a turn)",
+             FIELD(estimator.nav.ekf.turn_speed_m_s));
+    k.number("estimator.ekf.dynamics_tau_s", "s", 0.1, 3600.0,
+             "ekf: decay time of the dynamics the innovations show (half a long wave period)",
+             FIELD(estimator.nav.ekf.dynamics_tau_s));
+    k.number("estimator.ekf.chi2_gate", "-", 1.0, 1000.0,
+             "ekf: innovation chi-square gate, 3 degrees of freedom (16.27: 99.9 %)",
+             FIELD(estimator.nav.ekf.chi2_gate));
+    k.number("estimator.ekf.given_sigma_deg", "deg", 0.0, 180.0,
+             "ekf: attitude 1-sigma at start when the attitude is given from outside",
+             FIELD(estimator.nav.ekf.given_sigma_deg));
+    k.number("estimator.ekf.levelled_sigma_min_deg", "deg", 0.0, 180.0,
+             "ekf: tilt 1-sigma at the end of levelling no lower than this (docs/estimator.md sec. 4.5)",
+             FIELD(estimator.nav.ekf.levelled_sigma_min_deg));
     k.boolean("estimator.gyro_cal",
               "fit the gyro scale factor and misalignment online from the table's turns and remove them "
               "(docs/design.md sec. 9)",

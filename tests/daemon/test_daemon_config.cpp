@@ -312,3 +312,24 @@ TEST(DaemonConfig, GyrocompassHeadingSourceMapsToTheNavigatorAndBadValuesAreRefu
           "time budget > 0 s");
   refused("level_mode = \"static\"\n", "t.toml:3: key 'estimator.level_mode': must be \"cycle\"");
 }
+
+// The filter's sensor model is the IMU's datasheet: a hardware config sets it
+// under [estimator.ekf], and it reaches the navigator the daemon runs.
+TEST(DaemonConfig, EkfKeysReachTheNavigatorAndOutOfRangeValuesAreRefused) {
+  const DaemonConfig c = parse_config(
+      "[estimator]\nlevel_max_missing_fraction = 0.1\n[estimator.ekf]\ngyro_bias_drift_rad_s = 1e-5\n"
+      "gyro_bias_tau_s = 300.0\nchi2_gate = 11.34\nlevelled_sigma_min_deg = 0.05\n",
+      "ekf.toml");
+  const rotahrs::NavigatorSettings n = navigator_settings(c);
+  EXPECT_EQ(n.level_max_missing_fraction, 0.1);
+  EXPECT_EQ(n.ekf.gyro_bias_drift_rad_s, 1e-5);
+  EXPECT_EQ(n.ekf.gyro_bias_tau_s, 300.0);
+  EXPECT_EQ(n.ekf.chi2_gate, 11.34);
+  EXPECT_EQ(n.ekf.levelled_sigma_min_deg, 0.05);
+  EXPECT_EQ(n.ekf.norm_gate_m_s2, rotahrs::EkfSettings{}.norm_gate_m_s2);  // not set: the default
+  EXPECT_NE(error_of("[estimator.ekf]\nchi2_gate = 0.5\n").find("t.toml:2: key 'estimator.ekf.chi2_gate'"),
+            std::string::npos)
+      << error_of("[estimator.ekf]\nchi2_gate = 0.5\n");
+  EXPECT_NE(error_of("[estimator.ekf]\ngyro_bias_tau = 3.0\n").find("estimator.ekf.gyro_bias_tau"), std::string::npos)
+      << error_of("[estimator.ekf]\ngyro_bias_tau = 3.0\n");
+}

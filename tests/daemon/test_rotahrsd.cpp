@@ -15,6 +15,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <regex>
 #include <sstream>
 #include <thread>
@@ -262,6 +263,33 @@ TEST(Rotahrsd, ListKeysIsTheTableInTheDocs) {
   ASSERT_NE(keys.find("| `motor.scheme` |"), std::string::npos) << keys;
   EXPECT_NE(read_text(fs::path(SOURCE_DIR) / "docs/daemon.md").find(keys), std::string::npos)
       << "docs/daemon.md: paste the output of rotahrsd --list-keys into the key table";
+}
+
+// The shipped configurations comment each key with its help, unit, default
+// and range: those comments are the key table's, line for line, or they
+// drift (the gyrocompass once missed heading_source's range there).
+TEST(Rotahrsd, ShippedConfigCommentsAreTheKeyTable) {
+  std::map<std::string, std::string> expected;
+  for (const KeyDoc& k : config_keys())
+    expected[k.key] =
+        "# " + k.help + ". Unit: " + k.unit + ". Default: " + k.default_value + ". Range: " + k.range + ".";
+  const std::regex section(R"(^\[([a-z0-9_.]+)\]$)"), key_line(R"(^(?:# )?([a-z0-9_]+) = .*$)");
+  for (const char* f : {"config/sim.toml", "config/hardware.toml.template", "fuzz/corpus/config/sim.toml"}) {
+    std::istringstream in(read_text(fs::path(SOURCE_DIR) / f));
+    std::string line, previous, table;
+    int n = 0, checked = 0;
+    for (; std::getline(in, line); previous = line) {
+      ++n;
+      std::smatch m;
+      if (std::regex_match(line, m, section)) table = m[1];
+      if (!std::regex_match(line, m, key_line) || previous.find(". Unit: ") == std::string::npos) continue;
+      const std::string key = table + "." + m[1].str();
+      ASSERT_TRUE(expected.count(key)) << f << ":" << n << ": " << key << " is no key";
+      EXPECT_EQ(previous, expected[key]) << f << ":" << n - 1 << ": the comment of " << key;
+      ++checked;
+    }
+    EXPECT_GT(checked, 50) << f;
+  }
 }
 
 TEST(Config, OutOfRangeWrongTypeAndSyntaxErrorsNameKeyAndLine) {
