@@ -15,6 +15,13 @@ void CommandJob::apply(DaemonStatus& st) {
         spdlog::info("command: set-heading {:.3f} deg", c.heading_deg);
         break;
       }
+      case DaemonCommand::Kind::kGyrocompass: {
+        EstimatorRequest r;
+        r.kind = EstimatorRequest::Kind::kGyrocompass;
+        if (!requests_.push(r)) spdlog::error("gyrocompass lost: estimator request ring full");
+        spdlog::info("command: gyrocompass (aligning again at rest, the heading from the Earth rate)");
+        break;
+      }
       case DaemonCommand::Kind::kPark:
         park_commanded_ = true;
         motor_.request_hold(true);

@@ -23,7 +23,7 @@ namespace rotahrs::daemon {
 // A command the daemon acts on, already validated (ipc::validate_command
 // against the published state): the source posts it, housekeeping applies it.
 struct DaemonCommand {
-  enum class Kind : std::uint8_t { kSetHeading, kCalibrate, kPark, kResume };
+  enum class Kind : std::uint8_t { kSetHeading, kCalibrate, kPark, kResume, kGyrocompass };
   Kind kind = Kind::kPark;
   double heading_deg = 0.0;  // kSetHeading, compass deg in [0, 360)
 };

@@ -32,6 +32,7 @@
 #include "daemon/systemd_notify.hpp"
 #include "estimator/estimator_step.hpp"
 #include "record/log_writer.hpp"
+#include "record/replay.hpp"
 #include "storage/atomic_file.hpp"
 #include "storage/calibration_file.hpp"
 
@@ -337,17 +338,14 @@ void Daemon::estimator_thread() {
   while (!stop_threads_.load(std::memory_order_relaxed)) {
     const std::int64_t now_ns = loop.wait();
     for (EstimatorRequest r; m.estimator_requests.pop(r);) {
-      const bool heading = r.kind == EstimatorRequest::Kind::kSetHeading;
-      if (heading)
-        nav.set_heading(r.heading_deg);
-      else
-        nav.set_installation(from_row_major(r.C_b_r));
+      r.t_ns = now_ns;
+      // Validated before it was queued (commands) or made so (calibration),
+      // so a refusal here is unexpected: housekeeping logs the navigator's
+      // reason (a static string), with the request kind.
+      if (const char* why = record::apply_nav_request(nav, r))
+        m.estimator_events.push(Event{now_ns, Event::Level::kError, why, static_cast<double>(r.kind), 0.0});
       // Recorded where it happened, between passes, so a replay applies it there too.
-      if (m.recorder)
-        m.recorder->push(record::NavRequestRecord{
-            now_ns,
-            heading ? record::NavRequestRecord::Kind::kSetHeading : record::NavRequestRecord::Kind::kSetInstallation,
-            r.heading_deg, r.C_b_r});
+      if (m.recorder) m.recorder->push(r);
     }
     dwells.follow(m.motor.calibration_start_s());
     // The Navigator calls go through estimator_step(), as in `rotahrs replay`;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 #include <spdlog/spdlog.h>
@@ -33,6 +34,9 @@ DaemonCommand to_daemon_command(const ipc::Command& c) {
     case ipc::CommandKind::kResume:
       d.kind = DaemonCommand::Kind::kResume;
       break;
+    case ipc::CommandKind::kGyrocompass:
+      d.kind = DaemonCommand::Kind::kGyrocompass;
+      break;
   }
   return d;
 }
@@ -46,6 +50,8 @@ rotahrs_state state_after(ipc::CommandKind kind, rotahrs_state now) {
       return ROTAHRS_STATE_RUNNING;
     case ipc::CommandKind::kStartCalibration:
       return ROTAHRS_STATE_CALIBRATING;
+    case ipc::CommandKind::kGyrocompass:
+      return ROTAHRS_STATE_ALIGNING;
     case ipc::CommandKind::kSetHeading:
       break;
   }
@@ -101,7 +107,8 @@ ipc::DdsSettings dds_settings(const OutputSettings& o) {
   return d;
 }
 
-DdsSink::DdsSink(const OutputSettings& outputs, CommandQueue& commands, std::uint64_t writer_generation)
+DdsSink::DdsSink(const OutputSettings& outputs, CommandQueue& commands, std::uint64_t writer_generation,
+                 const char* gyrocompass_unavailable)
     : settings_(outputs),
       commands_(commands),
       writer_generation_(writer_generation),
@@ -110,7 +117,8 @@ DdsSink::DdsSink(const OutputSettings& outputs, CommandQueue& commands, std::uin
       attitude_period_ns_(period_ns(outputs.attitude_rate_hz)),
       raw_period_ns_(period_ns(outputs.imu_raw_rate_hz)),
       status_period_ns_(period_ns(outputs.status_rate_hz)),
-      allowed_clients_(parse_command_clients(outputs.command_clients)) {}
+      allowed_clients_(parse_command_clients(outputs.command_clients)),
+      gyrocompass_unavailable_(gyrocompass_unavailable) {}
 
 template <class F>
 bool DdsSink::guarded(const char* what, F&& action) {
@@ -217,8 +225,11 @@ void DdsSink::refuse_unlisted(const ipc::Command& command, rotahrs_state state) 
 
 void DdsSink::handle_commands(const DaemonStatus& status) {
   const SnapshotStatus published = snapshot_status(status);
-  const ipc::DaemonStateView view{static_cast<rotahrs_state>(published.state),
-                                  static_cast<rotahrs_mode>(published.mode)};
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const auto& w = status.last.w_nd_d_rad_s;
+  const ipc::DaemonStateView view{
+      static_cast<rotahrs_state>(published.state), static_cast<rotahrs_mode>(published.mode),
+      status.counters.outputs > 0 ? std::hypot(w[0], w[1], w[2]) * kRadToDeg : nan, gyrocompass_unavailable_};
   for (int i = 0; i < kMaxCommandsPerTick; ++i) {
     std::optional<ipc::Command> command;
     guarded("take command", [&] { command = publisher_.take_command(); });

@@ -33,7 +33,10 @@ class DdsSink : public OutputSink {
   // Creates the participant, writers and the command reader; throws
   // ipc::DdsError or std::invalid_argument (bad topic name) naming what.
   // commands: where accepted commands and every verdict go (Daemon::commands()).
-  DdsSink(const OutputSettings& outputs, CommandQueue& commands, std::uint64_t writer_generation);
+  // gyrocompass_unavailable: why the configuration cannot gyrocompass
+  // (gyrocompass_start_refusal), a static string; nullptr: it can.
+  DdsSink(const OutputSettings& outputs, CommandQueue& commands, std::uint64_t writer_generation,
+          const char* gyrocompass_unavailable = nullptr);
 
   void on_output(const NavOutput& out, const DaemonStatus& status) override;
   void on_state(const DaemonStatus& status) override;
@@ -78,6 +81,7 @@ class DdsSink : public OutputSink {
   // outputs.command_clients, split; empty = any. And when each refused
   // client was last logged (monotonic ns): once a minute each, bounded.
   std::vector<std::string> allowed_clients_;
+  const char* gyrocompass_unavailable_;
   std::map<std::string, std::int64_t> refusal_logged_ns_;
 };
 

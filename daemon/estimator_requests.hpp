@@ -1,21 +1,18 @@
 #pragma once
 // Housekeeping -> estimator thread: what a command or a calibration changes
-// in the navigator. Fixed size, through a Ring; applied between passes (and
-// recorded there, so that a replay applies it at the same place).
+// in the navigator. Fixed size, through a Ring; applied between passes with
+// record::apply_nav_request, and recorded there as it is (the estimator
+// stamps t_ns), so that a replay applies it at the same place.
 #include <array>
 #include <cstddef>
 #include <cstdint>
 
 #include "core/frames.hpp"
+#include "record/log_format.hpp"
 
 namespace rotahrs::daemon {
 
-struct EstimatorRequest {
-  enum class Kind : std::uint8_t { kSetHeading, kSetInstallation };
-  Kind kind = Kind::kSetHeading;
-  double heading_deg = 0.0;       // kSetHeading, compass deg
-  std::array<double, 9> C_b_r{};  // kSetInstallation, row-major
-};
+using EstimatorRequest = record::NavRequestRecord;
 
 inline std::array<double, 9> to_row_major(const Mat3& m) {
   std::array<double, 9> a{};

@@ -54,7 +54,9 @@ void print_bench(const RunSummary& s, const DaemonStatus& st) {
 
 // The snapshot (estimator thread), DDS and NMEA (publisher thread) per
 // [outputs] and [nmea]. Returns an error naming the key, or empty.
-std::string add_outputs(Daemon& daemon, const OutputSettings& o, const NmeaSettings& nmea) {
+std::string add_outputs(Daemon& daemon, const DaemonConfig& cfg) {
+  const OutputSettings& o = cfg.outputs;
+  const NmeaSettings& nmea = cfg.nmea;
   std::uint64_t generation = 0;
   if (!o.shm_name.empty()) {
     try {
@@ -68,7 +70,9 @@ std::string add_outputs(Daemon& daemon, const OutputSettings& o, const NmeaSetti
   }
   if (o.dds_enabled) {
     try {
-      daemon.add_sink(std::make_unique<DdsSink>(o, daemon.commands(), generation));
+      // The gyrocompass command is refused up front where the configuration cannot do it.
+      daemon.add_sink(std::make_unique<DdsSink>(o, daemon.commands(), generation,
+                                                gyrocompass_start_refusal(navigator_settings(cfg))));
       spdlog::info("DDS: domain {}, ROS Imu topic {}", o.dds_domain, o.ros_imu_topic);
     } catch (const std::exception& e) {
       return std::string("outputs.dds_enabled/dds_domain/ros_imu_topic: ") + e.what();
@@ -148,7 +152,7 @@ int main(int argc, char** argv) {
 
   // Threads.
   Daemon daemon(cfg);
-  if (const std::string err = add_outputs(daemon, cfg.outputs, cfg.nmea); !err.empty()) {
+  if (const std::string err = add_outputs(daemon, cfg); !err.empty()) {
     spdlog::error("outputs: {}", err);
     return kExitStart;
   }

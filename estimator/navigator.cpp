@@ -169,6 +169,20 @@ void Navigator::set_installation(const Mat3& C_b_r) {
   if (state_ == NavState::kAligning) restart_alignment();
 }
 
+const char* gyrocompass_start_refusal(const NavigatorSettings& s) {
+  if (!s.level_whole_cycles) return "gyrocompassing needs levelling over whole rotation cycles (level_mode cycle)";
+  return gyrocompass_refusal(s.ahrs.strapdown.latitude_deg, s.gyrocompass_budget_s, s.gyrocompass_target_sigma_deg);
+}
+
+const char* Navigator::start_gyrocompass() {
+  if (const char* why = gyrocompass_start_refusal(s_)) return why;
+  s_.heading_source = InitialHeading::kGyrocompass;
+  // The heading now comes from the fit; until then nothing is known of it.
+  s_.heading_known = flags_.heading_known = false;
+  restart_alignment();
+  return nullptr;
+}
+
 const EncoderSample& Navigator::encoder(std::size_t age) const {
   return enc_[(enc_head_ + kEncoderHistory - 1 - age) % kEncoderHistory];
 }

@@ -256,6 +256,9 @@ SampleFault check_imu_sample(const ImuSample& s, const NavigatorSettings& settin
 // Why the navigator cannot run with these settings (nullptr: it can): a
 // gyrocompass start near the pole, or with no time budget or a bad target.
 const char* navigator_settings_refusal(const NavigatorSettings& settings);
+// Why Navigator::start_gyrocompass() would refuse with these settings, so a
+// command can be refused before it is queued (nullptr: it would start).
+const char* gyrocompass_start_refusal(const NavigatorSettings& settings);
 
 class Navigator {
  public:
@@ -278,6 +281,11 @@ class Navigator {
   // A new installation calibration C_b_r: the IMU attitude is kept, so the
   // vehicle attitude takes the corrected installation from the next record.
   void set_installation(const Mat3& C_b_r);
+  // North from the Earth rate again (the vehicle at rest, the table
+  // rotating): aligns anew with the gyrocompass over its budget, the heading
+  // unknown until it ends. Returns why not (nullptr: started), e.g. a
+  // latitude too high or levelling not over whole cycles.
+  const char* start_gyrocompass();
 
   void add_encoder(const EncoderSample& s);
   // Queues an IMU sample (rejected ones are counted and dropped). Returns false if rejected.

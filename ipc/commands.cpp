@@ -1,6 +1,7 @@
 #include "ipc/commands.hpp"
 
 #include <cmath>
+#include <cstdio>
 
 namespace rotahrs::ipc {
 namespace {
@@ -24,6 +25,8 @@ const char* to_string(CommandKind kind) {
       return "park";
     case CommandKind::kResume:
       return "resume";
+    case CommandKind::kGyrocompass:
+      return "gyrocompass";
   }
   return "unknown";
 }
@@ -67,6 +70,22 @@ CommandVerdict validate_command(const Command& command, const DaemonStateView& d
       break;
     case CommandKind::kResume:
       if (s != ROTAHRS_STATE_PARKED) return wrong_state(command, daemon, "parked");
+      break;
+    case CommandKind::kGyrocompass:
+      // The rotating table cancels the gyro bias; a vehicle at rest leaves the Earth rate.
+      if (daemon.gyrocompass_unavailable != nullptr)
+        return reject(std::string("gyrocompass: ") + daemon.gyrocompass_unavailable);
+      if (s == ROTAHRS_STATE_PARKED) return reject("gyrocompass: the table is parked until resume; send resume first");
+      if (s != ROTAHRS_STATE_RUNNING && s != ROTAHRS_STATE_ALIGNING)
+        return wrong_state(command, daemon, "aligning or running");
+      if (daemon.mode != ROTAHRS_MODE_ROTATING) return reject("gyrocompass needs the rotating table mode");
+      if (!(daemon.vehicle_rate_deg_s <= kGyrocompassMaxRateDegS)) {
+        char why[160];
+        std::snprintf(why, sizeof why,
+                      "gyrocompass: the vehicle turns at %.2f deg/s; it must be at rest (<= %.1f deg/s)",
+                      daemon.vehicle_rate_deg_s, kGyrocompassMaxRateDegS);
+        return reject(why);
+      }
       break;
   }
   return {true, {}};

@@ -12,7 +12,13 @@ namespace rotahrs::ipc {
 
 // Values as rotahrs::dds::CommandKind in idl/rotahrs.idl (checked in ipc/dds.cpp). A fixed underlying
 // type lets a malformed value off the wire be represented and rejected.
-enum class CommandKind : std::uint32_t { kSetHeading = 0, kStartCalibration = 1, kPark = 2, kResume = 3 };
+enum class CommandKind : std::uint32_t {
+  kSetHeading = 0,
+  kStartCalibration = 1,
+  kPark = 2,
+  kResume = 3,
+  kGyrocompass = 4,  // north from the Earth rate again: realigns at rest
+};
 
 struct Command {
   std::string client_id;         // who asked; echoed in the reply
@@ -25,7 +31,15 @@ struct Command {
 struct DaemonStateView {
   rotahrs_state state = ROTAHRS_STATE_STARTING;
   rotahrs_mode mode = ROTAHRS_MODE_ROTATING;
+  double vehicle_rate_deg_s = 0.0;                // |vehicle angular rate| of the latest record, deg/s; NaN: none
+  const char* gyrocompass_unavailable = nullptr;  // why the configuration cannot gyrocompass; nullptr: it can
 };
+
+// Gyrocompassing averages the Earth rate, 0.004 deg/s: the vehicle must be at
+// rest. A moored or swinging vehicle turns at degrees per second; a still
+// one shows the gyro noise of one record, 0.09 deg/s for the paper's gyro
+// at 200 Hz. Above this the command is refused, deg/s.
+inline constexpr double kGyrocompassMaxRateDegS = 0.5;
 
 struct CommandVerdict {
   bool accepted = false;

@@ -25,7 +25,8 @@ ROTAHRS_ASSERT_LIST(rotahrs_dds_DataSource, ROTAHRS_SOURCE_LIST, rotahrs_dds_SOU
 #define ROTAHRS_COMMAND_KIND_PAIRS(X)                                  \
   X(CommandKind::kSetHeading, rotahrs_dds_CMD_SET_HEADING)             \
   X(CommandKind::kStartCalibration, rotahrs_dds_CMD_START_CALIBRATION) \
-  X(CommandKind::kPark, rotahrs_dds_CMD_PARK) X(CommandKind::kResume, rotahrs_dds_CMD_RESUME)
+  X(CommandKind::kPark, rotahrs_dds_CMD_PARK)                          \
+  X(CommandKind::kResume, rotahrs_dds_CMD_RESUME) X(CommandKind::kGyrocompass, rotahrs_dds_CMD_GYROCOMPASS)
 ROTAHRS_ASSERT_TWINS(CommandKind, rotahrs_dds_CommandKind, ROTAHRS_COMMAND_KIND_PAIRS)
 
 // Every Cyclone call goes through here: a negative return is an error code.

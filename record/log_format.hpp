@@ -33,7 +33,8 @@ inline constexpr std::array<std::uint8_t, 8> kFileMagic = {'R', 'O', 'T', 'A', '
 // estimates. 4: the heading source and gyrocompass settings, and the
 // filter's levelled tilt floor (EkfSettings). 5: the encoder resolution in
 // NavigatorSettings. 6: the levelling's lost-time allowance
-// (NavigatorSettings) and its restarts (NavCounters). Older logs are refused
+// (NavigatorSettings) and its restarts (NavCounters); the gyrocompass
+// nav-request. Older logs are refused
 // with their version named.
 inline constexpr std::uint16_t kFormatVersion = 6;
 inline constexpr std::size_t kFileHeaderBytes = 32;
@@ -119,13 +120,13 @@ void for_each_field(T& r, F&& f) {
 // A command that changed the Navigator between two passes: replay applies
 // it at the same place, so a run with commands still replays bit for bit.
 struct NavRequestRecord {
-  enum class Kind : std::uint8_t { kSetHeading = 0, kSetInstallation = 1 };
+  enum class Kind : std::uint8_t { kSetHeading = 0, kSetInstallation = 1, kGyrocompass = 2 };
   std::int64_t t_ns = 0;
   Kind kind = Kind::kSetHeading;
   double heading_deg = 0.0;       // kSetHeading: compass, deg
   std::array<double, 9> C_b_r{};  // kSetInstallation: row-major
 };
-constexpr std::uint8_t enum_count(NavRequestRecord::Kind) { return 2; }  // values, for decoders
+constexpr std::uint8_t enum_count(NavRequestRecord::Kind) { return 3; }  // values, for decoders
 template <FieldsOf<NavRequestRecord> T, typename F>
 void for_each_field(T& r, F&& f) {
   auto& [t_ns, kind, heading_deg, C_b_r] = r;

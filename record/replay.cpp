@@ -48,14 +48,7 @@ class Replayer {
       flush();
       in_step_ = false;
       if (!nav_) throw LogError("nav-request before any nav-settings record: replay with --config FILE");
-      if (q->kind == NavRequestRecord::Kind::kSetHeading) {
-        nav_->set_heading(q->heading_deg);
-      } else {
-        Mat3 C_b_r;
-        for (int i = 0; i < 3; ++i)
-          for (int j = 0; j < 3; ++j) C_b_r(i, j) = q->C_b_r[static_cast<std::size_t>(3 * i + j)];
-        nav_->set_installation(C_b_r);
-      }
+      apply_nav_request(*nav_, *q);
       ++r_.nav_requests;
     } else if (std::holds_alternative<CommandRecord>(rec)) {
       ++r_.commands;
@@ -128,6 +121,24 @@ class Replayer {
 };
 
 }  // namespace
+
+const char* apply_nav_request(Navigator& nav, const NavRequestRecord& q) {
+  switch (q.kind) {
+    case NavRequestRecord::Kind::kSetHeading:
+      nav.set_heading(q.heading_deg);
+      return nullptr;
+    case NavRequestRecord::Kind::kSetInstallation: {
+      Mat3 C_b_r;
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) C_b_r(i, j) = q.C_b_r[static_cast<std::size_t>(3 * i + j)];
+      nav.set_installation(C_b_r);
+      return nullptr;
+    }
+    case NavRequestRecord::Kind::kGyrocompass:
+      return nav.start_gyrocompass();
+  }
+  return "unknown nav-request kind";
+}
 
 ReplayResult replay_log(LogReader& reader, const std::optional<NavigatorSettings>& settings,
                         const ReplayOutputFn& on_output) {

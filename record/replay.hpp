@@ -45,6 +45,11 @@ struct ReplayResult {
 // live is nullptr when the log holds no live output for this replayed one.
 using ReplayOutputFn = std::function<void(const NavOutput& replayed, const NavOutput* live)>;
 
+// What a request changes in the navigator: the daemon's estimator thread
+// applies it through this between two passes, and the replay at the same
+// place. Returns why it was refused (nullptr: applied).
+const char* apply_nav_request(Navigator& nav, const NavRequestRecord& q);
+
 // settings: replay with these (from --config); nullopt: the log's own
 // nav-settings record. Throws LogError when a sample comes before any
 // settings are known.

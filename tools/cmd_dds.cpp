@@ -184,10 +184,12 @@ int run_cmd(const CmdArgs& a) {
   static const std::map<std::string, ipc::CommandKind> verbs = {{"set-heading", ipc::CommandKind::kSetHeading},
                                                                 {"calibrate", ipc::CommandKind::kStartCalibration},
                                                                 {"park", ipc::CommandKind::kPark},
-                                                                {"resume", ipc::CommandKind::kResume}};
+                                                                {"resume", ipc::CommandKind::kResume},
+                                                                {"gyrocompass", ipc::CommandKind::kGyrocompass}};
   const auto it = verbs.find(a.verb);
   if (it == verbs.end()) {
-    std::cerr << "rotahrs cmd: unknown command '" << a.verb << "' (set-heading DEG, calibrate, park, resume)\n";
+    std::cerr << "rotahrs cmd: unknown command '" << a.verb
+              << "' (set-heading DEG, calibrate, park, resume, gyrocompass)\n";
     return kExitBadInput;
   }
   const bool needs_heading = it->second == ipc::CommandKind::kSetHeading;
@@ -246,8 +248,9 @@ Command add_dds_echo_command(CLI::App& app) {
 
 Command add_cmd_command(CLI::App& app) {
   auto a = std::make_shared<CmdArgs>();
-  auto* sub = app.add_subcommand("cmd", "Send rotahrsd a command: set-heading DEG, calibrate, park, resume");
-  sub->add_option("command", a->verb, "set-heading, calibrate, park or resume")->required();
+  auto* sub =
+      app.add_subcommand("cmd", "Send rotahrsd a command: set-heading DEG, calibrate, park, resume, gyrocompass");
+  sub->add_option("command", a->verb, "set-heading, calibrate, park, resume or gyrocompass")->required();
   sub->add_option("heading_deg", a->heading, "set-heading: compass heading, deg");
   sub->add_option("--timeout", a->timeout_s, "Wait this long for the daemon, s")
       ->check(CLI::PositiveNumber)

@@ -31,13 +31,18 @@ struct RunResult {
 
 // Runs the daemon for run_s (bounded: gives up after 60 s) with the recorder
 // on, logging to <root>/<name>-...; backends() may change the backends;
-// midway() runs once, half-way through (commands).
+// midway() runs once, half-way through (commands); midway_s: when, if not
+// half-way. estimator, step_s: as short_daemon_config's.
 RunResult record_run(const TempTree& t, double run_s, const std::string& record_extra, const std::string& name = "run",
                      const std::function<void(daemon::DaemonConfig&)>& backends = {},
-                     const std::function<void(daemon::Daemon&)>& midway = {}) {
-  const std::string cfg_text = short_daemon_config(
-      (t.root() / "state").string(), "[record]\nenabled = true\nprefix = \"" + (t.root() / name).string() +
-                                         "\"\nmax_file_bytes = 262144\n" + record_extra);
+                     const std::function<void(daemon::Daemon&)>& midway = {},
+                     const std::string& estimator = "level_mode = \"static\"\nstatic_level_s = 1.0\n",
+                     const std::string& step_s = "2.0", double midway_s = -1.0) {
+  const std::string cfg_text =
+      short_daemon_config((t.root() / "state").string(),
+                          "[record]\nenabled = true\nprefix = \"" + (t.root() / name).string() +
+                              "\"\nmax_file_bytes = 262144\n" + record_extra,
+                          "shm_name = \"\"\ndds_enabled = false\n", estimator, step_s);
   daemon::DaemonConfig cfg = daemon::parse_config(cfg_text + "", "test");
   cfg.daemon.run_for_s = run_s;
   if (backends) backends(cfg);
@@ -45,7 +50,8 @@ RunResult record_run(const TempTree& t, double run_s, const std::string& record_
   EXPECT_EQ(d.start(), "");
   const auto started = std::chrono::steady_clock::now();
   const auto give_up = started + std::chrono::seconds(60);
-  const auto half = started + std::chrono::milliseconds(static_cast<long>(run_s * 500.0));
+  const auto half =
+      started + std::chrono::milliseconds(static_cast<long>((midway_s >= 0.0 ? midway_s : 0.5 * run_s) * 1000.0));
   bool midway_done = !midway;
   while (!d.finished() && std::chrono::steady_clock::now() < give_up) {
     if (!midway_done && std::chrono::steady_clock::now() >= half) {
@@ -149,6 +155,45 @@ TEST(RecordReplay, ARunWithHeadingCommandsStillReplaysBitIdentically) {
   const std::vector<NavOutput> live = live_outputs(run.files);
   ASSERT_FALSE(live.empty());
   EXPECT_NEAR(wrap_deg_180(live.back().heading_deg - 123.5), 0.0, 0.5);
+}
+
+TEST(RecordReplay, AGyrocompassCommandFindsNorthAndReplaysBitIdentically) {
+  // The command while navigating (an 8 s cycle, levelled after one): the
+  // navigator aligns again at rest and takes its heading from the Earth
+  // rate, 2 cycles here; the replay applies the request where the daemon did.
+  TempTree t;
+  const RunResult run = record_run(
+      t, 30.0, "", "gc", {},
+      [](daemon::Daemon& d) {
+        d.commands().post({daemon::DaemonCommand::Kind::kGyrocompass, 0.0});
+      },
+      "level_mode = \"cycle\"\ngyrocompass_budget_s = 16.0\n", "0.5", 10.0);
+  record::LogReader reader(run.files);
+  const record::ReplayResult r = record::replay_log(reader, std::nullopt);
+  EXPECT_GE(r.nav_requests, 1u) << "the gyrocompass request is in the log";
+  EXPECT_EQ(r.identical, r.live_outputs);
+  EXPECT_EQ(r.mismatches, 0u);
+  const std::vector<NavOutput> live = live_outputs(run.files);
+  ASSERT_FALSE(live.empty());
+  // It aligned again (records after the command not navigating) and ended navigating with the heading known.
+  const auto realigning = std::count_if(live.begin(), live.end(), [&](const NavOutput& o) {
+    return o.state == NavState::kAligning && o.t_ns > live.front().t_ns + 11'000'000'000;
+  });
+  EXPECT_GT(realigning, 200 * 10) << "records aligning after the command";
+  EXPECT_EQ(live.back().state, NavState::kNavigating);
+  EXPECT_TRUE(live.back().flags.heading_known);
+  // The error-free rig's gyros see the Earth rate alone: north to a small fraction of a degree.
+  const daemon::SimSettings truth = daemon::DaemonConfig{}.sim;
+  EXPECT_NEAR(wrap_deg_180(live.back().heading_deg - truth.heading_deg), 0.0, 0.2);
+  // And every record marked valid within 3 sigma of the truth (a static vehicle).
+  double worst_ratio = 0.0;
+  for (const NavOutput& o : live) {
+    if (o.state != NavState::kNavigating) continue;
+    const double err[3] = {o.pitch_deg - truth.pitch_deg, o.roll_deg - truth.roll_deg,
+                           wrap_deg_180(o.heading_deg - truth.heading_deg)};
+    for (std::size_t a = 0; a < 3; ++a) worst_ratio = std::max(worst_ratio, std::abs(err[a]) / (3.0 * o.sigma_deg[a]));
+  }
+  EXPECT_LE(worst_ratio, 1.0);
 }
 
 TEST(RecordReplay, TinyRingDropsAndCountsButNeverBlocksTheEstimator) {

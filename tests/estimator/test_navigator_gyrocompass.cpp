@@ -43,9 +43,13 @@ struct Result {
   bool heading_known = false;
   double sigma_while_aligning_deg = 0.0;   // the last aligning record's heading 1-sigma
   double first_sigma_aligning_deg = -1.0;  // ... and the first's
+  bool restarted = false;                  // start_gyrocompass() was called
 };
 
-Result run(const NavigatorSettings& s, const Vec3& gyro_bias, double gyro_noise, double duration_s) {
+// restart_at_s >= 0: start_gyrocompass() then (the command), and the result
+// is the alignment after it.
+Result run(const NavigatorSettings& s, const Vec3& gyro_bias, double gyro_noise, double duration_s,
+           double restart_at_s = -1.0) {
   sensors::VehicleMotionSettings at_rest;
   at_rest.initial = kTruth;
   const sensors::SimRig rig(sensors::RigSettings{}, sensors::VehicleMotion(at_rest),
@@ -61,11 +65,17 @@ Result run(const NavigatorSettings& s, const Vec3& gyro_bias, double gyro_noise,
   Result r;
   for (long k = 1; static_cast<double>(k) * dt <= duration_s; ++k) {
     const double t = static_cast<double>(k) * dt;
+    if (restart_at_s >= 0.0 && t >= restart_at_s && t < restart_at_s + dt) {
+      EXPECT_TRUE(r.navigating) << "navigating before the command";
+      EXPECT_EQ(nav.start_gyrocompass(), nullptr);
+      r = Result{};
+      r.restarted = true;
+    }
     nav.add_encoder({ns(t), rig.at(t).table.angles});
     const sensors::IdealImu ideal = rig.ideal_imu(t - dt, t);
     nav.add_imu({ns(t), gyro.apply(ideal.gyro_rad_s, dt), ideal.accel_m_s2});
     for (NavOutput out; nav.next(out);) {
-      if (out.state == NavState::kAligning) {
+      if (out.state == NavState::kAligning && (restart_at_s < 0.0 || r.restarted)) {
         r.sigma_while_aligning_deg = out.sigma_deg[2];
         if (r.first_sigma_aligning_deg < 0.0) r.first_sigma_aligning_deg = out.sigma_deg[2];
         EXPECT_FALSE(out.flags.heading_known);
@@ -104,6 +114,36 @@ TEST(NavigatorGyrocompass, FindsNorthWithinThreeSigmaAndCarriesTheSigmaIntoNavig
     EXPECT_NEAR(r.heading_sigma_deg / limit, 1.0, 0.35);
     EXPECT_LT(std::abs(r.heading_error_deg), 3.0 * r.heading_sigma_deg);
   }
+}
+
+// The gyrocompass command: a navigator started with a wrong given heading
+// (40 deg off) finds north again from the Earth rate, for both filters.
+TEST(NavigatorGyrocompass, StartedWhileNavigatingItFindsNorthAgain) {
+  const Vec3 bias = Vec3(12.0, -9.0, 15.0) * kDegPerHourToRadPerSec;
+  for (const FilterKind filter : {FilterKind::kPaper, FilterKind::kEkf}) {
+    SCOPED_TRACE(to_string(filter));
+    NavigatorSettings s = gyrocompass_settings(filter);
+    s.heading_source = InitialHeading::kGiven;
+    s.heading_known = true;
+    s.heading_deg = kTruth.heading_deg + 40.0;
+    const double restart_s = 2 * kScheme.cycle_s() + 3.3;  // mid-step, the table turning
+    const Result r = run(s, bias, 1e-5, restart_s + s.gyrocompass_budget_s + kScheme.cycle_s() + 2.0, restart_s);
+    ASSERT_TRUE(r.restarted);
+    ASSERT_TRUE(r.navigating);
+    EXPECT_EQ(r.first_sigma_aligning_deg, 180.0);  // the old heading is not kept as known
+    // A new levelling window from the command, then the budget from it.
+    EXPECT_NEAR(r.aligned_at_s, restart_s + s.gyrocompass_budget_s, 0.05);
+    EXPECT_TRUE(r.heading_known);
+    EXPECT_LT(std::abs(r.heading_error_deg), 3.0 * r.heading_sigma_deg);
+    EXPECT_LT(std::abs(r.heading_error_deg), 5.0);  // and north, not the 40 deg given
+  }
+  // A configuration that cannot gyrocompass says so, and nothing changes.
+  NavigatorSettings s = gyrocompass_settings(FilterKind::kEkf);
+  s.heading_source = InitialHeading::kGiven;
+  s.level_whole_cycles = false;
+  Navigator nav(s);
+  EXPECT_NE(nav.start_gyrocompass(), nullptr);
+  EXPECT_EQ(gyrocompass_start_refusal(s), nav.start_gyrocompass());
 }
 
 TEST(NavigatorGyrocompass, ATargetSigmaEndsAlignmentEarlyAtACycleEnd) {

@@ -54,6 +54,31 @@ TEST(ValidateCommand, RejectsCommandsInTheWrongState) {
   expect_rejected(validate_command(cmd(CommandKind::kResume), in(static_cast<rotahrs_state>(7))), "unknown");
 }
 
+// Gyrocompassing needs the table rotating and the vehicle at rest; a
+// configuration that cannot do it is named.
+TEST(ValidateCommand, GyrocompassOnlyAtRestWithTheTableRotating) {
+  const auto at = [](rotahrs_state s, double rate_deg_s, rotahrs_mode mode = ROTAHRS_MODE_ROTATING,
+                     const char* unavailable = nullptr) {
+    return DaemonStateView{s, mode, rate_deg_s, unavailable};
+  };
+  const Command g = cmd(CommandKind::kGyrocompass);
+  EXPECT_TRUE(validate_command(g, at(ROTAHRS_STATE_RUNNING, 0.09)).accepted);
+  EXPECT_TRUE(validate_command(g, at(ROTAHRS_STATE_ALIGNING, 0.0)).accepted);
+  EXPECT_TRUE(validate_command(g, at(ROTAHRS_STATE_RUNNING, kGyrocompassMaxRateDegS)).accepted);
+  // A moored vehicle swinging +-15 deg at 0.1 Hz peaks at 9.4 deg/s.
+  expect_rejected(validate_command(g, at(ROTAHRS_STATE_RUNNING, 9.42)),
+                  "gyrocompass: the vehicle turns at 9.42 deg/s; it must be at rest (<= 0.5 deg/s)");
+  expect_rejected(validate_command(g, at(ROTAHRS_STATE_RUNNING, 0.51)), "must be at rest");
+  expect_rejected(validate_command(g, at(ROTAHRS_STATE_RUNNING, std::numeric_limits<double>::quiet_NaN())),
+                  "must be at rest");  // no record yet: nothing says it is still
+  expect_rejected(validate_command(g, at(ROTAHRS_STATE_PARKED, 0.0)), "parked until resume");
+  expect_rejected(validate_command(g, at(ROTAHRS_STATE_CALIBRATING, 0.0)), "needs state aligning or running");
+  expect_rejected(validate_command(g, at(ROTAHRS_STATE_RUNNING, 0.0, ROTAHRS_MODE_FIXED)), "rotating table mode");
+  expect_rejected(validate_command(g, at(ROTAHRS_STATE_RUNNING, 0.0, ROTAHRS_MODE_ROTATING, "no cycles")),
+                  "gyrocompass: no cycles");
+  EXPECT_STREQ(to_string(CommandKind::kGyrocompass), "gyrocompass");
+}
+
 TEST(ValidateCommand, RejectsMalformedRequestsBeforeAnythingElse) {
   Command c = cmd(CommandKind::kSetHeading, 999);  // also out of range: malformed wins
   c.request_id = 0;
@@ -63,8 +88,8 @@ TEST(ValidateCommand, RejectsMalformedRequestsBeforeAnythingElse) {
   expect_rejected(validate_command(c, in(ROTAHRS_STATE_RUNNING)), "malformed: client_id");
   c.client_id = std::string(kMaxClientIdLength + 1, 'x');
   expect_rejected(validate_command(c, in(ROTAHRS_STATE_RUNNING)), "malformed: client_id");
-  expect_rejected(validate_command(cmd(static_cast<CommandKind>(4)), in(ROTAHRS_STATE_RUNNING)),
-                  "malformed: unknown command kind 4");
+  expect_rejected(validate_command(cmd(static_cast<CommandKind>(5)), in(ROTAHRS_STATE_RUNNING)),
+                  "malformed: unknown command kind 5");
 }
 
 // Found by fuzz_command: a kind off the wire outside the IDL enum was read
