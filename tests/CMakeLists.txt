@@ -12,6 +12,9 @@ function(rotahrs_test name)
     ENVIRONMENT "CYCLONEDDS_URI=file://${PROJECT_SOURCE_DIR}/config/cyclonedds-loopback.xml")
 endfunction()
 
+# What keeps test runs apart (tests/support/isolation.hpp, header-only, used by every DDS test).
+rotahrs_test(test_isolation SOURCES support/test_isolation.cpp LABELS unit)
+
 # One folder per area, mirroring the source tree.
 add_subdirectory(estimator)
 add_subdirectory(motor)

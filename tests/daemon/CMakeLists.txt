@@ -37,5 +37,5 @@ rotahrs_test(test_daemon_start SOURCES test_daemon_start.cpp LIBS rotahrs_daemon
 # A flood of commands denies no one else (issue 12, defect 6): the rate limiter, the queue, the DDS sink on loopback.
 rotahrs_test(test_command_flood SOURCES test_command_flood.cpp LIBS rotahrs_daemon_outputs LABELS integration)
 # DDS Security on loopback (issue 18): roles, unauthenticated and foreign
-# participants, tampered documents, expired certificates. Domains 60-64.
+# participants, tampered documents, expired certificates. On a claimed wire domain.
 rotahrs_test(test_dds_security SOURCES test_dds_security.cpp LIBS rotahrs_daemon_outputs rotahrs_dds_loopback LABELS integration)

@@ -12,6 +12,7 @@
 #include "daemon/command_queue.hpp"
 #include "daemon/dds_sink.hpp"
 #include "ipc/dds.hpp"
+#include "tests/support/isolation.hpp"
 
 using namespace rotahrs;
 using namespace rotahrs::daemon;
@@ -72,10 +73,11 @@ TEST(CommandQueue, IsBoundedAndCountsDrops) {
 // The daemon's command path as it runs: DdsSink::on_tick every housekeeping
 // period on its own participant, a flooding client sending as fast as it can,
 // and an operator sending set-heading commands one after another, each
-// waiting for its reply. Domain 54: its own (test_daemon_outputs has 41-49, the security tests 60-63).
+// waiting for its reply, on a DDS domain claimed for this test (tests/support/isolation.hpp).
 TEST(CommandFlood, AFloodingClientDeniesNoOtherClientItsReplies) {
+  const rotahrs::test::DdsDomain domain;
   OutputSettings o;
-  o.dds_domain = 54;
+  o.dds_domain = domain.id();
   o.ros_imu_topic = "/rotahrs_flood_" + std::to_string(::getpid()) + "/imu";
   const ipc::DdsSettings dds = dds_settings(o);
   CommandQueue queue;
@@ -173,10 +175,11 @@ TEST(CommandAllowList, ParsesTheConfiguredList) {
 
 // Issue 18, with security off: outputs.command_clients lets only the listed
 // client_ids command; the others are answered "refused" and change nothing.
-// Wire domain 51 (plain loopback).
+// On a claimed domain (plain loopback).
 TEST(CommandAllowList, OnlyListedClientsCommand) {
+  const rotahrs::test::DdsDomain domain;
   OutputSettings o;
-  o.dds_domain = 55;
+  o.dds_domain = domain.id();
   o.ros_imu_topic = "/rotahrs_allow_" + std::to_string(::getpid()) + "/imu";
   o.command_clients = "ops, console";
   const ipc::DdsSettings dds = dds_settings(o);

@@ -5,8 +5,9 @@
 // participant of this process, and the NMEA stream decoded by gpsd on
 // loopback (skipped where gpsd is absent). Truth is the simulator's
 // configuration and the values sent, never the daemon's own output. Each test
-// has its own segment name and DDS domain (the tests run in parallel); only
-// PIDs started here are signalled.
+// has its own segment name (removed at its end) and a DDS domain claimed for
+// it (tests/support/isolation.hpp: parallel tests, parallel runs and a live
+// rotahrsd on this machine never share one); only PIDs started here are signalled.
 #include <gtest/gtest.h>
 
 #include <unistd.h>
@@ -33,6 +34,7 @@
 #include "tests/daemon/daemon_test_config.hpp"
 #include "tests/daemon/loopback_port.hpp"
 #include "tests/ipc/child_process.hpp"
+#include "tests/support/isolation.hpp"
 
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
@@ -47,19 +49,18 @@ constexpr double kOutputPeriodNs = 1e9 / 200.0;  // one record per IMU sample at
 
 struct RunningDaemon {
   fs::path dir;
-  std::string shm_name;
-  int domain;
+  rotahrs::test::ShmSegment shm_name;  // the daemon's segment, removed when the test ends
+  rotahrs::test::DdsDomain domain;     // this test's own while the daemon runs
   std::unique_ptr<ChildProcess> child;
 
   // sim_extra: more [sim] keys; sections: whole extra sections.
-  RunningDaemon(const char* name, int dds_domain, const std::string& sim_extra = "", const std::string& sections = "",
-                const std::string& outputs_extra = "")
+  explicit RunningDaemon(const char* name, const std::string& sim_extra = "", const std::string& sections = "",
+                         const std::string& outputs_extra = "")
       : dir(fs::temp_directory_path() / (std::string("rotahrsd-out-") + name + "-" + std::to_string(::getpid()))),
-        shm_name(std::string("rotahrs-test-") + name + "-" + std::to_string(::getpid())),
-        domain(dds_domain) {
+        shm_name(std::string("rotahrs-test-") + name + "-" + std::to_string(::getpid())) {
     fs::remove_all(dir);
     fs::create_directories(dir);
-    const std::string outputs = "shm_name = \"" + shm_name + "\"\ndds_domain = " + std::to_string(domain) +
+    const std::string outputs = "shm_name = \"" + shm_name.name() + "\"\ndds_domain = " + domain.str() +
                                 "\nattitude_rate_hz = 20.0\nstatus_rate_hz = 2.0\n" + outputs_extra;
     std::ofstream(dir / "rotahrsd.toml") << short_daemon_config((dir / "state").string(), sim_extra + sections,
                                                                 outputs);
@@ -69,7 +70,8 @@ struct RunningDaemon {
   }
   ~RunningDaemon() { stop(); }
   ipc::DdsSettings dds() const {
-    return {.domain_id = static_cast<dds_domainid_t>(domain), .ros_imu_topic = "/rotahrs/imu", .imu_frame_id = "x"};
+    return {
+        .domain_id = static_cast<dds_domainid_t>(domain.id()), .ros_imu_topic = "/rotahrs/imu", .imu_frame_id = "x"};
   }
   void stop() {
     if (!child || child->pid() <= 0) return;
@@ -101,7 +103,7 @@ double wrap_deg(double d) { return std::remainder(d, 360.0); }
 }  // namespace
 
 TEST(DaemonOutputs, DdsAttitudeMatchesTheSnapshotAndImuHasTheRos2NameAndType) {
-  RunningDaemon d("dds", 41);
+  RunningDaemon d("dds");
   ipc::SnapshotReader reader({.name = d.shm_name});
   ipc::Snapshot snap{};
   ASSERT_TRUE(wait_snapshot(reader, snap, is_running, 30s)) << "state " << snap.state;  // levelled, navigating
@@ -181,7 +183,7 @@ std::pair<double, double> brief_scheme_angles_deg(std::uint64_t step, double u) 
 }
 
 TEST(DaemonOutputs, SnapshotCarriesTheSchemeStepPhaseAndTheRateOfEachTopic) {
-  RunningDaemon d("activity", 45, "", "", "imu_raw_rate_hz = 10.0\n");
+  RunningDaemon d("activity", "", "", "imu_raw_rate_hz = 10.0\n");
   ipc::SnapshotReader reader({.name = d.shm_name});
   ipc::Snapshot snap{};
   ASSERT_TRUE(wait_snapshot(
@@ -252,7 +254,7 @@ TEST(DaemonOutputs, SnapshotCarriesTheSchemeStepPhaseAndTheRateOfEachTopic) {
 }
 
 TEST(DaemonOutputs, InvalidCommandsAreRejectedWithAReasonValidOnesApplied) {
-  RunningDaemon d("cmd", 42);
+  RunningDaemon d("cmd");
   ipc::SnapshotReader reader({.name = d.shm_name});
   ipc::Snapshot snap{};
   ASSERT_TRUE(wait_snapshot(reader, snap, is_running, 30s)) << "state " << snap.state;  // levelled, navigating
@@ -342,7 +344,7 @@ TEST(DaemonOutputs, InvalidCommandsAreRejectedWithAReasonValidOnesApplied) {
 }
 
 TEST(DaemonOutputs, RotahrsGetJsonEqualsTheSnapshot) {
-  RunningDaemon d("get", 43);
+  RunningDaemon d("get");
   ipc::SnapshotReader reader({.name = d.shm_name});
   ipc::Snapshot before{}, after{};
   ASSERT_TRUE(wait_snapshot(reader, before, is_running, 30s));
@@ -380,7 +382,7 @@ TEST(DaemonOutputs, CalibrateAgainstTheRunningDaemonRecoversTheInstallationAndWr
   const std::string sim = "pitch_deg = 0.0\nroll_deg = 0.0\ninstall_pitch_deg = " + std::to_string(kPitchDeg) +
                           "\ninstall_roll_deg = " + std::to_string(kRollDeg) +
                           "\ninstall_yaw_deg = " + std::to_string(kYawDeg) + "\n";
-  RunningDaemon d("cal", 44, sim, "[calibration]\nsettle_s = 0.5\ndwell_s = 2.0\npeak_rate_deg_s = 90.0\n");
+  RunningDaemon d("cal", sim, "[calibration]\nsettle_s = 0.5\ndwell_s = 2.0\npeak_rate_deg_s = 90.0\n");
   ipc::SnapshotReader reader({.name = d.shm_name});
   ipc::Snapshot snap{};
   ASSERT_TRUE(wait_snapshot(reader, snap, is_running, 30s));
@@ -496,7 +498,7 @@ std::string levels_text(const DiagnosticsLog& log) {
 }  // namespace
 
 TEST(DaemonDiagnostics, HealthyRunIsAllOkOnTheRos2TopicAndType) {
-  RunningDaemon d("diag-ok", 46);
+  RunningDaemon d("diag-ok");
   ipc::DdsNode node(d.dds());
   ipc::DdsSubscriber sub(node, ipc::Topic::kDiagnostics);
   // The ROS 2 names on the wire, as rmw_cyclonedds spells them.
@@ -541,9 +543,9 @@ TEST(DaemonDiagnostics, HealthyRunIsAllOkOnTheRos2TopicAndType) {
 
 // Runs the daemon with `fault` (a [fault] section) until `subsystem` was
 // ERROR and then all four OK again; the arrays received, the first ERROR's index.
-std::pair<DiagnosticsLog, std::size_t> diagnostics_of_fault(const char* name, int domain, const std::string& fault,
+std::pair<DiagnosticsLog, std::size_t> diagnostics_of_fault(const char* name, const std::string& fault,
                                                             std::size_t subsystem) {
-  RunningDaemon d(name, domain, "", fault);
+  RunningDaemon d(name, "", fault);
   ipc::DdsNode node(d.dds());
   ipc::DdsSubscriber sub(node, ipc::Topic::kDiagnostics);
   DiagnosticsLog log = collect_diagnostics(sub, 50s, error_then_ok(subsystem));
@@ -555,7 +557,7 @@ std::pair<DiagnosticsLog, std::size_t> diagnostics_of_fault(const char* name, in
 
 TEST(DaemonDiagnostics, ImuGapIsAnImuAndEstimatorErrorThenOkAgain) {
   // 1.5 s without samples from 6 s: stale after 0.5 s, bridged when they return.
-  const auto [log, i] = diagnostics_of_fault("diag-gap", 47, "[fault]\nimu_gap_at_s = 6.0\nimu_gap_for_s = 1.5\n", 0);
+  const auto [log, i] = diagnostics_of_fault("diag-gap", "[fault]\nimu_gap_at_s = 6.0\nimu_gap_for_s = 1.5\n", 0);
   ASSERT_TRUE(error_then_ok(0)(log)) << levels_text(log);
   EXPECT_EQ(log.levels[i][2], ipc::DiagnosticLevel::kError) << "no estimate while the IMU is stale";
   EXPECT_EQ(log.arrays[i].status[0].message, "no IMU sample within imu.stale_timeout_s");
@@ -565,7 +567,7 @@ TEST(DaemonDiagnostics, ImuGapIsAnImuAndEstimatorErrorThenOkAgain) {
 }
 
 TEST(DaemonDiagnostics, StallIsATableErrorThenOkAgain) {
-  const auto [log, i] = diagnostics_of_fault("diag-stall", 48, "[fault]\nstall_at_s = 6.0\nstall_for_s = 2.0\n", 1);
+  const auto [log, i] = diagnostics_of_fault("diag-stall", "[fault]\nstall_at_s = 6.0\nstall_for_s = 2.0\n", 1);
   ASSERT_TRUE(error_then_ok(1)(log)) << levels_text(log);
   EXPECT_EQ(log.levels[i][0], ipc::DiagnosticLevel::kOk) << "the IMU is fine during a stall";
   EXPECT_EQ(log.arrays[i].status[1].message, "stall: the encoders do not follow the command");
@@ -582,8 +584,8 @@ TEST(DaemonNmea, GpsdDecodesTheHeadingFromTheUdpStream) {
   // gpsd on loopback only (no -G), in the foreground, not waiting for a client; bounded by our kill.
   ChildProcess gps(
       {gpsd, "-N", "-n", "-S", std::to_string(control_port), "udp://127.0.0.1:" + std::to_string(udp_port)});
-  RunningDaemon d("nmea", 49, "",
-                  "[nmea]\nrate_hz = 5.0\nudp_address = \"127.0.0.1:" + std::to_string(udp_port) + "\"\n", "");
+  RunningDaemon d("nmea", "", "[nmea]\nrate_hz = 5.0\nudp_address = \"127.0.0.1:" + std::to_string(udp_port) + "\"\n",
+                  "");
   std::this_thread::sleep_for(1s);  // gpsd listening
   ChildProcess pipe({gpspipe, "-w", "localhost:" + std::to_string(control_port)});
   nlohmann::json att;

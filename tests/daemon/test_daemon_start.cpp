@@ -18,6 +18,7 @@
 #include "daemon/logging.hpp"
 #include "daemon/state_file.hpp"
 #include "tests/daemon/daemon_test_config.hpp"
+#include "tests/support/isolation.hpp"
 
 using namespace rotahrs::daemon;
 namespace fs = std::filesystem;
@@ -113,8 +114,9 @@ TEST(DaemonStart, ASecondDaemonOnTheSameStateDirectoryIsRefusedNamingItAndThePid
   {
     Daemon first(parse_config(short_daemon_config(dir.string()), "first"));
     ASSERT_EQ(first.start(), "");
-    Daemon second(
-        parse_config(short_daemon_config(dir.string(), "", "shm_name = \"other\"\ndds_enabled = false\n"), "second"));
+    const rotahrs::test::ShmSegment other("rotahrs-test-other-" + std::to_string(::getpid()));  // if it got that far
+    Daemon second(parse_config(
+        short_daemon_config(dir.string(), "", "shm_name = \"" + other.name() + "\"\ndds_enabled = false\n"), "second"));
     EXPECT_EQ(second.start(), "state directory " + dir.string() + " is in use by another rotahrsd (PID " +
                                   std::to_string(::getpid()) + ", lock " + (dir / "rotahrsd.lock").string() +
                                   "); give each daemon its own daemon.state_dir");

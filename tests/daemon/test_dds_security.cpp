@@ -1,12 +1,14 @@
 // Issue 18: DDS Security on loopback. The daemon's DDS sink runs on its own
 // secure domain instance (outputs.dds_config, a file written by `security
 // init`); each client is a further domain instance of this process on the
-// same wire domain (ExternalDomainId 60), with its own identity, so every
+// same wire domain (ExternalDomainId: the domain claimed for the test
+// process, tests/support/isolation.hpp), with its own identity, so every
 // exchange below passes the authentication handshake and both sides' access
-// control exactly as between processes. Each test makes its own CAs, so
-// concurrent runs never talk to one another. Domains 60-64 (41-55 are the
-// other DDS tests': a plain daemon on a shared wire domain would be taken for
-// a security hole).
+// control exactly as between processes. Each test makes its own CAs, and no
+// other test, run or live daemon shares the wire domain (a plain daemon on a
+// shared one would be taken for a security hole). The clients' ids 61-64 are
+// local domain instances of this process only (distinct from the daemon's,
+// which is the wire id itself): ExternalDomainId puts them all on the wire id.
 #include <gtest/gtest.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -23,6 +25,7 @@
 #include "daemon/dds_sink.hpp"
 #include "ipc/dds.hpp"
 #include "ipc/security.hpp"
+#include "tests/support/isolation.hpp"
 
 using namespace rotahrs;
 using namespace rotahrs::daemon;
@@ -32,7 +35,12 @@ namespace sec = ipc::security;
 
 namespace {
 
-constexpr int kWireDomain = 60;
+// The wire domain: claimed once per test process (ctest runs one test a
+// process), held until it exits.
+int wire_domain() {
+  static const rotahrs::test::DdsDomain claim;
+  return claim.id();
+}
 constexpr double kTruePitchDeg = 1.25;  // what the sink is fed, so what a reader must see
 
 std::string read(const fs::path& p) {
@@ -59,14 +67,14 @@ fs::path init_dir(const char* tag) {
 
 std::string plain_loopback_config() {
   std::string xml = read(ROTAHRS_LOOPBACK_CONFIG);
-  xml.insert(xml.rfind("</Discovery>"), "<ExternalDomainId>" + std::to_string(kWireDomain) + "</ExternalDomainId>");
+  xml.insert(xml.rfind("</Discovery>"), "<ExternalDomainId>" + std::to_string(wire_domain()) + "</ExternalDomainId>");
   return xml;
 }
 
 ipc::DdsSettings client_settings(const fs::path& dir, const std::string& name, int domain) {
   ipc::DdsSettings s;
   s.domain_id = static_cast<dds_domainid_t>(domain);
-  s.config_xml = sec::cyclone_config(dir, name, kWireDomain);
+  s.config_xml = sec::cyclone_config(dir, name, wire_domain());
   return s;
 }
 
@@ -76,9 +84,9 @@ class SecureDaemon {
  public:
   SecureDaemon(const fs::path& dir, std::chrono::seconds run_for) {
     const fs::path config = dir / "daemon-test.xml";
-    write(config, sec::cyclone_config(dir, "daemon", kWireDomain));
+    write(config, sec::cyclone_config(dir, "daemon", wire_domain()));
     OutputSettings o;
-    o.dds_domain = kWireDomain;
+    o.dds_domain = wire_domain();
     o.dds_config = config.string();
     o.attitude_rate_hz = 50.0;
     sink_ = std::make_unique<DdsSink>(o, queue_, 1);
@@ -204,9 +212,9 @@ TEST(DdsSecurity, TamperedGovernanceOrPermissionsRefuseToStartNamingTheFile) {
   const fs::path dir = init_dir("tamper");
   const auto expect_refused = [&](const fs::path& file, const char* what) {
     OutputSettings o;
-    o.dds_domain = kWireDomain;
+    o.dds_domain = wire_domain();
     o.dds_config = (dir / "daemon-test.xml").string();
-    write(o.dds_config, sec::cyclone_config(dir, "daemon", kWireDomain));
+    write(o.dds_config, sec::cyclone_config(dir, "daemon", wire_domain()));
     CommandQueue queue;
     try {
       DdsSink sink(o, queue, 1);
@@ -283,7 +291,7 @@ TEST(SecurityCheck, AcceptsWhatInitMadeAndNamesEachProblem) {
 // its own takes the one the section is for.
 TEST(DdsSecurity, ASecurityForAnotherDomainIsRefusedAndTheDaemonTakesItsDomain) {
   const fs::path dir = init_dir("domain");
-  std::string xml = sec::cyclone_config(dir, "daemon", kWireDomain);
+  std::string xml = sec::cyclone_config(dir, "daemon", wire_domain());
   const std::size_t any = xml.find("<Domain id=\"any\">");
   ASSERT_NE(any, std::string::npos) << xml;
   xml.replace(any, 17, "<Domain id=\"49\">");
@@ -293,15 +301,15 @@ TEST(DdsSecurity, ASecurityForAnotherDomainIsRefusedAndTheDaemonTakesItsDomain) 
   write(o.dds_config, xml);
   o.dds_domain = -1;
   EXPECT_EQ(dds_settings(o).domain_id, 49u) << "the domain the Security section is for";
-  o.dds_domain = kWireDomain;
+  o.dds_domain = wire_domain();
   CommandQueue queue;
   try {
     DdsSink sink(o, queue, 1);
-    ADD_FAILURE() << "a secure configuration for domain 49 started an insecure participant on " << kWireDomain;
+    ADD_FAILURE() << "a secure configuration for domain 49 started an insecure participant on " << wire_domain();
   } catch (const ipc::DdsError& e) {
     const std::string what = e.what();
     EXPECT_NE(what.find("<Domain id=\"49\">"), std::string::npos) << what;
-    EXPECT_NE(what.find(std::string("domain ").append(std::to_string(kWireDomain))), std::string::npos) << what;
+    EXPECT_NE(what.find(std::string("domain ").append(std::to_string(wire_domain()))), std::string::npos) << what;
   }
 }
 

@@ -25,6 +25,7 @@
 #include "record/log_writer.hpp"
 #include "record/replay.hpp"
 #include "tests/daemon/daemon_test_config.hpp"
+#include "tests/support/isolation.hpp"
 
 extern char** environ;
 
@@ -373,9 +374,11 @@ TEST(Rotahrsd, AFrozenProcessNeverPublishesAWrongAttitudeMarkedValid) {
 
 // Issue 18, end to end: rotahrsd with the daemon identity of `rotahrs
 // security init` (outputs.dds_config), the rotahrs CLI with the reader and
-// commander configurations. Wire domain 50 (the config's Domain id; the
-// clients take it from there as they do from CYCLONEDDS_URI).
+// commander configurations. The wire domain is one claimed for this test
+// (tests/support/isolation.hpp), written as the configs' Domain id; the
+// clients take it from there as they do from CYCLONEDDS_URI.
 TEST(Rotahrsd, SecureDdsAnswersTheCommanderRefusesTheReaderAndATamperedFile) {
+  const rotahrs::test::DdsDomain domain;
   const fs::path dir = temp_dir("secure");
   const fs::path sec = dir / "sec", log = dir / "log.txt";
   fs::remove_all(sec);
@@ -383,20 +386,20 @@ TEST(Rotahrsd, SecureDdsAnswersTheCommanderRefusesTheReaderAndATamperedFile) {
       << read_text(dir / "init.txt");
   for (const char* name : {"daemon", "reader", "commander"}) {
     std::string xml = read_text(sec / (std::string(name) + ".xml"));
-    xml.replace(xml.find("<Domain id=\"any\">"), 17, "<Domain id=\"50\">");
-    std::ofstream(sec / (std::string(name) + "-50.xml")) << xml;
+    xml.replace(xml.find("<Domain id=\"any\">"), 17, "<Domain id=\"" + domain.str() + "\">");
+    std::ofstream(sec / (std::string(name) + "-domain.xml")) << xml;
   }
   const fs::path cfg = dir / "secure.toml";
-  std::ofstream(cfg) << short_daemon_config(
-      (dir / "state").string(), "",
-      "shm_name = \"\"\ndds_domain = 50\ndds_config = \"" + (sec / "daemon-50.xml").string() + "\"\n");
+  std::ofstream(cfg) << short_daemon_config((dir / "state").string(), "",
+                                            "shm_name = \"\"\ndds_domain = " + domain.str() + "\ndds_config = \"" +
+                                                (sec / "daemon-domain.xml").string() + "\"\n");
   const pid_t pid = spawn({ROTAHRSD_PATH, "--config", cfg.string()}, log);
   ASSERT_GT(pid, 0);
   const auto rotahrs = [&](const std::string& identity, const std::vector<std::string>& args, const char* out) {
     std::vector<std::string> argv = {ROTAHRS_CLI};
     argv.insert(argv.end(), args.begin(), args.end());
     argv.push_back("--dds-config");
-    argv.push_back((sec / (identity + "-50.xml")).string());
+    argv.push_back((sec / (identity + "-domain.xml")).string());
     return run_to_exit(argv, dir / out);
   };
   EXPECT_EQ(rotahrs("reader", {"dds-echo", "attitude", "-n", "3"}, "echo.txt"), 0) << read_text(dir / "echo.txt");

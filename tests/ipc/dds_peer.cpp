@@ -1,6 +1,7 @@
 // The publishing process of the DDS integration tests: the daemon's output
 // path in miniature (snapshot + DDS topics from the same data).
-//   dds_peer ROS_TOPIC FRAME_ID SEGMENT N
+//   dds_peer ROS_TOPIC FRAME_ID SEGMENT N DOMAIN
+// (DOMAIN: the DDS domain id the test claimed.)
 // Waits (capped) for a subscriber, publishes samples 1..N of
 // make_dds_snapshot every 20 ms to the snapshot and to attitude + Imu, then
 // lingers so reliable delivery completes. Prints "ready" and "done".
@@ -18,16 +19,16 @@ namespace ipc = rotahrs::ipc;
 
 int main(int argc, char** argv) try {
   // 1. Arguments.
-  if (argc != 5) {
-    std::fprintf(stderr, "usage: dds_peer ROS_TOPIC FRAME_ID SEGMENT N\n");
+  if (argc != 6) {
+    std::fprintf(stderr, "usage: dds_peer ROS_TOPIC FRAME_ID SEGMENT N DOMAIN\n");
     return 2;
   }
   const std::uint64_t n = std::strtoull(argv[4], nullptr, 10);
+  const auto domain = static_cast<dds_domainid_t>(std::strtoul(argv[5], nullptr, 10));
 
   // 2. Outputs, as the daemon sets them up.
   ipc::SnapshotWriter snapshot({.name = argv[3], .mode = 0600, .group = {}});
-  ipc::DdsNode node(
-      {.domain_id = DDS_DOMAIN_DEFAULT, .ros_imu_topic = argv[1], .imu_frame_id = argv[2], .config_xml = {}});
+  ipc::DdsNode node({.domain_id = domain, .ros_imu_topic = argv[1], .imu_frame_id = argv[2], .config_xml = {}});
   ipc::DdsPublisher publisher(node, false);
   std::printf("ready\n");
   std::fflush(stdout);

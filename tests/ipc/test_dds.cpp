@@ -1,5 +1,7 @@
 // DDS outputs on loopback (CYCLONEDDS_URI is set by rotahrs_test): the
 // publisher runs in another process (dds_peer); this process subscribes.
+// On a DDS domain claimed for the test process (tests/support/isolation.hpp),
+// never the default one, where a live rotahrsd would take the commands below.
 // Also the pure parts: ROS naming, the Imu conversion, command round trips.
 #include <unistd.h>
 
@@ -17,6 +19,7 @@
 #include "ipc/dds.hpp"
 #include "tests/ipc/child_process.hpp"
 #include "tests/ipc/dds_sample.hpp"
+#include "tests/support/isolation.hpp"
 
 namespace rotahrs::ipc {
 namespace {
@@ -26,6 +29,12 @@ using test::ChildProcess;
 using test::make_dds_snapshot;
 
 constexpr std::uint64_t kSamples = 50;
+
+// Claimed once per test process (ctest runs one test a process), held until it exits.
+dds_domainid_t test_domain() {
+  static const rotahrs::test::DdsDomain claim;
+  return static_cast<dds_domainid_t>(claim.id());
+}
 
 std::string unique(const std::string& what) { return "rotahrs_test_" + std::to_string(getpid()) + "_" + what; }
 
@@ -50,13 +59,14 @@ void expect_attitude_equals(const rotahrs_dds_Attitude& got, const Snapshot& s) 
 }
 
 TEST(DdsLoopback, AttitudeFromAnotherProcessMatchesTheSnapshot) {
-  const std::string segment = unique("dds_attitude");
+  const rotahrs::test::ShmSegment segment(unique("dds_attitude"));
   const std::string ros_topic = "/" + unique("att") + "/imu";
-  DdsNode node({.domain_id = DDS_DOMAIN_DEFAULT, .ros_imu_topic = ros_topic, .imu_frame_id = "unused"});
+  DdsNode node({.domain_id = test_domain(), .ros_imu_topic = ros_topic, .imu_frame_id = "unused"});
   DdsSubscriber attitude(node, Topic::kAttitude);
   DdsSubscriber imu(node, Topic::kRosImu);  // the peer waits for both readers
 
-  ChildProcess peer({ROTAHRS_DDS_PEER, ros_topic, "base_test", segment, std::to_string(kSamples)});
+  ChildProcess peer(
+      {ROTAHRS_DDS_PEER, ros_topic, "base_test", segment, std::to_string(kSamples), std::to_string(test_domain())});
   ASSERT_EQ(peer.read_line(20s), "ready");
 
   // 1. Collect until the last sample arrives (capped).
@@ -76,19 +86,18 @@ TEST(DdsLoopback, AttitudeFromAnotherProcessMatchesTheSnapshot) {
   }
 
   // 3. And the publisher's shared-memory snapshot holds the same last sample.
-  SnapshotReader reader({.name = segment});
+  SnapshotReader reader({.name = segment.name()});
   Snapshot shm{};
   ASSERT_EQ(reader.read(shm), ReadResult::kOk);
   expect_attitude_equals(received[kSamples], shm);
   peer.kill_hard();
   peer.wait_exit();
-  SnapshotWriter::remove(segment);
 }
 
 TEST(DdsLoopback, ImuTopicHasTheRos2WireNamesAndContent) {
-  const std::string segment = unique("dds_imu");
+  const rotahrs::test::ShmSegment segment(unique("dds_imu"));
   const std::string ros_topic = "/" + unique("imu") + "/imu";
-  DdsNode node({.domain_id = DDS_DOMAIN_DEFAULT, .ros_imu_topic = ros_topic, .imu_frame_id = "unused"});
+  DdsNode node({.domain_id = test_domain(), .ros_imu_topic = ros_topic, .imu_frame_id = "unused"});
   DdsSubscriber attitude(node, Topic::kAttitude);
   DdsSubscriber imu(node, Topic::kRosImu);
 
@@ -98,7 +107,8 @@ TEST(DdsLoopback, ImuTopicHasTheRos2WireNamesAndContent) {
       dds_create_reader(node.participant(), DDS_BUILTIN_TOPIC_DCPSPUBLICATION, nullptr, nullptr);
   ASSERT_GT(publications, 0);
 
-  ChildProcess peer({ROTAHRS_DDS_PEER, ros_topic, "base_test", segment, std::to_string(kSamples)});
+  ChildProcess peer(
+      {ROTAHRS_DDS_PEER, ros_topic, "base_test", segment, std::to_string(kSamples), std::to_string(test_domain())});
   ASSERT_EQ(peer.read_line(20s), "ready");
 
   bool found = false;
@@ -149,7 +159,6 @@ TEST(DdsLoopback, ImuTopicHasTheRos2WireNamesAndContent) {
   }
   peer.kill_hard();
   peer.wait_exit();
-  SnapshotWriter::remove(segment);
 }
 
 TEST(DdsNaming, RosTopicNamesMapToRtAndBadOnesAreRefused) {
@@ -158,7 +167,7 @@ TEST(DdsNaming, RosTopicNamesMapToRtAndBadOnesAreRefused) {
   for (const char* bad : {"", "/", "imu", "/imu/", "//imu", "/im u", "/imu-1"}) {
     EXPECT_THROW(ros_topic_to_dds(bad), std::invalid_argument) << bad;
   }
-  EXPECT_THROW(DdsNode({.domain_id = DDS_DOMAIN_DEFAULT, .ros_imu_topic = "no_slash", .imu_frame_id = "f"}),
+  EXPECT_THROW(DdsNode({.domain_id = test_domain(), .ros_imu_topic = "no_slash", .imu_frame_id = "f"}),
                std::invalid_argument);
 }
 
@@ -186,7 +195,7 @@ TEST(DdsQos, AttitudeReliableKeepLastStatusTransientLocal) {
 
 TEST(DdsQos, BestEffortSensorDataReaderMatchesTheImuWriter) {
   // What `ros2 topic echo --qos-profile sensor_data` creates.
-  DdsNode node({.domain_id = DDS_DOMAIN_DEFAULT, .ros_imu_topic = "/" + unique("qos") + "/imu", .imu_frame_id = "f"});
+  DdsNode node({.domain_id = test_domain(), .ros_imu_topic = "/" + unique("qos") + "/imu", .imu_frame_id = "f"});
   DdsPublisher publisher(node, false);
   dds_qos_t* q = dds_create_qos();
   dds_qset_reliability(q, DDS_RELIABILITY_BEST_EFFORT, 0);
@@ -228,8 +237,7 @@ class ClassicCdr {
 };
 
 TEST(DdsLoopback, ImuOnTheWireIsTheClassicCdrRos2Reads) {
-  DdsNode node(
-      {.domain_id = DDS_DOMAIN_DEFAULT, .ros_imu_topic = "/" + unique("cdr") + "/imu", .imu_frame_id = "imu_link"});
+  DdsNode node({.domain_id = test_domain(), .ros_imu_topic = "/" + unique("cdr") + "/imu", .imu_frame_id = "imu_link"});
   DdsPublisher publisher(node, false);
   DdsSubscriber imu(node, Topic::kRosImu);
   ASSERT_TRUE(wait_for_readers(publisher.writer(Topic::kRosImu), 1, DDS_SECS(10)));
@@ -271,8 +279,7 @@ TEST(DdsLoopback, ImuOnTheWireIsTheClassicCdrRos2Reads) {
 }
 
 TEST(DdsStatus, LateSubscriberGetsTheLastStatus) {
-  DdsNode node(
-      {.domain_id = DDS_DOMAIN_DEFAULT, .ros_imu_topic = "/" + unique("status") + "/imu", .imu_frame_id = "f"});
+  DdsNode node({.domain_id = test_domain(), .ros_imu_topic = "/" + unique("status") + "/imu", .imu_frame_id = "f"});
   DdsPublisher publisher(node, false);
   Snapshot s = make_dds_snapshot(3);
   s.calibration_state = ROTAHRS_CAL_RUNNING;
@@ -314,7 +321,7 @@ TEST(DdsConversion, RosImuIsInRep103Axes) {
 // reply path and that rejected commands leave the handler running.
 TEST(DdsCommands, InvalidCommandsAreRejectedWithAReasonAndTheHandlerKeepsGoing) {
   const std::string ros_topic = "/" + unique("cmd") + "/imu";
-  DdsNode daemon_node({.domain_id = DDS_DOMAIN_DEFAULT, .ros_imu_topic = ros_topic, .imu_frame_id = "f"});
+  DdsNode daemon_node({.domain_id = test_domain(), .ros_imu_topic = ros_topic, .imu_frame_id = "f"});
   DdsPublisher daemon(daemon_node, false);
   std::atomic<bool> stop{false};
   std::atomic<int> handled{0};
@@ -331,7 +338,7 @@ TEST(DdsCommands, InvalidCommandsAreRejectedWithAReasonAndTheHandlerKeepsGoing) 
     }
   });
 
-  DdsNode client_node({.domain_id = DDS_DOMAIN_DEFAULT, .ros_imu_topic = ros_topic, .imu_frame_id = "f"});
+  DdsNode client_node({.domain_id = test_domain(), .ros_imu_topic = ros_topic, .imu_frame_id = "f"});
   DdsCommandClient client(client_node, "test-client");
   const auto ask = [&](CommandKind kind, double heading) {
     const std::uint64_t id = client.send(kind, heading, DDS_SECS(10));

@@ -22,6 +22,7 @@
 #include "ipc/snapshot.hpp"
 #include "storage/atomic_file.hpp"
 #include "storage/calibration_file.hpp"
+#include "tests/support/isolation.hpp"
 
 namespace fs = std::filesystem;
 
@@ -104,7 +105,9 @@ TEST(Cli, CalibrateWritesALoadableFile) {
 }
 
 TEST(Cli, GetReportsNoWriterThenReadsTheSnapshot) {
-  const std::string name = "rotahrs-cli-test-" + std::to_string(::getpid());
+  const rotahrs::test::ShmSegment segment("rotahrs-cli-test-" +
+                                          std::to_string(::getpid()));  // removed on every way out
+  const std::string& name = segment.name();
   CliRun r = run("get --name " + name);
   EXPECT_EQ(r.exit_code, 3);
   EXPECT_NE(r.out.find("not running"), std::string::npos) << r.out;
@@ -128,12 +131,12 @@ TEST(Cli, GetReportsNoWriterThenReadsTheSnapshot) {
   // Writer gone: the lock is released, so "not running" again.
   r = run("get --name " + name);
   EXPECT_EQ(r.exit_code, 3) << r.out;
-  rotahrs::ipc::SnapshotWriter::remove(name);
 }
 
 TEST(Cli, GetAndWatchNameTheLayoutVersionTheyFound) {
   namespace bip = boost::interprocess;
-  const std::string name = "rotahrs-cli-v3-" + std::to_string(::getpid());
+  const rotahrs::test::ShmSegment segment("rotahrs-cli-v3-" + std::to_string(::getpid()));  // removed on every way out
+  const std::string& name = segment.name();
   {
     // The header a version-3 rotahrsd wrote (docs/snapshot-layout.md history):
     // one word short of version 4, and version 2 had the same sizes.
@@ -151,11 +154,12 @@ TEST(Cli, GetAndWatchNameTheLayoutVersionTheyFound) {
     EXPECT_EQ(r.exit_code, 5) << cmd << ": " << r.out;
     EXPECT_NE(r.out.find("layout version 3; this rotahrs reads version 4"), std::string::npos) << r.out;
   }
-  bip::shared_memory_object::remove(name.c_str());
 }
 
 TEST(Cli, GetSaysWhenTheHeadingIsUnknown) {
-  const std::string name = "rotahrs-cli-heading-" + std::to_string(::getpid());
+  const rotahrs::test::ShmSegment segment("rotahrs-cli-heading-" +
+                                          std::to_string(::getpid()));  // removed on every way out
+  const std::string& name = segment.name();
   rotahrs::ipc::WriterOptions wo;
   wo.name = name;
   {
@@ -181,11 +185,12 @@ TEST(Cli, GetSaysWhenTheHeadingIsUnknown) {
     r = run("get --name " + name);
     EXPECT_EQ(r.out.find("heading unknown"), std::string::npos) << r.out;
   }
-  rotahrs::ipc::SnapshotWriter::remove(name);
 }
 
 TEST(Cli, WatchShowsTheSchemeStepPhaseAndTheRateOfEachTopic) {
-  const std::string name = "rotahrs-cli-watch-" + std::to_string(::getpid());
+  const rotahrs::test::ShmSegment segment("rotahrs-cli-watch-" +
+                                          std::to_string(::getpid()));  // removed on every way out
+  const std::string& name = segment.name();
   rotahrs::ipc::WriterOptions wo;
   wo.name = name;
   rotahrs::ipc::SnapshotWriter writer(wo);
@@ -233,7 +238,9 @@ TEST(Cli, WatchShowsTheSchemeStepPhaseAndTheRateOfEachTopic) {
 // ---------------------------------------------------------------- faults (issue 12)
 
 TEST(CliFaults, GetOnAFifoSaysWhatItIsInsteadOfHanging) {
-  const std::string name = "rotahrs-cli-fifo-" + std::to_string(::getpid());
+  const rotahrs::test::ShmSegment segment("rotahrs-cli-fifo-" +
+                                          std::to_string(::getpid()));  // removed on every way out
+  const std::string& name = segment.name();
   const std::string path = "/dev/shm/" + name;
   ASSERT_EQ(mkfifo(path.c_str(), 0600), 0);
   for (const char* cmd : {"get", "watch --seconds 1"}) {
@@ -241,11 +248,12 @@ TEST(CliFaults, GetOnAFifoSaysWhatItIsInsteadOfHanging) {
     EXPECT_EQ(r.exit_code, 5) << cmd << ": " << r.out;
     EXPECT_NE(r.out.find(path + " is a FIFO, not a regular file"), std::string::npos) << r.out;
   }
-  unlink(path.c_str());
 }
 
 TEST(CliFaults, GetWithoutPermissionSaysPermissionDenied) {
-  const std::string name = "rotahrs-cli-eacces-" + std::to_string(::getpid());
+  const rotahrs::test::ShmSegment segment("rotahrs-cli-eacces-" +
+                                          std::to_string(::getpid()));  // removed on every way out
+  const std::string& name = segment.name();
   rotahrs::ipc::WriterOptions wo;
   wo.name = name;
   wo.mode = 0000;
@@ -259,7 +267,6 @@ TEST(CliFaults, GetWithoutPermissionSaysPermissionDenied) {
       EXPECT_EQ(r.out.find("not running"), std::string::npos) << r.out;
     }
   }
-  rotahrs::ipc::SnapshotWriter::remove(name);
 }
 
 TEST(CliFaults, SetHeadingRefusesAnArgumentThatIsNoFiniteNumber) {
