@@ -312,3 +312,16 @@ TEST(DaemonConfig, GyrocompassHeadingSourceMapsToTheNavigatorAndBadValuesAreRefu
           "time budget > 0 s");
   refused("level_mode = \"static\"\n", "t.toml:3: key 'estimator.level_mode': must be \"cycle\"");
 }
+
+// The loops' rates against each other (daemon/config.cpp's cross-key checks):
+// the navigator interpolates the encoder angles at each IMU sample, so the
+// motor loop must sample at least as often as the IMU (and the estimator
+// poll as often, or its rings fill). Refused naming the key and its line.
+TEST(DaemonConfig, LoopRatesBelowTheImuRateAreRefusedNamingTheKey) {
+  EXPECT_EQ(error_of("[imu]\nrate_hz = 200.0\n[motor]\nrate_hz = 199.0\n"),
+            "t.toml:4: key 'motor.rate_hz': must be >= imu.rate_hz (encoder angles bracket every IMU sample)");
+  EXPECT_EQ(error_of("[imu]\nrate_hz = 200.0\n[estimator]\npoll_rate_hz = 100.0\n"),
+            "t.toml:4: key 'estimator.poll_rate_hz': must be >= imu.rate_hz");
+  EXPECT_EQ(error_of("[imu]\nrate_hz = 200.0\n[motor]\nrate_hz = 200.0\n[estimator]\npoll_rate_hz = 200.0\n"),
+            "no error");
+}

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <functional>
 #include <limits>
 
@@ -19,6 +20,12 @@ constexpr double kEncoderRateHz = 500.0;
 constexpr std::int64_t kT0Ns = 1'000'000'000;  // monotonic clocks do not start at zero
 
 const Attitude kTruth{2.0, -1.0, 30.0};
+// |w_nd_d| of a static vehicle (truth 0), rad/s, over two cycles of 1 s
+// steps: at worst the linear interpolation of the raised-cosine angle between
+// 500 Hz encoder samples (measured 1.97e-3 while turning); its mean over the
+// cycles cancels (measured 2.1e-8).
+constexpr double kVehicleRateWorstBound = 5e-3;
+constexpr double kVehicleRateMeanBound = 1e-6;
 
 struct Feed {
   motor::Sequencer seq{motor::RotaryScheme::paper16(1.0)};  // 16 s cycle keeps the test short
@@ -26,6 +33,8 @@ struct Feed {
   double encoder_late_s = 0.0;  // encoder stamps are this late
   // Return false to drop the sample; may modify it.
   std::function<bool(ImuSample&)> imu_hook = [](ImuSample&) { return true; };
+  // Sees every record with its time (s from the start).
+  std::function<void(const NavOutput&, double)> on_output = [](const NavOutput&, double) {};
   Feed()
       : rig(sensors::RigSettings{}, sensors::VehicleMotion([] {
               sensors::VehicleMotionSettings m;
@@ -56,6 +65,7 @@ struct Feed {
       for (NavOutput out; nav.next(out);) {
         last = out;
         const double t_s = static_cast<double>(out.t_ns - kT0Ns) * 1e-9;
+        on_output(out, t_s);
         if (t_s < check_from_s || out.state != NavState::kNavigating) continue;
         const Attitude truth = attitude_from_dcm(rig.at(t_s).C_d_n);
         worst = std::max({worst, std::abs(out.pitch_deg - truth.pitch_deg), std::abs(out.roll_deg - truth.roll_deg),
@@ -89,6 +99,36 @@ TEST(Navigator, ErrorFreeRotatingRigMatchesTruth) {
   // The vehicle is static: its rate (Earth rate removed) is zero, its specific force gravity.
   EXPECT_LT(std::abs(last.w_nd_d_rad_s[2]), 1e-4);
   EXPECT_NEAR(std::hypot(last.f_d_m_s2[0], last.f_d_m_s2[1], last.f_d_m_s2[2]), f.rig.gravity_m_s2(), 1e-9);
+}
+
+// The vehicle rate against the truth on every record, not only the last
+// one: the vehicle is static, so w_nd_d (gyro minus the table's own rate
+// minus the Earth rate) is zero whether the table turns (outer or inner
+// axis, up to 180 deg/s) or rests. A sign or frame error in either term
+// shows as twice that term: up to 2 pi rad/s for the table rate, a constant
+// 1.46e-4 rad/s for the Earth rate (7.29e-5 rad/s), which the mean over the
+// two cycles shows even under the interpolation error of the turns.
+TEST(Navigator, VehicleRateIsZeroForAStaticVehicleWhileTheTableTurns) {
+  Feed f;
+  Navigator nav(settings_for(f));
+  double worst = 0.0, sum[3] = {0.0, 0.0, 0.0};
+  std::size_t records = 0, inner_turning = 0;
+  f.on_output = [&](const NavOutput& out, double t_s) {
+    if (out.state != NavState::kNavigating) return;
+    worst = std::max(worst, std::hypot(out.w_nd_d_rad_s[0], out.w_nd_d_rad_s[1], out.w_nd_d_rad_s[2]));
+    for (int i = 0; i < 3; ++i) sum[i] += out.w_nd_d_rad_s[i];
+    ++records;
+    if (std::abs(f.seq.at(t_s).inner_y_rate_rad_s) > 1.0) ++inner_turning;  // fast inner-axis turns were seen
+  };
+  NavOutput last;
+  f.run(nav, 2 * f.seq.cycle_s(), 0.0, last);
+  ASSERT_GT(records, 3000u);
+  ASSERT_GT(inner_turning, 100u);
+  const auto n = static_cast<double>(records);
+  const double mean = std::hypot(sum[0] / n, sum[1] / n, sum[2] / n);
+  std::printf("|w_nd_d| over %zu records: worst %.3g rad/s, mean %.3g rad/s\n", records, worst, mean);
+  EXPECT_LT(worst, kVehicleRateWorstBound);
+  EXPECT_LT(mean, kVehicleRateMeanBound);
 }
 
 TEST(Navigator, LevellingOverACycleGivesPitchAndRollFromGravity) {
