@@ -113,23 +113,30 @@ build_targets() { # targets...
   # shellcheck disable=SC2086
   nice -n 10 cmake --build "$build" -j"$jobs" --target "$@" >>"$log" 2>&1
 }
-run_tests() { # regex
-  (cd "$build" && nice -n 10 ctest -R "$1" -LE long --no-tests=error --timeout "$timeout_s" --output-on-failure) \
+run_tests() { # ctest selection (-R regex, or -I numbers)
+  (cd "$build" && nice -n 10 ctest "$@" -LE long --no-tests=error --timeout "$timeout_s" --output-on-failure) \
     >>"$log" 2>&1
+}
+test_numbers() { # regex: the ctest numbers of the tests it selects
+  (cd "$build" && ctest -N -R "$1" -LE long) | sed -n 's/^ *Test *#\([0-9]*\):.*/\1/p'
 }
 
 # 3. Baseline: every named target builds and every named test passes unmutated.
-all_targets=() all_tests=''
+all_targets=()
 for i in "${selected[@]}"; do
   read -ra t <<<"${targets[$i]}"
   all_targets+=("${t[@]}")
-  all_tests+="${all_tests:+|}(${tests[$i]})"
 done
 mapfile -t all_targets < <(printf '%s\n' "${all_targets[@]}" | sort -u)
 echo "== baseline: building ${all_targets[*]}"
 build_targets "${all_targets[@]}" || die "the unmutated tree does not build (see $log)"
-echo "== baseline: running the named tests"
-run_tests "$all_tests" || die "a named test fails without any mutant (see $log)"
+# The union of the named tests, by number (one regex of them all is too many groups for CMake's regex).
+for i in "${selected[@]}"; do
+  [ -n "$(test_numbers "${tests[$i]}")" ] || die "${ids[$i]}: no test matches '${tests[$i]}' in $build"
+done
+union=$(for i in "${selected[@]}"; do test_numbers "${tests[$i]}"; done | sort -un | paste -sd, -)
+echo "== baseline: running the $(tr ',' '\n' <<<"$union" | wc -l) named tests"
+run_tests -I "0,0,0,$union" || die "a named test fails without any mutant (see $log)"
 
 # 4. The mutants.
 killed=0 survived=0 invalid=0
@@ -145,7 +152,7 @@ for i in "${selected[@]}"; do
   if ! build_targets "${t[@]}"; then
     status=invalid
     invalid=$((invalid + 1))
-  elif run_tests "${tests[$i]}"; then
+  elif run_tests -R "${tests[$i]}"; then
     status=SURVIVED
     survived=$((survived + 1))
   else
