@@ -113,12 +113,9 @@ build_targets() { # targets...
   # shellcheck disable=SC2086
   nice -n 10 cmake --build "$build" -j"$jobs" --target "$@" >>"$log" 2>&1
 }
-run_tests() { # ctest selection (-R regex, or -I numbers)
+run_tests() { # ctest arguments selecting the tests
   (cd "$build" && nice -n 10 ctest "$@" -LE long --no-tests=error --timeout "$timeout_s" --output-on-failure) \
     >>"$log" 2>&1
-}
-test_numbers() { # regex: the ctest numbers of the tests it selects
-  (cd "$build" && ctest -N -R "$1" -LE long) | sed -n 's/^ *Test *#\([0-9]*\):.*/\1/p'
 }
 
 # 3. Baseline: every named target builds and every named test passes unmutated.
@@ -130,13 +127,13 @@ done
 mapfile -t all_targets < <(printf '%s\n' "${all_targets[@]}" | sort -u)
 echo "== baseline: building ${all_targets[*]}"
 build_targets "${all_targets[@]}" || die "the unmutated tree does not build (see $log)"
-# The union of the named tests, by number (one regex of them all is too many groups for CMake's regex).
-for i in "${selected[@]}"; do
-  [ -n "$(test_numbers "${tests[$i]}")" ] || die "${ids[$i]}: no test matches '${tests[$i]}' in $build"
+# Each distinct regex once (CMake's regex takes too few groups for one
+# alternation of them all, and ctest's test numbers change with discovery).
+mapfile -t regexes < <(for i in "${selected[@]}"; do printf '%s\n' "${tests[$i]}"; done | sort -u)
+for r in "${regexes[@]}"; do
+  echo "== baseline: running $r"
+  run_tests -R "$r" || die "a test of '$r' fails without any mutant (see $log)"
 done
-union=$(for i in "${selected[@]}"; do test_numbers "${tests[$i]}"; done | sort -un | paste -sd, -)
-echo "== baseline: running the $(tr ',' '\n' <<<"$union" | wc -l) named tests"
-run_tests -I "0,0,0,$union" || die "a named test fails without any mutant (see $log)"
 
 # 4. The mutants.
 killed=0 survived=0 invalid=0
