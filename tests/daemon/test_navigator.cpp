@@ -131,6 +131,33 @@ TEST(Navigator, VehicleRateIsZeroForAStaticVehicleWhileTheTableTurns) {
   EXPECT_LT(mean, kVehicleRateMeanBound);
 }
 
+// The table angles of each record (the encoders at the IMU sample's time)
+// against the table's truth there. Linear interpolation between the two
+// encoder samples around it is off by at most max|theta''| de^2 / 8 (the
+// closed-form interpolation bound); a 180 deg raised-cosine step of T
+// seconds has max|theta''| = 2 pi^2 / T^2. Extrapolating from a pair that
+// does not bracket the time, one sample off, is off by up to 8 times that.
+TEST(Navigator, TableAnglesAtEachImuSampleAreTheEncodersInterpolatedWithinTheClosedFormBound) {
+  Feed f;
+  Navigator nav(settings_for(f));
+  const double step_s = 1.0, de = 1.0 / kEncoderRateHz;  // paper16(1.0): 1 s steps
+  const double bound_rad = 2.0 * M_PI * M_PI / (step_s * step_s) * de * de / 8.0;
+  double worst = 0.0;
+  std::size_t records = 0;
+  f.on_output = [&](const NavOutput& out, double t_s) {
+    const TableAngles truth = f.seq.at(t_s).angles;
+    worst = std::max({worst, std::abs(std::remainder(out.table.outer_z_rad - truth.outer_z_rad, 2.0 * M_PI)),
+                      std::abs(std::remainder(out.table.inner_y_rad - truth.inner_y_rad, 2.0 * M_PI))});
+    ++records;
+  };
+  NavOutput last;
+  f.run(nav, f.seq.cycle_s(), 0.0, last);
+  std::printf("table angle error over %zu records: worst %.3g rad, closed-form bound %.3g rad\n", records, worst,
+              bound_rad);
+  ASSERT_GT(records, 3000u);
+  EXPECT_LE(worst, bound_rad * (1.0 + 1e-6));
+}
+
 TEST(Navigator, LevellingOverACycleGivesPitchAndRollFromGravity) {
   Feed f;
   Navigator nav(settings_for(f));
