@@ -17,22 +17,33 @@ namespace {
 constexpr std::int64_t kTickNs = 5'000'000;  // 200 Hz
 constexpr double kTick_s = 5e-3;
 
-// Goes exactly where it is told: encoders = command.
+// Goes exactly where it is told: encoders = command. With encoder_late_ns,
+// its encoders are that late: a reading stamped t holds the angles
+// commanded at t - encoder_late_ns (the delay motor's encoder_delay_s is for).
 class PerfectTable final : public TableDriver {
  public:
+  explicit PerfectTable(std::int64_t encoder_late_ns = 0) : late_ns_(encoder_late_ns) {}
   void command(const motor::GimbalState& cmd, std::int64_t t_ns) override {
-    angles_ = cmd.angles;
     t_ns_ = t_ns;
     commanded.push_back(cmd.angles);
+    times_ns_.push_back(t_ns);
   }
   bool read_encoders(EncoderSample& out) override {
-    out = {t_ns_, angles_};
+    if (commanded.empty()) {
+      out = {t_ns_, TableAngles{}};
+      return true;
+    }
+    // The newest command at or before t - late (the first one before that).
+    std::size_t k = times_ns_.size() - 1;
+    while (k > 0 && times_ns_[k] > t_ns_ - late_ns_) --k;
+    out = {t_ns_, commanded[k]};
     return true;
   }
   std::vector<TableAngles> commanded;  // one per tick
 
  private:
-  TableAngles angles_;
+  std::int64_t late_ns_;
+  std::vector<std::int64_t> times_ns_;
   std::int64_t t_ns_ = 0;
 };
 
@@ -51,7 +62,11 @@ struct Rig {
     s.home_rate_deg_s = 90.0;
     return s;
   }
-  Rig() : settings(two_second_steps()), motor(settings, 0.0, seq, table, encoders, events, 0) {}
+  // encoder_delay_s: what the controller is told; encoder_late_s: what the table does.
+  explicit Rig(double encoder_delay_s = 0.0, double encoder_late_s = 0.0)
+      : settings(two_second_steps()),
+        table(std::llround(encoder_late_s * 1e9)),
+        motor(settings, encoder_delay_s, seq, table, encoders, events, 0) {}
 
   void run_until(double t_s) {
     for (; static_cast<double>(t_ns) * 1e-9 < t_s; t_ns += kTickNs) {
@@ -135,6 +150,25 @@ TEST(MotorControl, ParkJustAfterATurnEndsWaitsForTheNextTurnThenResumeRestartsTh
   rig.run_until(10.5);
   EXPECT_TRUE(rig.motor.rotation_active()) << "resume: the scheme from home";
   EXPECT_LT(rig.peak_acceleration(), 1.05 * raised_cosine_peak_acceleration(M_PI, 2.0));
+}
+
+// Stall detection compares each encoder reading with the plan at the time the
+// reading was true: its stamp minus motor's encoder delay. Encoders 50 ms
+// late on 180 deg turns of 2 s (peak rate 180 deg/s) lag the plan by up to
+// 9 deg at their own stamps, beyond the 2 deg stall threshold for far longer
+// than its 0.2 s: with the delay configured, a whole cycle runs without a
+// stall; told no delay, the same table is taken for stalling.
+TEST(MotorControl, LateEncodersAreNoStallWhenTheirDelayIsConfigured) {
+  constexpr double kLate_s = 0.05;
+  Rig configured(kLate_s, kLate_s), unconfigured(0.0, kLate_s);
+  for (Rig* rig : {&configured, &unconfigured}) {
+    rig->motor.request_run();
+    rig->run_until(rig->seq.cycle_s() + 1.0);
+  }
+  EXPECT_EQ(configured.motor.stalls(), 0u);
+  EXPECT_FALSE(configured.motor.stalled());
+  EXPECT_TRUE(configured.motor.rotation_active());
+  EXPECT_GT(unconfigured.motor.stalls(), 0u) << "the lag itself is beyond the threshold: the test can see a stall";
 }
 
 }  // namespace
