@@ -37,6 +37,12 @@ timeout_s=${ROTAHRS_MUTANTS_TIMEOUT:-300}
 tree=$work/tree
 build=$work/build
 mkdir -p "$work"
+# One run at a time on a scratch tree and build.
+exec 9>"$work/lock"
+flock -n 9 || {
+  echo "mutants.sh: another run uses $work" >&2
+  exit 2
+}
 log=$work/log.txt
 : >"$log"
 
