@@ -33,6 +33,10 @@ TEST(Seqlock, ReadersNeverKeepATornCopy) {
     for (std::uint64_t i = 1; !stop.load(std::memory_order_relaxed) && i < 50'000'000; ++i) {
       b.words.fill(i);
       shared.store(b);
+      // Back to back, the stores leave a reader on a loaded machine no even
+      // window at all (0 copies kept in 2 million tries was seen): now and
+      // then let it in.
+      if (i % 64 == 0) std::this_thread::yield();
     }
   });
   std::uint64_t kept = 0, refused = 0, torn = 0, last = 0;
