@@ -31,6 +31,9 @@ struct Feed {
   motor::Sequencer seq{motor::RotaryScheme::paper16(1.0)};  // 16 s cycle keeps the test short
   sensors::SimRig rig;
   double encoder_late_s = 0.0;  // encoder stamps are this late
+  // Encoder samples reach the navigator this much ahead of the IMU samples
+  // (as when the estimator drains its rings in batches).
+  double encoder_lead_s = 0.0;
   // Return false to drop the sample; may modify it.
   std::function<bool(ImuSample&)> imu_hook = [](ImuSample&) { return true; };
   // Sees every record with its time (s from the start).
@@ -53,7 +56,7 @@ struct Feed {
     long k = 1, e = 0;
     while (static_cast<double>(k) * dt <= duration_s) {
       const double t_imu = static_cast<double>(k) * dt, t_enc = static_cast<double>(e) * de;
-      if (t_enc <= t_imu) {
+      if (t_enc <= t_imu + encoder_lead_s) {
         nav.add_encoder({ns(t_enc + encoder_late_s), rig.at(t_enc).table.angles});
         ++e;
       } else {
@@ -137,8 +140,11 @@ TEST(Navigator, VehicleRateIsZeroForAStaticVehicleWhileTheTableTurns) {
 // closed-form interpolation bound); a 180 deg raised-cosine step of T
 // seconds has max|theta''| = 2 pi^2 / T^2. Extrapolating from a pair that
 // does not bracket the time, one sample off, is off by up to 8 times that.
+// The encoders run 20 ms (10 samples) ahead, so newer samples than the
+// bracketing pair are there to be picked by mistake.
 TEST(Navigator, TableAnglesAtEachImuSampleAreTheEncodersInterpolatedWithinTheClosedFormBound) {
   Feed f;
+  f.encoder_lead_s = 0.02;
   Navigator nav(settings_for(f));
   const double step_s = 1.0, de = 1.0 / kEncoderRateHz;  // paper16(1.0): 1 s steps
   const double bound_rad = 2.0 * M_PI * M_PI / (step_s * step_s) * de * de / 8.0;
