@@ -15,7 +15,7 @@ endfunction()
 # What keeps test runs apart (tests/support/isolation.hpp, header-only, used by every DDS test).
 rotahrs_test(test_isolation SOURCES support/test_isolation.cpp LABELS unit)
 # The mutation check (scripts/mutants.sh): its own scratch worktree and build
-# under build/mutants of the source tree, about an hour on two cores: long.
+# under build/mutants of the source tree, some 35 minutes on two cores: long.
 add_test(NAME mutants COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/mutants.sh)
 set_tests_properties(mutants PROPERTIES LABELS long TIMEOUT 10800)
 
