@@ -12,6 +12,13 @@ function(rotahrs_test name)
     ENVIRONMENT "CYCLONEDDS_URI=file://${PROJECT_SOURCE_DIR}/config/cyclonedds-loopback.xml")
 endfunction()
 
+# What keeps test runs apart (tests/support/isolation.hpp, header-only, used by every DDS test).
+rotahrs_test(test_isolation SOURCES support/test_isolation.cpp LABELS unit)
+# The mutation check (scripts/mutants.sh): its own scratch worktree and build
+# under build/mutants of the source tree, some 35 minutes on two cores: long.
+add_test(NAME mutants COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/mutants.sh)
+set_tests_properties(mutants PROPERTIES LABELS long TIMEOUT 10800)
+
 # One folder per area, mirroring the source tree.
 add_subdirectory(estimator)
 add_subdirectory(motor)

@@ -333,3 +333,16 @@ TEST(DaemonConfig, EkfKeysReachTheNavigatorAndOutOfRangeValuesAreRefused) {
   EXPECT_NE(error_of("[estimator.ekf]\ngyro_bias_tau = 3.0\n").find("estimator.ekf.gyro_bias_tau"), std::string::npos)
       << error_of("[estimator.ekf]\ngyro_bias_tau = 3.0\n");
 }
+
+// The loops' rates against each other (daemon/config.cpp's cross-key checks):
+// the navigator interpolates the encoder angles at each IMU sample, so the
+// motor loop must sample at least as often as the IMU (and the estimator
+// poll as often, or its rings fill). Refused naming the key and its line.
+TEST(DaemonConfig, LoopRatesBelowTheImuRateAreRefusedNamingTheKey) {
+  EXPECT_EQ(error_of("[imu]\nrate_hz = 200.0\n[motor]\nrate_hz = 199.0\n"),
+            "t.toml:4: key 'motor.rate_hz': must be >= imu.rate_hz (encoder angles bracket every IMU sample)");
+  EXPECT_EQ(error_of("[imu]\nrate_hz = 200.0\n[estimator]\npoll_rate_hz = 100.0\n"),
+            "t.toml:4: key 'estimator.poll_rate_hz': must be >= imu.rate_hz");
+  EXPECT_EQ(error_of("[imu]\nrate_hz = 200.0\n[motor]\nrate_hz = 200.0\n[estimator]\npoll_rate_hz = 200.0\n"),
+            "no error");
+}
