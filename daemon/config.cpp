@@ -369,8 +369,8 @@ const KeyTable& table() {
               "+1: counts grow with the right-handed angle; -1: reversed (0 refused)",
               FIELD(motor.encoder.inner.direction));
     // [estimator]
-    k.number("estimator.poll_rate_hz", "Hz", 10.0, 20000.0, "estimator loop rate (drains the rings)",
-             FIELD(estimator.poll_rate_hz));
+    k.number("estimator.poll_rate_hz", "Hz", 10.0, 20000.0,
+             "estimator passes without IMU samples (requests, stale check)", FIELD(estimator.poll_rate_hz));
     k.choice("estimator.filter",
              "paper: strapdown only, configured 1-sigma budget; ekf: gravity-aided Kalman filter, 1-sigma from its "
              "covariance (docs/estimator.md)",

@@ -194,7 +194,7 @@ struct MotorSettings {
 };
 
 struct EstimatorSettings {
-  double poll_rate_hz = 200.0;               // estimator loop rate, Hz (= IMU rate: every wake-up finds a sample)
+  double poll_rate_hz = 200.0;               // estimator passes without IMU samples, Hz (each sample wakes it)
   LevelMode level_mode = LevelMode::kCycle;  // kCycle: one rotation cycle, rotating; kStatic: table held
   double static_level_s = 10.0;              // levelling window in static mode, s
   // kConfig: heading_deg; kSim: the simulator's truth; kNone: unknown until set-heading.

@@ -181,6 +181,7 @@ struct Daemon::Impl {
   // Housekeeping -> estimator (commands), estimator -> housekeeping (calibration dwells).
   Ring<EstimatorRequest> estimator_requests;
   CalibrationHandoff calibration;
+  WakeSignal imu_ready;  // IMU thread -> estimator thread: a sample is in imu_ring
 
   double cpu_start_s;
   TruthError truth_error;  // housekeeping writes (Publisher)
@@ -289,6 +290,15 @@ void report_setup(const char* name, const std::string& warnings, std::atomic<boo
   ok.store(false);
   spdlog::warn("{} thread: {}", name, warnings);  // before its loop: allowed to log
 }
+
+// The estimator's timing in the terms of a periodic loop: its lateness is
+// the wake-up's, from the IMU thread's push; a miss is a wake-up more than an
+// IMU period after it (a sample then waited while the next one came).
+void note_wakeup(LoopStats& stats, std::int64_t late_ns, std::int64_t imu_period_ns) {
+  if (late_ns > stats.max_late_ns.load(std::memory_order_relaxed))
+    stats.max_late_ns.store(late_ns, std::memory_order_relaxed);
+  if (late_ns > imu_period_ns) stats.deadline_misses.fetch_add(1, std::memory_order_relaxed);
+}
 }  // namespace
 
 void Daemon::imu_thread() {
@@ -301,7 +311,9 @@ void Daemon::imu_thread() {
   while (!stop_threads_.load(std::memory_order_relaxed)) {
     const ImuSource::Result r = m.imu_source().wait_sample(s);
     if (r == ImuSource::Result::kStop) break;
-    if (r == ImuSource::Result::kSample) m.imu_ring.push(s);
+    if (r != ImuSource::Result::kSample) continue;
+    m.imu_ring.push(s);
+    m.imu_ready.notify();  // a full ring too: the estimator is behind, all the more reason to wake it
   }
 }
 
@@ -322,11 +334,11 @@ void Daemon::estimator_thread() {
                             static_cast<std::size_t>(cfg_.daemon.prefault_stack_kib) * 1024),
                m.realtime_ok);
   Navigator nav(navigator_settings(cfg_));
-  // A tenth of a period behind the IMU and motor ticks, so that a wake-up finds
-  // the sample and the encoder angle after it already in the rings: one
-  // wake-up per sample, not a poll at many times the IMU rate (CPU).
-  const std::int64_t est_period_ns = std::llround(1e9 / cfg_.estimator.poll_rate_hz);
-  PeriodicLoop loop(m.t0_ns + est_period_ns / 10, est_period_ns, m.estimator_loop);
+  // Woken by the IMU thread's push, so a sample is processed a kernel
+  // wake-up after it arrives, not at a timer of our own; the bounded wait
+  // keeps requests and the stale detection going when no sample comes.
+  const std::int64_t wait_bound_ns = std::llround(1e9 / cfg_.estimator.poll_rate_hz);
+  const std::int64_t imu_period_ns = std::llround(1e9 / cfg_.imu.rate_hz);
   const auto stale_ns = static_cast<std::int64_t>(cfg_.imu.stale_timeout_s * 1e9);
   std::int64_t last_arrival_ns = m.t0_ns;
   bool stale = false;
@@ -335,7 +347,10 @@ void Daemon::estimator_thread() {
   TableStatus last_table;  // what the previous pass told the navigator
   const double imu_dt_s = 1.0 / cfg_.imu.rate_hz;
   while (!stop_threads_.load(std::memory_order_relaxed)) {
-    const std::int64_t now_ns = loop.wait();
+    const std::int64_t notified_ns = m.imu_ready.wait(wait_bound_ns);
+    const std::int64_t now_ns = monotonic_ns();
+    if (notified_ns >= 0) note_wakeup(m.estimator_loop, now_ns - notified_ns, imu_period_ns);
+    m.estimator_loop.iterations.fetch_add(1, std::memory_order_relaxed);
     for (EstimatorRequest r; m.estimator_requests.pop(r);) {
       const bool heading = r.kind == EstimatorRequest::Kind::kSetHeading;
       if (heading)

@@ -1,13 +1,18 @@
 #include "daemon/rt.hpp"
 
+#include <poll.h>
 #include <pthread.h>
 #include <sched.h>
+#include <sys/eventfd.h>
 #include <sys/mman.h>
 #include <time.h>
+#include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
+#include <system_error>
 
 namespace rotahrs::daemon {
 namespace {
@@ -85,6 +90,32 @@ std::int64_t PeriodicLoop::wait() {
   }
   stats_.iterations.fetch_add(1, std::memory_order_relaxed);
   return next_ns_;
+}
+
+WakeSignal::WakeSignal() : fd_(::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC)) {
+  if (fd_ < 0) throw std::system_error(errno, std::generic_category(), "eventfd for the estimator's wake-up");
+}
+
+WakeSignal::~WakeSignal() { ::close(fd_); }
+
+void WakeSignal::notify() {
+  notified_ns_.store(monotonic_ns(), std::memory_order_release);
+  const std::uint64_t one = 1;
+  // Fails only when the counter would overflow (never: the consumer resets it) or
+  // with EAGAIN at that bound; the consumer is awake then anyway.
+  [[maybe_unused]] const ssize_t n = ::write(fd_, &one, sizeof one);
+}
+
+std::int64_t WakeSignal::wait(std::int64_t timeout_ns) {
+  pollfd p{fd_, POLLIN, 0};
+  const timespec timeout = to_timespec(std::max<std::int64_t>(0, timeout_ns));
+  int rc;
+  while ((rc = ::ppoll(&p, 1, &timeout, nullptr)) < 0 && errno == EINTR) {
+  }
+  if (rc <= 0) return -1;
+  std::uint64_t count = 0;  // resets the counter: the next wait sleeps until the next notify
+  [[maybe_unused]] const ssize_t n = ::read(fd_, &count, sizeof count);
+  return notified_ns_.load(std::memory_order_acquire);
 }
 
 int LatencyHistogram::bucket(std::int64_t ns) {

@@ -50,6 +50,29 @@ class PeriodicLoop {
   bool catch_up_;
 };
 
+// One thread tells another that it pushed data (an eventfd): the consumer
+// sleeps until then instead of polling on a timer of its own, so its latency
+// is the kernel's wake-up, not a fraction of a period. notify() is one
+// non-blocking write; neither side allocates or takes a lock.
+class WakeSignal {
+ public:
+  WakeSignal();  // throws std::system_error when no eventfd can be had
+  ~WakeSignal();
+  WakeSignal(const WakeSignal&) = delete;
+  WakeSignal& operator=(const WakeSignal&) = delete;
+  // Producer, after its push.
+  void notify();
+  // Consumer: until notified or timeout_ns passed, whichever is first.
+  // Returns the time of the latest notify() (CLOCK_MONOTONIC ns), -1 on the
+  // timeout. Pushes before a wake-up are seen after it; a push after may
+  // make the next wake-up find nothing, never a push missed.
+  std::int64_t wait(std::int64_t timeout_ns);
+
+ private:
+  int fd_ = -1;
+  std::atomic<std::int64_t> notified_ns_{0};
+};
+
 // Log-spaced latency histogram, 1 us .. ~1 s; one writer, relaxed atomics.
 class LatencyHistogram {
  public:
