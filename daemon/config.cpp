@@ -399,6 +399,9 @@ const KeyTable& table() {
              FIELD(estimator.nav.encoder_delay_s));
     k.number("estimator.max_encoder_wait_s", "s", 0.0, 1.0,
              "hold an IMU sample at most this long for its encoder angles", FIELD(estimator.nav.max_encoder_wait_s));
+    k.number("estimator.max_encoder_extrapolation_s", "s", 0.0, 1.0,
+             "no hold when the newest encoder angle is this close: extrapolate",
+             FIELD(estimator.nav.max_encoder_extrapolation_s));
     k.number("estimator.gap_factor", "-", 1.1, 1000.0, "an IMU interval above this many periods is a gap",
              FIELD(estimator.nav.gap_factor));
     k.number("estimator.clock_jump_tolerance_s", "s", 0.001, 60.0,

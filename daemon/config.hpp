@@ -206,6 +206,10 @@ struct EstimatorSettings {
   NavigatorSettings nav = [] {
     NavigatorSettings n;
     n.filter = FilterKind::kEkf;
+    // One and a half motor periods at the default 200 Hz: the estimator runs
+    // when the IMU sample arrives, whether or not the motor thread has pushed
+    // the encoder angle of the same tick yet.
+    n.max_encoder_extrapolation_s = 0.0075;
     return n;
   }();
   std::string calibration_file;  // installation calibration; "" = <state_dir>/calibration.toml if it exists

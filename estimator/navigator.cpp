@@ -108,7 +108,8 @@ Navigator::Navigator(const NavigatorSettings& settings)
       ekf_(settings.ekf, ekf_sensor_spec(settings)),
       q_b_r_(Quat(settings.ahrs.C_b_r).normalized()),
       nominal_dt_ns_(std::llround(1e9 / settings.imu_rate_hz)),
-      encoder_delay_ns_(std::llround(settings.encoder_delay_s * 1e9)) {
+      encoder_delay_ns_(std::llround(settings.encoder_delay_s * 1e9)),
+      max_extrapolation_ns_(std::llround(settings.max_encoder_extrapolation_s * 1e9)) {
   flags_.heading_known = s_.heading_known;
   gyrocompass_next_check_s_ = s_.level_window_s;
 }
@@ -258,8 +259,10 @@ bool Navigator::next(NavOutput& out) {
     const Pending& p = pending_[pending_head_];
     const std::int64_t t_query_ns = p.sample.t_ns + encoder_delay_ns_;
     const bool bracketed = enc_count_ > 0 && encoder(0).t_ns >= t_query_ns;
+    // A pair to extrapolate from, close enough for the table's acceleration not to matter.
+    const bool near = enc_count_ > 1 && t_query_ns - encoder(0).t_ns <= max_extrapolation_ns_;
     const bool waited_enough = static_cast<double>(newest_imu_t_ns_ - p.sample.t_ns) * kNsToS > s_.max_encoder_wait_s;
-    if (!bracketed && !waited_enough) return false;
+    if (!bracketed && !near && !waited_enough) return false;
     const bool wrote = process(p, out);
     pending_head_ = (pending_head_ + 1) % kPending;
     --pending_count_;
@@ -287,7 +290,7 @@ Navigator::Lookup Navigator::table_at(std::int64_t t_imu_ns) const {
   }
   const EncoderSample& b = encoder(age == enc_count_ - 1 ? age - 1 : age);
   const EncoderSample& a = encoder(age == enc_count_ - 1 ? age : age + 1);
-  r.extrapolated = t_ns > b.t_ns || t_ns < a.t_ns;
+  r.extrapolated = t_ns > b.t_ns + max_extrapolation_ns_ || t_ns < a.t_ns;
   // Interpolated over a hole, or extrapolated far: the table may have turned meanwhile.
   r.unknown = b.t_ns - a.t_ns > max_interval_ns || t_ns - b.t_ns > max_interval_ns || a.t_ns - t_ns > max_interval_ns;
   const double span_s = static_cast<double>(b.t_ns - a.t_ns) * kNsToS;

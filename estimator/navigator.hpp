@@ -50,6 +50,12 @@ struct NavigatorSettings {
   // fault matrix with 0.03 deg encoders found records 3.6 sigma off), deg.
   double encoder_resolution_deg = 0.0;
   double max_encoder_wait_s = 0.02;  // hold an IMU sample at most this long (IMU time) for a later encoder sample, s
+  // Do not hold an IMU sample whose time is at most this far past the newest
+  // encoder sample (delay applied): its table angles are extrapolated from
+  // the newest pair at once, and not flagged encoder_extrapolated. The
+  // error is the table's: a h (h + dt) / 2 with acceleration a, horizon h,
+  // encoder interval dt (docs/design.md sec. 10.1). 0: always hold, s.
+  double max_encoder_extrapolation_s = 0.0;
   // An interval above gap_factor / imu_rate_hz is a gap: 1.5 makes one lost
   // sample a gap, bridged with the encoders. A sample's rate is its own
   // period's mean; applied over a missed one as well it is wrong by the
@@ -102,15 +108,16 @@ struct NavigatorSettings {
 template <FieldsOf<NavigatorSettings> T, typename F>
 void for_each_field(T& n, F&& f) {
   auto& [imu_rate_hz, gyro_range_rad_s, accel_range_m_s2, saturation_fraction, encoder_delay_s, encoder_resolution_deg,
-         max_encoder_wait_s, gap_factor, clock_jump_tolerance_s, max_encoder_interval_s, max_bridge_s,
-         vehicle_rate_bound_deg_s, initial_attitude, given_attitude, level_window_s, level_whole_cycles, heading_deg,
-         heading_known, heading_source, gyrocompass_budget_s, gyrocompass_target_sigma_deg, gyro_cal, gyro_cal_settings,
-         filter, ekf, output_decimation, heading_sigma_deg, gyro_noise_rad_s_rthz, accel_noise_m_s2_rthz,
-         accel_bias_m_s2, gyro_bias_rad_s, rotation_residual_deg, ahrs] = n;
+         max_encoder_wait_s, max_encoder_extrapolation_s, gap_factor, clock_jump_tolerance_s, max_encoder_interval_s,
+         max_bridge_s, vehicle_rate_bound_deg_s, initial_attitude, given_attitude, level_window_s, level_whole_cycles,
+         heading_deg, heading_known, heading_source, gyrocompass_budget_s, gyrocompass_target_sigma_deg, gyro_cal,
+         gyro_cal_settings, filter, ekf, output_decimation, heading_sigma_deg, gyro_noise_rad_s_rthz,
+         accel_noise_m_s2_rthz, accel_bias_m_s2, gyro_bias_rad_s, rotation_residual_deg, ahrs] = n;
   f("imu_rate_hz", imu_rate_hz), f("gyro_range_rad_s", gyro_range_rad_s), f("accel_range_m_s2", accel_range_m_s2);
   f("saturation_fraction", saturation_fraction), f("encoder_delay_s", encoder_delay_s);
   f("encoder_resolution_deg", encoder_resolution_deg);
-  f("max_encoder_wait_s", max_encoder_wait_s), f("gap_factor", gap_factor);
+  f("max_encoder_wait_s", max_encoder_wait_s), f("max_encoder_extrapolation_s", max_encoder_extrapolation_s);
+  f("gap_factor", gap_factor);
   f("clock_jump_tolerance_s", clock_jump_tolerance_s), f("max_encoder_interval_s", max_encoder_interval_s);
   f("max_bridge_s", max_bridge_s), f("vehicle_rate_bound_deg_s", vehicle_rate_bound_deg_s);
   f("initial_attitude", initial_attitude);
@@ -149,7 +156,8 @@ struct NavFlags {
   bool rotation_active = true;        // the table runs the scheme (told by the caller)
   bool imu_gap = false;               // this sample followed a gap, bridged with the encoders
   bool clock_jump = false;            // the IMU clock jumped; its offset was re-estimated
-  bool encoder_extrapolated = false;  // no encoder sample after this IMU time: angles extrapolated
+  bool encoder_extrapolated = false;  // no encoder sample near this IMU time: angles extrapolated further than
+                                      // max_encoder_extrapolation_s
   bool sample_rejected = false;       // the last input sample was rejected
   bool heading_known = true;          // the heading comes from a reference; false: its 1-sigma is 180 deg
   bool gyro_cal_valid = false;        // a gyro scale-factor/misalignment fit is being removed
@@ -345,6 +353,7 @@ class Navigator {
   NavCounters counters_;
   std::int64_t nominal_dt_ns_;
   std::int64_t encoder_delay_ns_;
+  std::int64_t max_extrapolation_ns_;
 
   std::array<EncoderSample, kEncoderHistory> enc_{};
   std::size_t enc_count_ = 0, enc_head_ = 0;  // head: next write

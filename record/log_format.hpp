@@ -32,8 +32,9 @@ inline constexpr std::array<std::uint8_t, 8> kFileMagic = {'R', 'O', 'T', 'A', '
 // per pass). 3: the Kalman filter's settings, flags, counters and bias
 // estimates. 4: the heading source and gyrocompass settings, and the
 // filter's levelled tilt floor (EkfSettings). 5: the encoder resolution in
-// NavigatorSettings. Older logs are refused with their version named.
-inline constexpr std::uint16_t kFormatVersion = 5;
+// NavigatorSettings. 6: max_encoder_extrapolation_s in NavigatorSettings.
+// Older logs are refused with their version named.
+inline constexpr std::uint16_t kFormatVersion = 6;
 inline constexpr std::size_t kFileHeaderBytes = 32;
 inline constexpr std::array<std::uint8_t, 4> kRecordSync = {'R', 'E', 'C', '1'};
 inline constexpr std::size_t kRecordHeaderBytes = 16;

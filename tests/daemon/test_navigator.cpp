@@ -3,8 +3,11 @@
 // accuracy; bad samples, gaps and clock jumps are counted and survived.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <functional>
+#include <iostream>
 #include <limits>
 
 #include "estimator/navigator.hpp"
@@ -199,4 +202,122 @@ TEST(Navigator, SigmaGrowsWhenRotationStops) {
   EXPECT_NEAR(last_s.sigma_deg[0] - last_r.sigma_deg[0], 0.25, 0.01);
   EXPECT_GT(last_s.sigma_deg[2], last_r.sigma_deg[2]);
   EXPECT_LT(worst, 0.05);  // the ideal IMU has no bias: the attitude itself stays right
+}
+
+namespace {
+
+// A table that rests, turns the outer gimbal 180 deg in 4 s, then at once
+// the inner one -90 deg in 2 s (a plan switch at rest), then rests: the
+// raised-cosine profile in closed form, angle = from + d (u - sin(2 pi u) / 2 pi)
+// (docs/design.md sec. 5.3), acceleration d 2 pi sin(2 pi u) / T^2.
+struct TwoTurns {
+  struct Turn {
+    double t0_s, duration_s, outer_rad, inner_rad;  // start, length, angles turned
+  };
+  std::array<Turn, 2> turns{{{1.0, 4.0, kPi, 0.0}, {5.0, 2.0, 0.0, -kPi / 2.0}}};
+
+  TableAngles at(double t_s) const {
+    TableAngles a;
+    for (const Turn& r : turns) {
+      const double u = std::clamp((t_s - r.t0_s) / r.duration_s, 0.0, 1.0);
+      const double f = u - std::sin(2.0 * kPi * u) / (2.0 * kPi);
+      a.outer_z_rad += f * r.outer_rad, a.inner_y_rad += f * r.inner_rad;
+    }
+    return a;
+  }
+  double peak_accel_rad_s2() const {
+    double peak = 0.0;
+    for (const Turn& r : turns)
+      peak = std::max(
+          peak, 2.0 * kPi * std::max(std::abs(r.outer_rad), std::abs(r.inner_rad)) / (r.duration_s * r.duration_s));
+    return peak;
+  }
+  // Within margin_s of a turn's start or end: where the plan switches.
+  bool near_switch(double t_s, double margin_s) const {
+    for (const Turn& r : turns)
+      if (std::abs(t_s - r.t0_s) <= margin_s || std::abs(t_s - (r.t0_s + r.duration_s)) <= margin_s) return true;
+    return false;
+  }
+  static constexpr double kEndS = 8.0;
+};
+
+// Each IMU sample arrives before the encoder sample of its own tick (the
+// motor thread not yet there), so its angles are a whole encoder interval
+// past the newest one. Returns the worst |table angle - closed form| (deg)
+// overall and near the switches; records_at_once counts the records that
+// next() gave right after their sample's add_imu.
+struct ExtrapolationRun {
+  double worst_deg = 0.0, worst_near_switch_deg = 0.0;
+  long records = 0, records_at_once = 0, flagged = 0;
+};
+ExtrapolationRun run_extrapolating(const NavigatorSettings& s, const TwoTurns& table, double rate_hz) {
+  Navigator nav(s);
+  ExtrapolationRun r;
+  const auto check = [&](const NavOutput& out, bool at_once) {
+    const double t_s = static_cast<double>(out.t_ns - kT0Ns) * 1e-9;
+    const TableAngles truth = table.at(t_s);
+    const double err_deg = std::max(std::abs(out.table.outer_z_rad - truth.outer_z_rad),
+                                    std::abs(out.table.inner_y_rad - truth.inner_y_rad)) *
+                           kRadToDeg;
+    r.worst_deg = std::max(r.worst_deg, err_deg);
+    if (table.near_switch(t_s, 0.05)) r.worst_near_switch_deg = std::max(r.worst_near_switch_deg, err_deg);
+    ++r.records;
+    r.records_at_once += at_once ? 1 : 0;
+    r.flagged += out.flags.encoder_extrapolated ? 1 : 0;
+  };
+  const double dt = 1.0 / rate_hz;
+  const Vec3 gravity(0.0, 0.0, 9.80665);  // the table angles are what is checked, not the attitude
+  for (long k = 1; static_cast<double>(k) * dt <= TwoTurns::kEndS; ++k) {
+    const double t = static_cast<double>(k) * dt;
+    nav.add_imu({Feed::ns(t), Vec3::Zero(), gravity});
+    NavOutput out;
+    if (nav.next(out)) check(out, true);
+    nav.add_encoder({Feed::ns(t), table.at(t)});
+    while (nav.next(out)) check(out, false);
+  }
+  return r;
+}
+
+NavigatorSettings extrapolation_settings(double rate_hz, double max_extrapolation_s) {
+  NavigatorSettings s;
+  s.imu_rate_hz = rate_hz;
+  s.initial_attitude = InitialAttitude::kGiven;
+  s.given_attitude = kTruth;
+  s.max_encoder_extrapolation_s = max_extrapolation_s;
+  return s;
+}
+
+}  // namespace
+
+TEST(Navigator, ExtrapolatesTheTableAtOnceWithinTheProfilesBound) {
+  const TwoTurns table;
+  for (const double rate_hz : {200.0, 1000.0}) {
+    SCOPED_TRACE(rate_hz);
+    const double dt = 1.0 / rate_hz;
+    const ExtrapolationRun r = run_extrapolating(extrapolation_settings(rate_hz, 1.5 * dt), table, rate_hz);
+    const auto samples = std::lround(TwoTurns::kEndS * rate_hz);
+    EXPECT_EQ(r.records, samples);
+    EXPECT_EQ(r.records_at_once, samples - 2);  // the first two samples have no encoder pair yet
+    EXPECT_EQ(r.flagged, 0);
+    // Linear extrapolation a horizon h = dt past a pair dt apart is off by at
+    // most a h (h + dt) / 2 = a dt^2 at the peak acceleration a.
+    const double bound_deg = table.peak_accel_rad_s2() * dt * dt * kRadToDeg;
+    std::cout << "[ extrapolation ] " << rate_hz << " Hz: worst " << r.worst_deg << " deg (bound " << bound_deg
+              << "), within 50 ms of a switch " << r.worst_near_switch_deg << " deg\n";
+    EXPECT_LE(r.worst_deg, bound_deg * (1.0 + 1e-6));
+    EXPECT_GE(r.worst_deg, 0.5 * bound_deg);  // the bound is the error's size, not a loose ceiling
+    // Where a turn starts or ends the acceleration is small: the 0.001 deg.
+    EXPECT_LE(r.worst_near_switch_deg, 0.001);
+  }
+}
+
+TEST(Navigator, HoldsASampleForItsEncoderAngleBeyondTheExtrapolationBound) {
+  const TwoTurns table;
+  const double rate_hz = 200.0, dt = 1.0 / rate_hz;
+  // The newest encoder sample is a whole interval behind: beyond 0.8 dt, so every sample waits for its own.
+  const ExtrapolationRun r = run_extrapolating(extrapolation_settings(rate_hz, 0.8 * dt), table, rate_hz);
+  EXPECT_EQ(r.records, std::lround(TwoTurns::kEndS * rate_hz));
+  EXPECT_EQ(r.records_at_once, 0);
+  EXPECT_EQ(r.flagged, 0);
+  EXPECT_LT(r.worst_deg, 1e-9);  // the encoder sample is at the IMU time itself
 }
