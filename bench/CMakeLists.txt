@@ -11,4 +11,4 @@ endfunction()
 
 rotahrs_bench(bench_estimator SOURCES bench_estimator.cpp LIBS rotahrs_sim rotahrs_estimator)
 rotahrs_bench(bench_ipc SOURCES bench_ipc.cpp LIBS rotahrs_dds rotahrs_dds_loopback)
-rotahrs_bench(bench_daemon SOURCES bench_daemon.cpp LIBS rotahrs_daemon)
+rotahrs_bench(bench_daemon SOURCES bench_daemon.cpp LIBS rotahrs_daemon rotahrs_daemon_outputs)

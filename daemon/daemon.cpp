@@ -389,9 +389,10 @@ void Daemon::estimator_thread() {
           if (accepted) dwells.add(s, t_s, imu_dt_s, table_now, m.calibration);
         },
         [&](const NavOutput& out) {
-          m.latency.add(monotonic_ns() - out.t_ns);
           const TableActivity activity = m.motor.activity();
           for (auto& sink : rt_sinks_) sink->on_output(out, activity);
+          // After the real-time sinks: what a snapshot reader sees, not just the navigator's result.
+          m.latency.add(monotonic_ns() - out.t_ns);
           m.output_ring.push(out);
           m.outputs.fetch_add(1, std::memory_order_relaxed);
           rec.produced(out);
@@ -521,9 +522,9 @@ void Daemon::teardown(const DaemonStatus& st) {
       st.last.counters.clock_jumps, st.counters.stalls, st.counters.imu_ring_overflows,
       st.counters.encoder_ring_overflows, st.counters.output_ring_overflows, st.counters.event_ring_overflows);
   spdlog::info(
-      "exit: latency IMU stamp -> record p50 {:.0f} us, p99 {:.0f} us, max {:.0f} us; deadline misses imu {} motor {} "
-      "estimator {}; CPU {:.2f} % of one core",
-      sum.latency_p50_us, sum.latency_p99_us, sum.latency_max_us, st.counters.imu_deadline_misses,
+      "exit: latency IMU stamp -> record published p50 {:.0f} us, p99 {:.0f} us, p99.9 {:.0f} us, max {:.0f} us; "
+      "deadline misses imu {} motor {} estimator {}; CPU {:.2f} % of one core",
+      sum.latency_p50_us, sum.latency_p99_us, sum.latency_p999_us, sum.latency_max_us, st.counters.imu_deadline_misses,
       st.counters.motor_deadline_misses, st.counters.estimator_deadline_misses, sum.cpu_percent);
   spdlog::info("exit: max |error| vs sim truth while navigating: pitch {:.3f} roll {:.3f} heading {:.3f} deg; code {}",
                sum.max_error_deg[0], sum.max_error_deg[1], sum.max_error_deg[2], exit_code_);
@@ -546,6 +547,7 @@ RunSummary Daemon::summary() const {
   const Impl& m = *impl_;
   s.latency_p50_us = m.latency.quantile_ns(0.5) * 1e-3;
   s.latency_p99_us = m.latency.quantile_ns(0.99) * 1e-3;
+  s.latency_p999_us = m.latency.quantile_ns(0.999) * 1e-3;
   s.latency_max_us = static_cast<double>(m.latency.max_ns()) * 1e-3;
   s.latency_samples = m.latency.count();
   s.max_late_us_imu = static_cast<double>(impl_->backends.imu->loop_stats().max_late_ns.load()) * 1e-3;

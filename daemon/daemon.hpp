@@ -29,7 +29,8 @@ namespace rotahrs::daemon {
 
 // Figures of a run, for the benchmark and the exit log.
 struct RunSummary {
-  double latency_p50_us = 0.0, latency_p99_us = 0.0, latency_max_us = 0.0;  // IMU stamp -> record ready
+  // IMU stamp -> record published to the real-time sinks (the shared-memory snapshot).
+  double latency_p50_us = 0.0, latency_p99_us = 0.0, latency_p999_us = 0.0, latency_max_us = 0.0;
   std::uint64_t latency_samples = 0;
   double max_late_us_imu = 0.0, max_late_us_motor = 0.0, max_late_us_estimator = 0.0;
   double cpu_percent = 0.0;             // of one core, over the run (getrusage)

@@ -34,8 +34,11 @@ void print_bench(const RunSummary& s, const DaemonStatus& st) {
   const DaemonCounters& c = st.counters;
   std::printf("bench: run %.1f s, %llu IMU samples, %llu records\n", st.uptime_s,
               static_cast<unsigned long long>(c.imu_samples), static_cast<unsigned long long>(c.outputs));
-  std::printf("bench: latency IMU stamp -> record ready: p50 %.1f us, p99 %.1f us, max %.1f us (%llu samples)\n",
-              s.latency_p50_us, s.latency_p99_us, s.latency_max_us, static_cast<unsigned long long>(s.latency_samples));
+  std::printf(
+      "bench: latency IMU stamp -> record published: p50 %.1f us, p99 %.1f us, p99.9 %.1f us, max %.1f us (%llu "
+      "samples)\n",
+      s.latency_p50_us, s.latency_p99_us, s.latency_p999_us, s.latency_max_us,
+      static_cast<unsigned long long>(s.latency_samples));
   std::printf(
       "bench: deadline misses: imu %llu, motor %llu, estimator %llu; worst wake-up lateness %.0f / %.0f / %.0f us\n",
       static_cast<unsigned long long>(c.imu_deadline_misses), static_cast<unsigned long long>(c.motor_deadline_misses),

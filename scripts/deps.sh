@@ -12,6 +12,7 @@ packages=(
   libddsc0debian libssl-dev openssl  # DDS Security: Cyclone's plugins, OpenSSL C API (docs/security.md)
   gpsd gpsd-clients  # the NMEA test's real client (DaemonNmea.*, docs/nmea.md)
   dpkg-dev lintian  # the Debian package: dpkg-shlibdeps (CPack), its check (docs/packaging.md)
+  rt-tests  # cyclictest: the kernel's wake-up latency beside the daemon's (bench_daemon, docs/performance.md)
 )
 
 missing=()
