@@ -259,8 +259,11 @@ bool Navigator::next(NavOutput& out) {
     const Pending& p = pending_[pending_head_];
     const std::int64_t t_query_ns = p.sample.t_ns + encoder_delay_ns_;
     const bool bracketed = enc_count_ > 0 && encoder(0).t_ns >= t_query_ns;
-    // A pair to extrapolate from, close enough for the table's acceleration not to matter.
-    const bool near = enc_count_ > 1 && t_query_ns - encoder(0).t_ns <= max_extrapolation_ns_;
+    // A pair to extrapolate from, close enough for the table's acceleration
+    // not to matter: near the lookup time and near each other (a pair across
+    // a hole would make the angles unknown where waiting would give them).
+    const bool near = enc_count_ > 1 && t_query_ns - encoder(0).t_ns <= max_extrapolation_ns_ &&
+                      encoder(0).t_ns - encoder(1).t_ns <= max_extrapolation_ns_;
     const bool waited_enough = static_cast<double>(newest_imu_t_ns_ - p.sample.t_ns) * kNsToS > s_.max_encoder_wait_s;
     if (!bracketed && !near && !waited_enough) return false;
     const bool wrote = process(p, out);

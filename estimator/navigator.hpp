@@ -51,8 +51,9 @@ struct NavigatorSettings {
   double encoder_resolution_deg = 0.0;
   double max_encoder_wait_s = 0.02;  // hold an IMU sample at most this long (IMU time) for a later encoder sample, s
   // Do not hold an IMU sample whose time is at most this far past the newest
-  // encoder sample (delay applied): its table angles are extrapolated from
-  // the newest pair at once, and not flagged encoder_extrapolated. The
+  // encoder sample (delay applied), that sample at most this far after the
+  // one before: its table angles are extrapolated from that pair at once,
+  // and not flagged encoder_extrapolated. The
   // error is the table's: a h (h + dt) / 2 with acceleration a, horizon h,
   // encoder interval dt (docs/design.md sec. 10.1). 0: always hold, s.
   double max_encoder_extrapolation_s = 0.0;

@@ -321,3 +321,22 @@ TEST(Navigator, HoldsASampleForItsEncoderAngleBeyondTheExtrapolationBound) {
   EXPECT_EQ(r.flagged, 0);
   EXPECT_LT(r.worst_deg, 1e-9);  // the encoder sample is at the IMU time itself
 }
+
+TEST(Navigator, APairAcrossAHoleInTheEncodersWaitsInsteadOfMakingTheTableUnknown) {
+  const double rate_hz = 200.0, dt = 1.0 / rate_hz;
+  Navigator nav(extrapolation_settings(rate_hz, 1.5 * dt));
+  const TableAngles still{0.3, -0.2};
+  // The newest encoder sample is one interval back, the one before it 0.2 s
+  // further (a hole longer than max_encoder_interval_s).
+  nav.add_encoder({Feed::ns(0.0), still});
+  nav.add_encoder({Feed::ns(0.2), still});
+  nav.add_imu({Feed::ns(0.2 + dt), Vec3::Zero(), Vec3(0.0, 0.0, 9.80665)});
+  NavOutput out;
+  EXPECT_FALSE(nav.next(out));
+  nav.add_encoder({Feed::ns(0.2 + 2 * dt), still});
+  ASSERT_TRUE(nav.next(out));
+  EXPECT_FALSE(out.flags.table_unknown);
+  EXPECT_FALSE(out.flags.encoder_extrapolated);
+  EXPECT_EQ(out.table.outer_z_rad, still.outer_z_rad);
+  EXPECT_EQ(out.table.inner_y_rad, still.inner_y_rad);
+}
