@@ -369,8 +369,8 @@ const KeyTable& table() {
               "+1: counts grow with the right-handed angle; -1: reversed (0 refused)",
               FIELD(motor.encoder.inner.direction));
     // [estimator]
-    k.number("estimator.poll_rate_hz", "Hz", 10.0, 20000.0, "estimator loop rate (drains the rings)",
-             FIELD(estimator.poll_rate_hz));
+    k.number("estimator.poll_rate_hz", "Hz", 10.0, 20000.0,
+             "estimator passes without IMU samples (requests, stale check)", FIELD(estimator.poll_rate_hz));
     k.choice("estimator.filter",
              "paper: strapdown only, configured 1-sigma budget; ekf: gravity-aided Kalman filter, 1-sigma from its "
              "covariance (docs/estimator.md)",
@@ -399,6 +399,9 @@ const KeyTable& table() {
              FIELD(estimator.nav.encoder_delay_s));
     k.number("estimator.max_encoder_wait_s", "s", 0.0, 1.0,
              "hold an IMU sample at most this long for its encoder angles", FIELD(estimator.nav.max_encoder_wait_s));
+    k.number("estimator.max_encoder_extrapolation_s", "s", 0.0, 1.0,
+             "no hold when the newest encoder angle is this close: extrapolate",
+             FIELD(estimator.nav.max_encoder_extrapolation_s));
     k.number("estimator.gap_factor", "-", 1.1, 1000.0, "an IMU interval above this many periods is a gap",
              FIELD(estimator.nav.gap_factor));
     k.number("estimator.clock_jump_tolerance_s", "s", 0.001, 60.0,

@@ -194,7 +194,7 @@ struct MotorSettings {
 };
 
 struct EstimatorSettings {
-  double poll_rate_hz = 200.0;               // estimator loop rate, Hz (= IMU rate: every wake-up finds a sample)
+  double poll_rate_hz = 200.0;               // estimator passes without IMU samples, Hz (each sample wakes it)
   LevelMode level_mode = LevelMode::kCycle;  // kCycle: one rotation cycle, rotating; kStatic: table held
   double static_level_s = 10.0;              // levelling window in static mode, s
   // kConfig: heading_deg; kSim: the simulator's truth; kNone: unknown until set-heading.
@@ -206,6 +206,9 @@ struct EstimatorSettings {
   NavigatorSettings nav = [] {
     NavigatorSettings n;
     n.filter = FilterKind::kEkf;
+    // max_encoder_extrapolation_s stays 0: the extrapolation's error grows
+    // with the table's acceleration and is not in the 1-sigma (with 0.5 s
+    // steps and 7.5 ms, records 1.5 x beyond 3 sigma, test_record_replay).
     return n;
   }();
   std::string calibration_file;  // installation calibration; "" = <state_dir>/calibration.toml if it exists

@@ -182,6 +182,10 @@ struct Daemon::Impl {
   // Housekeeping -> estimator (commands), estimator -> housekeeping (calibration dwells).
   Ring<EstimatorRequest> estimator_requests;
   CalibrationHandoff calibration;
+  // IMU and motor threads -> estimator thread: a sample is in imu_ring or
+  // encoder_ring. The motor's too: an IMU sample is held until the encoder
+  // angle after it, which comes with the next motor tick.
+  WakeSignal samples_ready;
 
   double cpu_start_s;
   TruthError truth_error;  // housekeeping writes (Publisher)
@@ -290,6 +294,15 @@ void report_setup(const char* name, const std::string& warnings, std::atomic<boo
   ok.store(false);
   spdlog::warn("{} thread: {}", name, warnings);  // before its loop: allowed to log
 }
+
+// The estimator's timing in the terms of a periodic loop: its lateness is
+// the wake-up's, from the IMU thread's push; a miss is a wake-up more than an
+// IMU period after it (a sample then waited while the next one came).
+void note_wakeup(LoopStats& stats, std::int64_t late_ns, std::int64_t imu_period_ns) {
+  if (late_ns > stats.max_late_ns.load(std::memory_order_relaxed))
+    stats.max_late_ns.store(late_ns, std::memory_order_relaxed);
+  if (late_ns > imu_period_ns) stats.deadline_misses.fetch_add(1, std::memory_order_relaxed);
+}
 }  // namespace
 
 void Daemon::imu_thread() {
@@ -302,7 +315,9 @@ void Daemon::imu_thread() {
   while (!stop_threads_.load(std::memory_order_relaxed)) {
     const ImuSource::Result r = m.imu_source().wait_sample(s);
     if (r == ImuSource::Result::kStop) break;
-    if (r == ImuSource::Result::kSample) m.imu_ring.push(s);
+    if (r != ImuSource::Result::kSample) continue;
+    m.imu_ring.push(s);
+    m.samples_ready.notify();  // a full ring too: the estimator is behind, all the more reason to wake it
   }
 }
 
@@ -313,7 +328,10 @@ void Daemon::motor_thread() {
       setup_thread("rotahrs-motor", cfg_.motor.thread, static_cast<std::size_t>(cfg_.daemon.prefault_stack_kib) * 1024),
       m.realtime_ok);
   PeriodicLoop loop(m.t0_ns, std::llround(1e9 / cfg_.motor.rate_hz), m.motor_loop);
-  while (!stop_threads_.load(std::memory_order_relaxed)) m.motor.tick(loop.wait());
+  while (!stop_threads_.load(std::memory_order_relaxed)) {
+    m.motor.tick(loop.wait());
+    m.samples_ready.notify();
+  }
 }
 
 void Daemon::estimator_thread() {
@@ -323,11 +341,11 @@ void Daemon::estimator_thread() {
                             static_cast<std::size_t>(cfg_.daemon.prefault_stack_kib) * 1024),
                m.realtime_ok);
   Navigator nav(navigator_settings(cfg_));
-  // A tenth of a period behind the IMU and motor ticks, so that a wake-up finds
-  // the sample and the encoder angle after it already in the rings: one
-  // wake-up per sample, not a poll at many times the IMU rate (CPU).
-  const std::int64_t est_period_ns = std::llround(1e9 / cfg_.estimator.poll_rate_hz);
-  PeriodicLoop loop(m.t0_ns + est_period_ns / 10, est_period_ns, m.estimator_loop);
+  // Woken by the IMU thread's push, so a sample is processed a kernel
+  // wake-up after it arrives, not at a timer of our own; the bounded wait
+  // keeps requests and the stale detection going when no sample comes.
+  const std::int64_t wait_bound_ns = std::llround(1e9 / cfg_.estimator.poll_rate_hz);
+  const std::int64_t imu_period_ns = std::llround(1e9 / cfg_.imu.rate_hz);
   const auto stale_ns = static_cast<std::int64_t>(cfg_.imu.stale_timeout_s * 1e9);
   std::int64_t last_arrival_ns = m.t0_ns;
   bool stale = false;
@@ -336,7 +354,10 @@ void Daemon::estimator_thread() {
   TableStatus last_table;  // what the previous pass told the navigator
   const double imu_dt_s = 1.0 / cfg_.imu.rate_hz;
   while (!stop_threads_.load(std::memory_order_relaxed)) {
-    const std::int64_t now_ns = loop.wait();
+    const std::int64_t notified_ns = m.samples_ready.wait(wait_bound_ns);
+    const std::int64_t now_ns = monotonic_ns();
+    if (notified_ns >= 0) note_wakeup(m.estimator_loop, now_ns - notified_ns, imu_period_ns);
+    m.estimator_loop.iterations.fetch_add(1, std::memory_order_relaxed);
     for (EstimatorRequest r; m.estimator_requests.pop(r);) {
       r.t_ns = now_ns;
       // Validated before it was queued (commands) or made so (calibration),
@@ -372,9 +393,10 @@ void Daemon::estimator_thread() {
           if (accepted) dwells.add(s, t_s, imu_dt_s, table_now, m.calibration);
         },
         [&](const NavOutput& out) {
-          m.latency.add(monotonic_ns() - out.t_ns);
           const TableActivity activity = m.motor.activity();
           for (auto& sink : rt_sinks_) sink->on_output(out, activity);
+          // After the real-time sinks: what a snapshot reader sees, not just the navigator's result.
+          m.latency.add(monotonic_ns() - out.t_ns);
           m.output_ring.push(out);
           m.outputs.fetch_add(1, std::memory_order_relaxed);
           rec.produced(out);
@@ -504,9 +526,9 @@ void Daemon::teardown(const DaemonStatus& st) {
       st.last.counters.clock_jumps, st.counters.stalls, st.counters.imu_ring_overflows,
       st.counters.encoder_ring_overflows, st.counters.output_ring_overflows, st.counters.event_ring_overflows);
   spdlog::info(
-      "exit: latency IMU stamp -> record p50 {:.0f} us, p99 {:.0f} us, max {:.0f} us; deadline misses imu {} motor {} "
-      "estimator {}; CPU {:.2f} % of one core",
-      sum.latency_p50_us, sum.latency_p99_us, sum.latency_max_us, st.counters.imu_deadline_misses,
+      "exit: latency IMU stamp -> record published p50 {:.0f} us, p99 {:.0f} us, p99.9 {:.0f} us, max {:.0f} us; "
+      "deadline misses imu {} motor {} estimator {}; CPU {:.2f} % of one core",
+      sum.latency_p50_us, sum.latency_p99_us, sum.latency_p999_us, sum.latency_max_us, st.counters.imu_deadline_misses,
       st.counters.motor_deadline_misses, st.counters.estimator_deadline_misses, sum.cpu_percent);
   spdlog::info("exit: max |error| vs sim truth while navigating: pitch {:.3f} roll {:.3f} heading {:.3f} deg; code {}",
                sum.max_error_deg[0], sum.max_error_deg[1], sum.max_error_deg[2], exit_code_);
@@ -529,6 +551,7 @@ RunSummary Daemon::summary() const {
   const Impl& m = *impl_;
   s.latency_p50_us = m.latency.quantile_ns(0.5) * 1e-3;
   s.latency_p99_us = m.latency.quantile_ns(0.99) * 1e-3;
+  s.latency_p999_us = m.latency.quantile_ns(0.999) * 1e-3;
   s.latency_max_us = static_cast<double>(m.latency.max_ns()) * 1e-3;
   s.latency_samples = m.latency.count();
   s.max_late_us_imu = static_cast<double>(impl_->backends.imu->loop_stats().max_late_ns.load()) * 1e-3;
