@@ -104,7 +104,7 @@ void CalibrationJob::finish(DaemonStatus& st) {
   }
   EstimatorRequest r;
   r.kind = EstimatorRequest::Kind::kSetInstallation;
-  r.C_b_r = to_row_major(rec.result.C_b_r);
+  r.C_b_r = record::to_row_major(rec.result.C_b_r);
   if (!requests_.push(r)) {
     fail(st, "saved but not applied: estimator request ring full");
     return;

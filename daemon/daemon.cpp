@@ -296,7 +296,7 @@ void report_setup(const char* name, const std::string& warnings, std::atomic<boo
 }
 
 // The estimator's timing in the terms of a periodic loop: its lateness is
-// the wake-up's, from the IMU thread's push; a miss is a wake-up more than an
+// the wake-up's, from the latest push; a miss is a wake-up more than an
 // IMU period after it (a sample then waited while the next one came).
 void note_wakeup(LoopStats& stats, std::int64_t late_ns, std::int64_t imu_period_ns) {
   if (late_ns > stats.max_late_ns.load(std::memory_order_relaxed))
@@ -341,8 +341,8 @@ void Daemon::estimator_thread() {
                             static_cast<std::size_t>(cfg_.daemon.prefault_stack_kib) * 1024),
                m.realtime_ok);
   Navigator nav(navigator_settings(cfg_));
-  // Woken by the IMU thread's push, so a sample is processed a kernel
-  // wake-up after it arrives, not at a timer of our own; the bounded wait
+  // Woken by the IMU and motor threads' pushes, so a sample is processed a
+  // kernel wake-up after it can be, not at a timer of our own; the bounded wait
   // keeps requests and the stale detection going when no sample comes.
   const std::int64_t wait_bound_ns = std::llround(1e9 / cfg_.estimator.poll_rate_hz);
   const std::int64_t imu_period_ns = std::llround(1e9 / cfg_.imu.rate_hz);

@@ -132,6 +132,20 @@ void for_each_field(T& r, F&& f) {
   auto& [t_ns, kind, heading_deg, C_b_r] = r;
   f("t_ns", t_ns), f("kind", kind), f("heading_deg", heading_deg), f("C_b_r", C_b_r);
 }
+// NavRequestRecord::C_b_r's layout, both ways.
+inline std::array<double, 9> to_row_major(const Mat3& m) {
+  std::array<double, 9> a{};
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) a[static_cast<std::size_t>(3 * i + j)] = m(i, j);
+  return a;
+}
+
+inline Mat3 from_row_major(const std::array<double, 9>& a) {
+  Mat3 m;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) m(i, j) = a[static_cast<std::size_t>(3 * i + j)];
+  return m;
+}
 
 // The Navigator's settings, field by field: a replay needs no config file.
 struct NavSettingsRecord {

@@ -127,13 +127,9 @@ const char* apply_nav_request(Navigator& nav, const NavRequestRecord& q) {
     case NavRequestRecord::Kind::kSetHeading:
       nav.set_heading(q.heading_deg);
       return nullptr;
-    case NavRequestRecord::Kind::kSetInstallation: {
-      Mat3 C_b_r;
-      for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 3; ++j) C_b_r(i, j) = q.C_b_r[static_cast<std::size_t>(3 * i + j)];
-      nav.set_installation(C_b_r);
+    case NavRequestRecord::Kind::kSetInstallation:
+      nav.set_installation(from_row_major(q.C_b_r));
       return nullptr;
-    }
     case NavRequestRecord::Kind::kGyrocompass:
       return nav.start_gyrocompass();
   }
