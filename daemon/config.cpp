@@ -473,6 +473,22 @@ const KeyTable& table() {
     k.number("estimator.ekf.levelled_sigma_min_deg", "deg", 0.0, 180.0,
              "ekf: tilt 1-sigma at the end of levelling no lower than this (docs/estimator.md sec. 4.5)",
              FIELD(estimator.nav.ekf.levelled_sigma_min_deg));
+    k.number("estimator.ekf.rate_ref_min_dwell_s", "s", 0.0, 60.0,
+             "ekf: a dwell this long at rest ends a rate reference over the table's turns; 0 = none "
+             "(docs/estimator.md sec. 4.6)",
+             FIELD(estimator.nav.ekf.rate_ref_min_dwell_s));
+    k.number("estimator.ekf.rate_ref_table_still_deg_s", "deg/s", 0.0, 10.0,
+             "ekf: the table dwells while both gimbals turn slower than this",
+             FIELD(estimator.nav.ekf.rate_ref_table_still_deg_s));
+    k.number("estimator.ekf.rate_ref_rest_gate_deg_s", "deg/s", 0.0, 10.0,
+             "ekf: the vehicle rests when its attitude turned slower than this over a dwell",
+             FIELD(estimator.nav.ekf.rate_ref_rest_gate_deg_s));
+    k.number("estimator.ekf.rate_ref_creep_sigma_deg_s", "deg/s", 1e-6, 10.0,
+             "ekf: 1-sigma of the vehicle's creep at its first rest",
+             FIELD(estimator.nav.ekf.rate_ref_creep_sigma_deg_s));
+    k.number("estimator.ekf.rate_ref_creep_walk_deg_s_rts", "deg/s/sqrt(s)", 0.0, 10.0,
+             "ekf: random walk of the vehicle's creep while it rests",
+             FIELD(estimator.nav.ekf.rate_ref_creep_walk_deg_s_rts));
     k.boolean("estimator.gyro_cal",
               "fit the gyro scale factor and misalignment online from the table's turns and remove them "
               "(docs/design.md sec. 9)",

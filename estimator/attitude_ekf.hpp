@@ -6,12 +6,17 @@
 // gyro and accelerometer error estimates and the covariance of the error
 // state
 //   x = [phi (3, n frame, rad), d_bg (3, b frame, rad/s), d_ba (3, b frame, m/s^2),
-//        d_K (9, gyro scale factor and misalignment, row-major, -)]
+//        d_K (9, gyro scale factor and misalignment, row-major, -),
+//        phi_c (3, n frame, rad: phi cloned when the vehicle rested with the table still),
+//        w_c (3, n frame, rad/s: the vehicle's creep while it rests, a nuisance)]
 // with C_b_n(true) = (I + [phi x]) C_b_n(estimate) and the gyro model
 // w_measured = (I + K) w + b_g + noise. Gravity is measured once
 // per window of update_interval_s: the accelerometer residuals are averaged
 // over the window, so the cost per IMU sample is a few additions and the
-// 9x9 algebra runs at the window rate.
+// 9x9 algebra runs at the window rate. The table is the rate reference:
+// over a turn between two dwells at which the vehicle rested, the vehicle's
+// attitude must not change, and what the gyro made of the turn measures K
+// (docs/estimator.md sec. 4.6).
 //
 // Pure computation, no allocation after construction.
 #include <cstdint>
@@ -69,12 +74,31 @@ struct EkfSettings {
   // samples, and a filter started at 0 stays overconfident (the fault
   // matrix, tests/daemon/test_fault_matrix.cpp), deg.
   double levelled_sigma_min_deg = 0.1;
+  // --- the table as a rate reference (docs/estimator.md sec. 4.6) ---
+  // A dwell this long at rest opens or closes a measurement over the
+  // table's turns in between, s; 0: no rate reference. The paper's scheme
+  // has no dwell, but its raised-cosine steps turn slower than the rate
+  // below for 0.54 s at each step's end.
+  double rate_ref_min_dwell_s = 0.3;
+  // The table dwells while both gimbals turn slower than this (encoders), deg/s.
+  double rate_ref_table_still_deg_s = 0.5;
+  // The vehicle rests when its attitude turned less than this rate over the
+  // dwell (beyond 3 sigma of the gyro's angle random walk), deg/s.
+  double rate_ref_rest_gate_deg_s = 0.05;
+  // A resting vehicle still creeps (a moored one swings slowly in yaw, far
+  // below what a dwell can see): the creep is a state, 1-sigma at the first
+  // rest (deg/s) and a random walk from there (deg/s/sqrt(s)). It is common
+  // to turns of both senses, the scale factor's effect is not.
+  double rate_ref_creep_sigma_deg_s = 0.1;
+  double rate_ref_creep_walk_deg_s_rts = 0.003;
 };
 template <FieldsOf<EkfSettings> T, typename F>
 void for_each_field(T& s, F&& f) {
   auto& [gyro_bias_drift_rad_s, gyro_bias_tau_s, accel_bias_walk_m_s2_rts, scale_factor_sigma, misalignment_sigma_rad,
          scale_misalignment_sigma_calibrated, update_interval_s, accel_floor_m_s2, norm_gate_m_s2, norm_noise_gain,
-         turn_speed_m_s, dynamics_tau_s, chi2_gate, given_sigma_deg, levelled_sigma_min_deg] = s;
+         turn_speed_m_s, dynamics_tau_s, chi2_gate, given_sigma_deg, levelled_sigma_min_deg, rate_ref_min_dwell_s,
+         rate_ref_table_still_deg_s, rate_ref_rest_gate_deg_s, rate_ref_creep_sigma_deg_s,
+         rate_ref_creep_walk_deg_s_rts] = s;
   f("gyro_bias_drift_rad_s", gyro_bias_drift_rad_s), f("gyro_bias_tau_s", gyro_bias_tau_s);
   f("accel_bias_walk_m_s2_rts", accel_bias_walk_m_s2_rts), f("scale_factor_sigma", scale_factor_sigma);
   f("misalignment_sigma_rad", misalignment_sigma_rad);
@@ -84,6 +108,10 @@ void for_each_field(T& s, F&& f) {
   f("norm_noise_gain", norm_noise_gain), f("turn_speed_m_s", turn_speed_m_s), f("dynamics_tau_s", dynamics_tau_s);
   f("chi2_gate", chi2_gate);
   f("given_sigma_deg", given_sigma_deg), f("levelled_sigma_min_deg", levelled_sigma_min_deg);
+  f("rate_ref_min_dwell_s", rate_ref_min_dwell_s), f("rate_ref_table_still_deg_s", rate_ref_table_still_deg_s);
+  f("rate_ref_rest_gate_deg_s", rate_ref_rest_gate_deg_s);
+  f("rate_ref_creep_sigma_deg_s", rate_ref_creep_sigma_deg_s);
+  f("rate_ref_creep_walk_deg_s_rts", rate_ref_creep_walk_deg_s_rts);
 }
 
 // The sensor figures the filter shares with the rest of the navigator.
@@ -94,14 +122,21 @@ struct EkfSensorSpec {
   double accel_bias_m_s2 = 0.049;          // initial accelerometer bias 1-sigma, m/s^2
   double gravity_m_s2 = 9.80665;
   double latitude_deg = 30.0;
+  double encoder_resolution_rad = 0.0;  // one encoder count, rad
 };
 
 // What the last window's gravity update did.
 enum class GravityVerdict : std::uint8_t { kNone, kUsed, kRejectedNorm, kRejectedChi2, kFilterReset };
+// What the window's rate-reference measurement did.
+enum class RateRefVerdict : std::uint8_t { kNone, kUsed, kRejectedChi2 };
+struct EkfVerdict {
+  GravityVerdict gravity = GravityVerdict::kNone;
+  RateRefVerdict rate_ref = RateRefVerdict::kNone;
+};
 
 class AttitudeEkf {
  public:
-  static constexpr int kStates = 18;
+  static constexpr int kStates = 24;
   using MatN = Eigen::Matrix<double, kStates, kStates>;
   using VecN = Eigen::Matrix<double, kStates, 1>;
 
@@ -133,7 +168,19 @@ class AttitudeEkf {
   // table_rotating: K is learnt only while the table turns the IMU through
   // its scheme; without, K is a consider state (its uncertainty still
   // counts, its estimate is not moved by the vehicle's own ambiguous motion).
-  GravityVerdict update(double vehicle_rate_rad_s, bool table_rotating, Vec3& phi_n_rad);
+  // rate_ref_C_d_n: the vehicle attitude now, at rest with the table still
+  // after it turned since the clone; the vehicle did not turn in between
+  // (docs/estimator.md sec. 4.6). Null: no such measurement this window.
+  EkfVerdict update(double vehicle_rate_rad_s, bool table_rotating, const Mat3* rate_ref_C_d_n, Vec3& phi_n_rad);
+
+  // The vehicle rests with the table still: its attitude C_d_n now and the
+  // error phi are cloned, the start of a rate-reference measurement. The
+  // first rest after a break starts the creep from its prior.
+  void clone_attitude(const Mat3& C_d_n);
+  // Nothing ties the attitude now to the clone's any more (a gap, a new
+  // heading, the vehicle moved, a refused measurement).
+  void drop_clone();
+  bool clone_valid() const { return clone_valid_; }
 
   const Vec3& gyro_bias_rad_s() const { return gyro_bias_rad_s_; }
   const Vec3& accel_bias_m_s2() const { return accel_bias_m_s2_; }
@@ -150,6 +197,15 @@ class AttitudeEkf {
   void clear_window();
   void set_scale_misalignment_prior(double scale_sigma, double misalignment_sigma_rad);
   void reset_covariance();
+  // The measurements of a window (z = H x + v, v ~ N(0, r I)), each on top
+  // of the corrections dx already made; K's gain rows zeroed unless
+  // learn_K. Non-finite algebra sets finite_ false.
+  using Mat3N = Eigen::Matrix<double, 3, kStates>;
+  GravityVerdict gravity_update(double vehicle_rate_rad_s, bool table_rotating, double T, VecN& dx);
+  RateRefVerdict rate_ref_update(const Mat3& C_d_n, VecN& dx);
+  // z^T S^-1 z with S = H P H^T + r I; NaN when S is not positive definite.
+  static double chi2(const Mat3& HPHt, double r, const Vec3& innovation);
+  void joseph_update(const Mat3N& H, const Vec3& z, double r, bool learn_K, VecN& dx);
 
   EkfSettings settings_;
   EkfSensorSpec spec_;
@@ -162,6 +218,14 @@ class AttitudeEkf {
   bool started_ = false;
   double dynamics_var_ = 0.0;  // detected vehicle acceleration variance, (m/s^2)^2
   std::uint64_t resets_ = 0;
+  bool finite_ = true;  // the last update's algebra stayed finite
+
+  // The rate reference: the vehicle attitude at the clone, the time since
+  // (s), and the creep estimate (n frame, rad/s).
+  bool clone_valid_ = false;
+  Mat3 clone_C_d_n_ = Mat3::Identity();
+  double clone_age_s_ = 0.0;
+  Vec3 creep_rad_s_ = Vec3::Zero();
 
   // The window being accumulated.
   double window_s_ = 0.0;

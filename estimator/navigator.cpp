@@ -33,6 +33,7 @@ EkfSensorSpec ekf_sensor_spec(const NavigatorSettings& s) {
   e.accel_bias_m_s2 = s.accel_bias_m_s2;
   e.latitude_deg = s.ahrs.strapdown.latitude_deg;
   e.gravity_m_s2 = normal_gravity_m_s2(e.latitude_deg * kDegToRad);
+  e.encoder_resolution_rad = s.encoder_resolution_deg * kDegToRad;
   return e;
 }
 
@@ -164,6 +165,7 @@ void Navigator::set_installation(const Mat3& C_b_r) {
   ahrs_.set_installation(C_b_r);
   q_b_r_ = Quat(C_b_r).normalized();
   gyro_cal_.set_installation(C_b_r);
+  ekf_.drop_clone();            // the clone's attitude is of the old installation
   leveller_ = Leveller(C_b_r);  // a levelling in progress starts over with it
   level_table_rotated_ = true;
   gyrocompass_ = Gyrocompass(C_b_r, s_.level_whole_cycles ? s_.level_window_s : 0.0);
@@ -345,6 +347,12 @@ bool Navigator::process(const Pending& p, NavOutput& out) {
   flags_.table_unknown = table.unknown;
   flags_.imu_gap = p.after_gap;
   flags_.clock_jump = p.after_jump;
+  if (p.after_gap || p.after_jump || table.unknown || table.extrapolated) {
+    // What the vehicle did in the hole is not known: no rest spans it.
+    ekf_.drop_clone();
+    rest_dwell_s_ = 0.0;
+    turned_since_clone_ = false;
+  }
   // The gyro gives the mean rate over the interval since the previous
   // sample; after a gap or at the first sample that interval is a nominal one.
   const bool fresh_start = p.after_gap || counters_.imu_accepted == 0;
@@ -489,11 +497,13 @@ void Navigator::ekf_step(const Vec3& gyro_rad_s, const Vec3& accel_m_s2, double 
   const Mat3 C_b_n = ahrs_.q_b_n().toRotationMatrix();
   ekf_.accumulate(C_b_n, gyro_rad_s, accel_m_s2, dt_s);
   // The vehicle's own rate over the window (its attitude change, table
-  // removed) sizes the centripetal term of the measurement noise. Its
-  // attitude is needed at the window's two ends only, not every sample.
+  // removed) sizes the centripetal term of the measurement noise, and tells
+  // whether the vehicle rests. Its attitude is needed at the window's two
+  // ends only, not every sample.
   if (!ekf_window_open_) {
     ekf_window_open_ = true;
     ekf_window_C_d_n_ = vehicle_dcm(C_b_n, s_.ahrs.C_b_r, table);
+    ekf_window_table_ = table;
     ekf_window_s_ = 0.0;
   } else {
     ekf_window_s_ += dt_s;
@@ -503,10 +513,37 @@ void Navigator::ekf_step(const Vec3& gyro_rad_s, const Vec3& accel_m_s2, double 
   const double turned_rad = Eigen::AngleAxisd(ekf_window_C_d_n_.transpose() * C_d_n).angle();
   const double vehicle_rate_rad_s = ekf_window_s_ > 0.0 ? turned_rad / ekf_window_s_ : 0.0;
   ekf_window_open_ = false;
+
+  // The table as a rate reference (docs/estimator.md sec. 4.6): a dwell at
+  // which the vehicle rests, after the table turned since the last one,
+  // measures what the gyro made of the turns.
+  const bool rate_ref_on = s_.ekf.rate_ref_min_dwell_s > 0.0;
+  const double still_rad =
+      (s_.ekf.rate_ref_table_still_deg_s * ekf_window_s_ + s_.encoder_resolution_deg) * kDegToRad + 1e-9;
+  const bool table_still = std::abs(table.outer_z_rad - ekf_window_table_.outer_z_rad) <= still_rad &&
+                           std::abs(table.inner_y_rad - ekf_window_table_.inner_y_rad) <= still_rad;
+  if (!table_still) {
+    rest_dwell_s_ = 0.0;
+    turned_since_clone_ = turned_since_clone_ || ekf_.clone_valid();
+  } else {
+    if (rest_dwell_s_ == 0.0) rest_dwell_start_C_d_n_ = ekf_window_C_d_n_;
+    rest_dwell_s_ += ekf_window_s_;
+  }
+  const bool dwell_long_enough = table_still && rest_dwell_s_ >= s_.ekf.rate_ref_min_dwell_s - 1e-9;
+  // The table hardly moved, so the gyro's scale factor and misalignment
+  // hardly show over the dwell: what is left is the vehicle's creep and the
+  // gyro's angle random walk.
+  const double dwell_turned_rad = Eigen::AngleAxisd(rest_dwell_start_C_d_n_.transpose() * C_d_n).angle();
+  const double rest_allowance_rad = s_.ekf.rate_ref_rest_gate_deg_s * kDegToRad * rest_dwell_s_ +
+                                    3.0 * s_.gyro_noise_rad_s_rthz * std::sqrt(rest_dwell_s_);
+  const bool vehicle_at_rest = rate_ref_on && dwell_long_enough && dwell_turned_rad <= rest_allowance_rad;
+  const bool rate_ref_measured = vehicle_at_rest && turned_since_clone_ && ekf_.clone_valid();
+
   Vec3 phi_n_rad;
-  switch (ekf_.update(vehicle_rate_rad_s, flags_.rotation_active, phi_n_rad)) {
+  const EkfVerdict verdict =
+      ekf_.update(vehicle_rate_rad_s, flags_.rotation_active, rate_ref_measured ? &C_d_n : nullptr, phi_n_rad);
+  switch (verdict.gravity) {
     case GravityVerdict::kUsed:
-      ahrs_.correct(phi_n_rad);
       ++counters_.gravity_updates;
       flags_.gravity_rejected = false;
       break;
@@ -522,9 +559,21 @@ void Navigator::ekf_step(const Vec3& gyro_rad_s, const Vec3& accel_m_s2, double 
       // The covariance is no longer trustworthy, and with it the attitude.
       ++counters_.filter_resets;
       restart_alignment();
-      break;
+      return;
     case GravityVerdict::kNone:
       break;
+  }
+  if (verdict.rate_ref == RateRefVerdict::kUsed) ++counters_.rate_ref_updates;
+  if (verdict.rate_ref == RateRefVerdict::kRejectedChi2) ++counters_.rate_ref_rejected;
+  if (verdict.gravity == GravityVerdict::kUsed || verdict.rate_ref == RateRefVerdict::kUsed) ahrs_.correct(phi_n_rad);
+  if (vehicle_at_rest) {
+    // Each window of a rest moves the clone on: the measurement spans the
+    // turns only, and the last rest before them.
+    ekf_.clone_attitude(vehicle_dcm(ahrs_.q_b_n().toRotationMatrix(), s_.ahrs.C_b_r, table));
+    turned_since_clone_ = false;
+  } else if (dwell_long_enough) {
+    ekf_.drop_clone();  // the vehicle turned while the table was still
+    turned_since_clone_ = false;
   }
 }
 

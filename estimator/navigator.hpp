@@ -204,6 +204,8 @@ struct NavCounters {
   std::uint64_t gravity_rejected_norm = 0;    // ... refused: | |f| - g | beyond the gate
   std::uint64_t gravity_rejected_chi2 = 0;    // ... refused by the innovation test
   std::uint64_t filter_resets = 0;            // ... non-finite covariance or state: reset, levelled again
+  std::uint64_t rate_ref_updates = 0;         // ekf: the table's turns between two rests taken as a rate reference
+  std::uint64_t rate_ref_rejected = 0;        // ... refused by the innovation test (the vehicle crept)
   std::uint64_t rejected() const {
     return rejected_nonfinite + rejected_out_of_range + rejected_saturated + rejected_non_monotonic;
   }
@@ -213,7 +215,7 @@ void for_each_field(T& c, F&& f) {
   auto& [imu_accepted, rejected_nonfinite, rejected_out_of_range, rejected_saturated, rejected_non_monotonic, gaps,
          clock_jumps, encoder_extrapolated, encoder_rejected, pending_overflow, gyro_cal_steps_used,
          gyro_cal_steps_rejected, gyro_cal_updates, table_unknown, realignments, level_restarts, gravity_updates,
-         gravity_rejected_norm, gravity_rejected_chi2, filter_resets] = c;
+         gravity_rejected_norm, gravity_rejected_chi2, filter_resets, rate_ref_updates, rate_ref_rejected] = c;
   f("imu_accepted", imu_accepted), f("rejected_nonfinite", rejected_nonfinite);
   f("rejected_out_of_range", rejected_out_of_range), f("rejected_saturated", rejected_saturated);
   f("rejected_non_monotonic", rejected_non_monotonic), f("gaps", gaps), f("clock_jumps", clock_jumps);
@@ -223,7 +225,8 @@ void for_each_field(T& c, F&& f) {
   f("table_unknown", table_unknown), f("realignments", realignments), f("level_restarts", level_restarts);
   f("gravity_updates", gravity_updates);
   f("gravity_rejected_norm", gravity_rejected_norm), f("gravity_rejected_chi2", gravity_rejected_chi2);
-  f("filter_resets", filter_resets);
+  f("filter_resets", filter_resets), f("rate_ref_updates", rate_ref_updates);
+  f("rate_ref_rejected", rate_ref_rejected);
 }
 
 // One output record: fixed size, trivially copyable (rings, shared memory).
@@ -368,8 +371,14 @@ class Navigator {
   TableGyroCalibrator gyro_cal_;
   AttitudeEkf ekf_;
   Mat3 ekf_window_C_d_n_ = Mat3::Identity();  // vehicle attitude at the filter window's start
+  TableAngles ekf_window_table_;              // ... and the table's angles there
   double ekf_window_s_ = 0.0;                 // the window's length so far, s
   bool ekf_window_open_ = false;
+  // The rate reference (docs/estimator.md sec. 4.6): the table has been
+  // still this long, from this vehicle attitude; it turned since the clone.
+  double rest_dwell_s_ = 0.0;
+  Mat3 rest_dwell_start_C_d_n_ = Mat3::Identity();
+  bool turned_since_clone_ = false;
   Quat q_b_r_;  // the installation C_b_r as a quaternion
   NavState state_ = NavState::kWaiting;
   NavFlags flags_;

@@ -8,7 +8,7 @@ import struct, zlib, pathlib
 out = pathlib.Path(__file__).parent / "corpus" / "log_reader"
 out.mkdir(parents=True, exist_ok=True)
 
-def header(index=0, version=7):
+def header(index=0, version=8):
     h = b"ROTAHRSL" + struct.pack("<HHIIq", version, 32, index, 0, 1_700_000_000_000_000_000)
     return h + struct.pack("<I", zlib.crc32(h))
 

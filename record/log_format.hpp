@@ -34,9 +34,10 @@ inline constexpr std::array<std::uint8_t, 8> kFileMagic = {'R', 'O', 'T', 'A', '
 // filter's levelled tilt floor (EkfSettings). 5: the encoder resolution in
 // NavigatorSettings. 6: the levelling's lost-time allowance
 // (NavigatorSettings) and its restarts (NavCounters); the gyrocompass
-// nav-request. 7: max_encoder_extrapolation_s in NavigatorSettings. Older
-// logs are refused with their version named.
-inline constexpr std::uint16_t kFormatVersion = 7;
+// nav-request. 7: max_encoder_extrapolation_s in NavigatorSettings. 8: the
+// filter's rate-reference settings (EkfSettings) and counters (NavCounters).
+// Older logs are refused with their version named.
+inline constexpr std::uint16_t kFormatVersion = 8;
 inline constexpr std::size_t kFileHeaderBytes = 32;
 inline constexpr std::array<std::uint8_t, 4> kRecordSync = {'R', 'E', 'C', '1'};
 inline constexpr std::size_t kRecordHeaderBytes = 16;

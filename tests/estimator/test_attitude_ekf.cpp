@@ -2,7 +2,9 @@
 // against the simulator's truth: tilt converges from a wrong start, the bias
 // states converge with rotation and stay unobservable without it, the
 // covariance stays symmetric positive definite, the gates refuse what is not
-// gravity, and the angle sigmas match a numerical Jacobian.
+// gravity, the angle sigmas match a numerical Jacobian, and the table is a
+// rate reference for the gyro's scale factor about the vertical while the
+// vehicle rests, and no reference while it creeps.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -29,11 +31,14 @@ struct SimRun {
   sensors::TriadErrorSettings gyro, accel;
   // May change the accelerometer sample at time t (a disturbance).
   std::function<void(double t_s, Vec3& accel)> disturb = [](double, Vec3&) {};
-
-  sensors::SimRig rig() const {
+  sensors::VehicleMotionSettings motion = [] {
     sensors::VehicleMotionSettings m;
     m.initial = kTruth;
-    return sensors::SimRig(sensors::RigSettings{}, sensors::VehicleMotion(m),
+    return m;
+  }();
+
+  sensors::SimRig rig() const {
+    return sensors::SimRig(sensors::RigSettings{}, sensors::VehicleMotion(motion),
                            rotating ? sensors::table_following(seq) : sensors::table_held_at_zero());
   }
 
@@ -211,4 +216,89 @@ TEST(AttitudeEkf, AngleSigmasMatchANumericalJacobian) {
     const Vec3 sigma = ekf.euler_sigma_rad(C);
     for (int i = 0; i < 3; ++i) EXPECT_NEAR(sigma[i], std::sqrt(P_euler(i, i)), 1e-6 * sigma[i]) << i;
   }
+}
+
+namespace {
+
+// The paper's scheme (8 s raised-cosine steps: slower than 0.5 deg/s for
+// 0.54 s at each step's end), the paper's constant gyro errors.
+SimRun paper_scheme_run() {
+  SimRun run;
+  run.seq = motor::Sequencer{motor::RotaryScheme::paper16(8.0)};
+  run.gyro.bias = Vec3::Constant(15.0 * kDegPerHourToRadPerSec);
+  run.gyro.dK << 2e-3, -0.0105, -0.0105, -0.0105, 2e-3, -0.0105, -0.0105, 0.0105, 2e-3;
+  run.gyro.noise_density = 0.009 * kDegToRad;
+  run.accel.noise_density = 100e-6 * 9.80665;
+  return run;
+}
+
+struct HeadingFigures {
+  double peak_after_cycle_deg = 0.0;  // |heading error| after the first 128 s cycle
+  double worst_ratio = 0.0;           // |error| / sigma, any angle, any record
+  NavOutput last;
+};
+
+HeadingFigures run_heading(SimRun& run, Navigator& nav, double duration_s) {
+  HeadingFigures f;
+  run.feed(nav, duration_s, [&](const NavOutput& o, const Attitude& t) {
+    const double t_s = static_cast<double>(o.t_ns - kT0Ns) * 1e-9;
+    const double e_h = std::abs(std::remainder(o.heading_deg - t.heading_deg, 360.0));
+    if (t_s > 128.0) f.peak_after_cycle_deg = std::max(f.peak_after_cycle_deg, e_h);
+    const double errs[] = {std::abs(o.pitch_deg - t.pitch_deg), std::abs(o.roll_deg - t.roll_deg), e_h};
+    for (int i = 0; i < 3; ++i) f.worst_ratio = std::max(f.worst_ratio, errs[i] / o.sigma_deg[i]);
+    f.last = o;
+  });
+  return f;
+}
+
+}  // namespace
+
+TEST(AttitudeEkf, TheTableIsARateReferenceForTheScaleFactorAboutTheVertical) {
+  // Gravity cannot see the z gyro's scale factor while the outer gimbal
+  // turns b's z about the vertical; the turn between two rests can.
+  SimRun run = paper_scheme_run();
+  run.gyro.noise_density = 0.0;  // else the heading's random walk hides the scale factor's part
+  NavigatorSettings s = ekf_settings();
+  Navigator with(s);
+  const HeadingFigures on = run_heading(run, with, 640.0);
+  s.ekf.rate_ref_min_dwell_s = 0.0;
+  Navigator without(s);
+  const HeadingFigures off = run_heading(run, without, 640.0);
+
+  // Two references per 8 s step (one each end); most of them taken.
+  EXPECT_GT(on.last.counters.rate_ref_updates, 60u);
+  EXPECT_EQ(off.last.counters.rate_ref_updates, 0u);
+  const double K_zz_sigma_on = std::sqrt(with.ekf().covariance()(9 + 8, 9 + 8));
+  const double K_zz_sigma_off = std::sqrt(without.ekf().covariance()(9 + 8, 9 + 8));
+  EXPECT_LT(K_zz_sigma_on, 0.05 * s.ekf.scale_factor_sigma);
+  EXPECT_GT(K_zz_sigma_off, 4.0 * K_zz_sigma_on);
+  // Against the simulator's truth: the estimate, within 3 sigma.
+  EXPECT_LE(std::abs(with.ekf().scale_misalignment()(2, 2) - run.gyro.dK(2, 2)), 3.0 * K_zz_sigma_on);
+  // The heading the half turns of the outer gimbal take off (0.077 deg
+  // here), three times smaller with the rate reference (0.019).
+  EXPECT_GT(off.peak_after_cycle_deg, 0.05);
+  EXPECT_LT(on.peak_after_cycle_deg, off.peak_after_cycle_deg / 3.0);
+  EXPECT_LT(on.worst_ratio, 3.0);
+  EXPECT_LT(off.worst_ratio, 3.0);
+}
+
+TEST(AttitudeEkf, ACreepingVehicleIsNoRateReference) {
+  // A heading swing of +-3 deg over 200 s: at most 0.09 deg/s, slower than
+  // any gravity test could see, and as large over a step as the scale
+  // factor's effect. Where the rest test lets a turn through, the chi-square
+  // test or the creep's sigma must keep the output honest.
+  SimRun run = paper_scheme_run();
+  run.motion.kind = sensors::VehicleMotionSettings::Kind::kSwing;
+  run.motion.swing_amplitude_deg = 3.0;
+  run.motion.swing_frequency_hz = 0.005;
+  Navigator nav(ekf_settings());
+  const HeadingFigures f = run_heading(run, nav, 640.0);
+  EXPECT_LT(f.worst_ratio, 3.0);
+  // Rests are rare: the creep is slower than the gate only near the swing's ends.
+  EXPECT_LT(f.last.counters.rate_ref_updates, 40u);
+  const AttitudeEkf::MatN& P = nav.ekf().covariance();
+  for (int k = 0; k < 9; ++k)
+    EXPECT_LE(std::abs(nav.ekf().scale_misalignment()(k / 3, k % 3) - run.gyro.dK(k / 3, k % 3)),
+              3.0 * std::sqrt(P(9 + k, 9 + k)))
+        << "K entry " << k;
 }
