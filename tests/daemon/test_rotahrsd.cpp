@@ -337,6 +337,50 @@ TEST(SystemdUnit, Verifies) {
   EXPECT_EQ(read_text(log), "") << "systemd-analyze verify warned";
 }
 
+namespace {
+
+// Every record of a recorded log, replayed, judged against the simulator's
+// truth (the static vehicle of the [sim] defaults): a record marked valid
+// (navigating) must be within 3 sigma on each angle.
+struct JudgedLog {
+  std::uint64_t valid = 0, violations = 0;
+  double worst_ratio = 0.0;
+  double recovery_s = 0.0;  // the longest stretch not navigating after the first navigating record, s
+  rotahrs::NavOutput last;
+  rotahrs::record::ReplayResult replay;
+};
+
+JudgedLog judge_against_truth(const std::vector<fs::path>& files) {
+  const SimSettings truth;
+  JudgedLog j;
+  std::int64_t left_ns = -1, first_nav_ns = -1;
+  rotahrs::record::LogReader reader(files);
+  j.replay =
+      rotahrs::record::replay_log(reader, std::nullopt, [&](const rotahrs::NavOutput& o, const rotahrs::NavOutput*) {
+        j.last = o;
+        if (o.state != rotahrs::NavState::kNavigating) {
+          if (first_nav_ns >= 0 && left_ns < 0) left_ns = o.t_ns;
+          return;
+        }
+        if (first_nav_ns < 0) first_nav_ns = o.t_ns;
+        if (left_ns >= 0) j.recovery_s = std::max(j.recovery_s, static_cast<double>(o.t_ns - left_ns) * 1e-9);
+        left_ns = -1;
+        ++j.valid;
+        const double e[3] = {o.pitch_deg - truth.pitch_deg, o.roll_deg - truth.roll_deg,
+                             rotahrs::wrap_deg_180(o.heading_deg - truth.heading_deg)};
+        bool bad = false;
+        for (std::size_t a = 0; a < 3; ++a) {
+          const double ratio = std::abs(e[a]) / (3.0 * o.sigma_deg[a]);
+          j.worst_ratio = std::max(j.worst_ratio, ratio);
+          bad = bad || ratio > 1.0;
+        }
+        if (bad) ++j.violations;
+      });
+  return j;
+}
+
+}  // namespace
+
 // The issue-12 freeze: the whole process stopped (SIGSTOP; a debugger or a VM
 // pause does the same) for 3 s, then again for 10 s, while the table turns.
 // Every record the daemon logged, replayed from its record log, is judged
@@ -364,41 +408,95 @@ TEST(Rotahrsd, AFrozenProcessNeverPublishesAWrongAttitudeMarkedValid) {
 
   const std::vector<fs::path> files = record_log_files(dir, prefix);
   ASSERT_FALSE(files.empty()) << read_text(log);
-  const SimSettings truth;  // the static vehicle of the [sim] defaults
-  std::uint64_t valid = 0, violations = 0, realignments = 0, table_unknown = 0;
-  double worst_ratio = 0.0;
-  rotahrs::NavState last_state = rotahrs::NavState::kWaiting;
-  rotahrs::record::LogReader reader(files);
-  const rotahrs::record::ReplayResult r =
-      rotahrs::record::replay_log(reader, std::nullopt, [&](const rotahrs::NavOutput& o, const rotahrs::NavOutput*) {
-        last_state = o.state;
-        realignments = o.counters.realignments;
-        table_unknown = o.counters.table_unknown;
-        if (o.state != rotahrs::NavState::kNavigating) return;
-        ++valid;
-        const double e[3] = {o.pitch_deg - truth.pitch_deg, o.roll_deg - truth.roll_deg,
-                             rotahrs::wrap_deg_180(o.heading_deg - truth.heading_deg)};
-        bool bad = false;
-        for (std::size_t a = 0; a < 3; ++a) {
-          const double ratio = std::abs(e[a]) / (3.0 * o.sigma_deg[a]);
-          worst_ratio = std::max(worst_ratio, ratio);
-          bad = bad || ratio > 1.0;
-        }
-        if (bad) ++violations;
-      });
-  std::cout << "[ freeze ] " << valid << " of " << r.live_outputs << " records marked valid, worst |error| / 3 sigma "
-            << worst_ratio << ", " << violations << " violations, " << realignments << " realignments, "
-            << table_unknown << " records without the table angle\n";
+  const JudgedLog j = judge_against_truth(files);
+  const std::uint64_t valid = j.valid, violations = j.violations;
+  const double worst_ratio = j.worst_ratio;
+  std::cout << "[ freeze ] " << valid << " of " << j.replay.live_outputs
+            << " records marked valid, worst |error| / 3 sigma " << worst_ratio << ", " << violations << " violations, "
+            << j.last.counters.realignments << " realignments, " << j.last.counters.table_unknown
+            << " records without the table angle\n";
   EXPECT_GT(valid, 1000u);
   EXPECT_EQ(violations, 0u) << "worst |error| / 3 sigma " << worst_ratio;
   // It said so: records inside the freeze have no table angle (flagged, 1-sigma
   // 180 deg), and where the IMU ring overflowed (how far depends on how fast
   // the source catches up: under ASan it may not) the gap is not carried across.
-  EXPECT_GT(table_unknown, 0u);
-  EXPECT_EQ(last_state, rotahrs::NavState::kNavigating);
-  EXPECT_EQ(r.identical, r.live_outputs);
-  EXPECT_TRUE(r.clean());
+  EXPECT_GT(j.last.counters.table_unknown, 0u);
+  EXPECT_EQ(j.last.state, rotahrs::NavState::kNavigating);
+  EXPECT_EQ(j.replay.identical, j.replay.live_outputs);
+  EXPECT_TRUE(j.replay.clean());
 }
+
+// Issue 12's fault matrix on the daemon process itself: the simulated rig's
+// own fault injection ([fault] keys) while the table turns, the daemon's
+// threads, rings and recorder in the loop. The estimator-level matrix
+// (tests/daemon/test_fault_matrix.cpp) runs the same faults through every
+// lifecycle state; this runs each once through the real binary, and judges
+// every record of its log, replayed, against the simulator's truth.
+namespace {
+
+struct ProcessFault {
+  const char* name;
+  std::string fault_keys;  // the [fault] section's lines
+  double run_s;            // --run-for
+};
+
+void PrintTo(const ProcessFault& f, std::ostream* os) { *os << f.name; }
+
+class DaemonProcessFaultMatrix : public ::testing::TestWithParam<ProcessFault> {};
+
+}  // namespace
+
+TEST_P(DaemonProcessFaultMatrix, EveryRecordMarkedValidIsWithinThreeSigmaAndItNavigatesAgain) {
+  const ProcessFault& f = GetParam();
+  const fs::path dir = temp_dir((std::string("fault-") + f.name).c_str());
+  const fs::path cfg = dir / "fault.toml", log = dir / "log.txt";
+  const std::string prefix = (dir / "run").string();
+  std::ofstream(cfg) << short_daemon_config(
+      (dir / "state").string(), "[record]\nenabled = true\nprefix = \"" + prefix + "\"\n[fault]\n" + f.fault_keys);
+  std::ostringstream run_for;
+  run_for << f.run_s;
+  const pid_t pid = spawn({ROTAHRSD_PATH, "--config", cfg.string(), "--run-for", run_for.str()}, log);
+  ASSERT_GT(pid, 0);
+  EXPECT_EQ(wait_exit(pid, std::chrono::seconds(static_cast<int>(f.run_s) + 60)), 0) << read_text(log);
+
+  const std::vector<fs::path> files = record_log_files(dir, prefix);
+  ASSERT_FALSE(files.empty()) << read_text(log);
+  const JudgedLog j = judge_against_truth(files);
+  const rotahrs::NavCounters& c = j.last.counters;
+  std::cout << "[ " << f.name << " ] " << j.valid << " of " << j.replay.live_outputs
+            << " records marked valid, worst |error| / 3 sigma " << j.worst_ratio << ", " << j.violations
+            << " violations; gaps " << c.gaps << ", clock jumps " << c.clock_jumps << ", rejected " << c.rejected()
+            << ", realignments " << c.realignments << ", table unknown " << c.table_unknown
+            << "; navigating again after " << j.recovery_s << " s\n";
+  EXPECT_GT(j.valid, 500u);
+  EXPECT_EQ(j.violations, 0u) << "worst |error| / 3 sigma " << j.worst_ratio;
+  EXPECT_EQ(j.last.state, rotahrs::NavState::kNavigating);
+  EXPECT_EQ(j.replay.identical, j.replay.live_outputs);
+  EXPECT_TRUE(j.replay.clean());
+  // The fault happened, and the estimator saw it.
+  const std::string name = f.name;
+  if (name.rfind("imu_gap", 0) == 0) {
+    EXPECT_GT(c.gaps, 0u);
+  }
+  if (name.rfind("clock_jump", 0) == 0) {
+    EXPECT_GT(c.clock_jumps, 0u);
+  }
+  if (name == "bad_samples") {
+    EXPECT_GE(c.rejected(), 300u);
+  }
+}
+
+// At 6.3 s the table turns (2 s steps from about 1.5 s after the start).
+INSTANTIATE_TEST_SUITE_P(
+    Faults, DaemonProcessFaultMatrix,
+    ::testing::Values(ProcessFault{"imu_gap_0_5s", "imu_gap_at_s = 6.3\nimu_gap_for_s = 0.5\n", 14.0},
+                      ProcessFault{"imu_gap_3s", "imu_gap_at_s = 6.3\nimu_gap_for_s = 3.0\n", 16.0},
+                      ProcessFault{"imu_gap_10s", "imu_gap_at_s = 6.3\nimu_gap_for_s = 10.0\n", 23.0},
+                      ProcessFault{"table_stall_3s", "stall_at_s = 6.3\nstall_for_s = 3.0\n", 16.0},
+                      ProcessFault{"clock_jump_plus_5s", "clock_jump_at_s = 6.3\nclock_jump_s = 5.0\n", 14.0},
+                      ProcessFault{"clock_jump_minus_5s", "clock_jump_at_s = 6.3\nclock_jump_s = -5.0\n", 14.0},
+                      ProcessFault{"bad_samples", "bad_samples_at_s = 6.3\nbad_samples_count = 300\n", 14.0}),
+    [](const ::testing::TestParamInfo<ProcessFault>& i) { return std::string(i.param.name); });
 
 // Issue 18, end to end: rotahrsd with the daemon identity of `rotahrs
 // security init` (outputs.dds_config), the rotahrs CLI with the reader and
