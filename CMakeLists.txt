@@ -40,6 +40,7 @@ add_subdirectory(idl)
 add_subdirectory(ipc)
 add_subdirectory(daemon)
 add_subdirectory(tools)
+add_subdirectory(examples)
 
 # Install rules beyond the binaries, and the Debian package (docs/packaging.md).
 include(cmake/Packaging.cmake)

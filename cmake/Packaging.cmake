@@ -34,6 +34,9 @@ set(ROTAHRS_DOC_DIR ${CMAKE_INSTALL_DATADIR}/doc/rotahrs)
 file(GLOB ROTAHRS_DOCS ${PROJECT_SOURCE_DIR}/docs/*.md)
 install(FILES ${PROJECT_SOURCE_DIR}/README.md ${ROTAHRS_DOCS} DESTINATION ${ROTAHRS_DOC_DIR})
 install(FILES ${PROJECT_SOURCE_DIR}/packaging/deb/copyright DESTINATION ${ROTAHRS_DOC_DIR})
+# The example snapshot readers (examples/), where Debian keeps examples.
+install(FILES ${PROJECT_SOURCE_DIR}/examples/snapshot_reader.c ${PROJECT_SOURCE_DIR}/examples/snapshot_reader.py
+  DESTINATION ${ROTAHRS_DOC_DIR}/examples)
 # Who answers for the package: the control file's Maintainer and the
 # changelog's trailer. The default is a placeholder (RFC 2606 .invalid) until
 # the project names a real address (docs/packaging.md, "Open points").

@@ -2,8 +2,9 @@
 add_library(rotahrs_flags INTERFACE)
 target_compile_options(rotahrs_flags INTERFACE
   -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion
-  -Wnon-virtual-dtor -Wold-style-cast -Wcast-align -Woverloaded-virtual
-  -Wnull-dereference -Wdouble-promotion -Wformat=2 -Wimplicit-fallthrough)
+  -Wcast-align -Wnull-dereference -Wdouble-promotion -Wformat=2 -Wimplicit-fallthrough
+  # C++ only: the C examples link the same libraries.
+  $<$<COMPILE_LANGUAGE:CXX>:-Wnon-virtual-dtor -Wold-style-cast -Woverloaded-virtual>)
 if(ROTAHRS_WERROR)
   target_compile_options(rotahrs_flags INTERFACE -Werror)
 endif()

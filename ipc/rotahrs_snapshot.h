@@ -200,6 +200,12 @@ typedef struct rotahrs_reader rotahrs_reader;
  * stale_after_ns <= 0 and max_retries == 0 select the defaults (500 ms, 1000).
  * Returns NULL if the name is invalid or memory is short. Never blocks. */
 rotahrs_reader* rotahrs_reader_create(const char* name, int64_t stale_after_ns, uint32_t max_retries);
+/* The same, trusting segments of the user trusted_owner (rotahrsd's user, by
+ * name; NULL for ROTAHRS_SHM_DEFAULT_OWNER) besides the reader's own: anyone
+ * else's segment, or one that group or others may write, reads as
+ * ROTAHRS_READ_VERSION_MISMATCH with the reason (docs/security.md). */
+rotahrs_reader* rotahrs_reader_create_owned(const char* name, int64_t stale_after_ns, uint32_t max_retries,
+                                            const char* trusted_owner);
 void rotahrs_reader_destroy(rotahrs_reader* reader);
 
 /* Copies the latest snapshot into *out when the result is OK or STALE (with

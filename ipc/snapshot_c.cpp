@@ -11,8 +11,14 @@ struct rotahrs_reader {
 extern "C" {
 
 rotahrs_reader* rotahrs_reader_create(const char* name, int64_t stale_after_ns, uint32_t max_retries) {
+  return rotahrs_reader_create_owned(name, stale_after_ns, max_retries, nullptr);
+}
+
+rotahrs_reader* rotahrs_reader_create_owned(const char* name, int64_t stale_after_ns, uint32_t max_retries,
+                                            const char* trusted_owner) {
   rotahrs::ipc::ReaderOptions options;
   if (name != nullptr) options.name = name;
+  if (trusted_owner != nullptr) options.trusted_owner = trusted_owner;
   if (stale_after_ns > 0) options.stale_after_ns = stale_after_ns;
   if (max_retries > 0) options.max_retries = max_retries;
   try {

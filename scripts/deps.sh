@@ -13,6 +13,7 @@ packages=(
   gpsd gpsd-clients  # the NMEA test's real client (DaemonNmea.*, docs/nmea.md)
   dpkg-dev lintian  # the Debian package: dpkg-shlibdeps (CPack), its check (docs/packaging.md)
   rt-tests  # cyclictest: the kernel's wake-up latency beside the daemon's (bench_daemon, docs/performance.md)
+  python3  # the pure-Python example snapshot reader, run against the daemon (examples/, test_rotahrsd)
 )
 
 missing=()

@@ -6,10 +6,13 @@ rotahrs_test(test_fault_matrix SOURCES test_fault_matrix.cpp LIBS rotahrs_daemon
 rotahrs_test(test_fault_matrix_long SOURCES test_fault_matrix.cpp LIBS rotahrs_daemon LABELS long)
 target_compile_definitions(test_fault_matrix_long PRIVATE ROTAHRS_FAULT_MATRIX_LONG=1)
 rotahrs_test(test_daemon_faults SOURCES test_daemon_faults.cpp LIBS rotahrs_daemon LABELS integration)
+# The pure-Python example reader runs in test_rotahrsd (scripts/deps.sh installs python3).
+find_program(ROTAHRS_PYTHON3 python3 REQUIRED)
 rotahrs_test(test_rotahrsd SOURCES test_rotahrsd.cpp LIBS rotahrs_daemon rotahrs_record LABELS integration)
 target_compile_definitions(test_rotahrsd PRIVATE ROTAHRSD_PATH="$<TARGET_FILE:rotahrsd>" SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  ROTAHRS_CLI="$<TARGET_FILE:rotahrs>")
-add_dependencies(test_rotahrsd rotahrsd rotahrs)
+  ROTAHRS_CLI="$<TARGET_FILE:rotahrs>" EXAMPLE_C_READER="$<TARGET_FILE:snapshot_reader_example>"
+  PYTHON3="${ROTAHRS_PYTHON3}")
+add_dependencies(test_rotahrsd rotahrsd rotahrs snapshot_reader_example)
 rotahrs_test(test_record_replay SOURCES test_record_replay.cpp LIBS rotahrs_daemon rotahrs_record LABELS integration)
 # motor.backend = "gpiod" on fake lines and clock; the gpio-sim case skips without a chip.
 rotahrs_test(test_gpiod_backend SOURCES test_gpiod_backend.cpp LIBS rotahrs_daemon LABELS unit hardware)

@@ -5,14 +5,18 @@
 #include <gtest/gtest.h>
 
 #include <fcntl.h>
+#include <pwd.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -345,7 +349,8 @@ namespace {
 struct JudgedLog {
   std::uint64_t valid = 0, violations = 0;
   double worst_ratio = 0.0;
-  double recovery_s = 0.0;  // the longest stretch not navigating after the first navigating record, s
+  double recovery_s = 0.0;      // the longest stretch not navigating after the first navigating record, s
+  std::string violations_seen;  // the first few, for the failure message
   rotahrs::NavOutput last;
   rotahrs::record::ReplayResult replay;
 };
@@ -469,7 +474,7 @@ TEST_P(DaemonProcessFaultMatrix, EveryRecordMarkedValidIsWithinThreeSigmaAndItNa
             << ", realignments " << c.realignments << ", table unknown " << c.table_unknown
             << "; navigating again after " << j.recovery_s << " s\n";
   EXPECT_GT(j.valid, 500u);
-  EXPECT_EQ(j.violations, 0u) << "worst |error| / 3 sigma " << j.worst_ratio;
+  EXPECT_EQ(j.violations, 0u) << "worst |error| / 3 sigma " << j.worst_ratio << "\n" << j.violations_seen;
   EXPECT_EQ(j.last.state, rotahrs::NavState::kNavigating);
   EXPECT_EQ(j.replay.identical, j.replay.live_outputs);
   EXPECT_TRUE(j.replay.clean());
@@ -627,4 +632,109 @@ TEST(Rotahrsd, CheckConfigRefusesAGyrocompassItCannotDo) {
   const auto [code_static, text_static] = check_config("static.toml", base + "level_mode = \"static\"\n");
   EXPECT_EQ(code_static, 2);
   EXPECT_NE(text_static.find("static.toml:5: key 'estimator.level_mode'"), std::string::npos) << text_static;
+}
+
+namespace {
+
+// One line of an example reader: its result word and, when ok, pitch, roll,
+// heading and their 1-sigma (deg), then the state.
+struct ExampleLine {
+  int code = -1;
+  std::string text;
+  std::array<double, 6> angles_deg{};
+  int state = -1;
+};
+
+ExampleLine run_example(const std::vector<std::string>& args, const fs::path& out) {
+  ExampleLine l;
+  l.code = run_to_exit(args, out);
+  l.text = read_text(out);
+  if (l.code == 0) {
+    std::istringstream in(l.text);
+    std::string word;
+    in >> word;
+    for (double& a : l.angles_deg) in >> a;
+    in >> l.state;
+  }
+  return l;
+}
+
+}  // namespace
+
+// Issue 18: the C example (the public header and reader library, as a user
+// builds it against the package) and the pure-Python one (written from
+// docs/snapshot-layout.md) against a live daemon, and against forged
+// segments: another mode, a truncated copy, a copy with a heartbeat in the
+// future and nobody holding its lock.
+TEST(Rotahrsd, ExampleReadersReadTheLiveSegmentAndRefuseForgedOnes) {
+  const fs::path dir = temp_dir("examples");
+  const std::string name = "rotahrs-examples-" + std::to_string(::getpid());
+  const rotahrs::test::ShmSegment segment(name);
+  const fs::path cfg = dir / "ex.toml", log = dir / "log.txt";
+  std::ofstream(cfg) << short_daemon_config((dir / "state").string(), "",
+                                            "shm_name = \"" + name + "\"\ndds_enabled = false\n");
+  const pid_t pid = spawn({ROTAHRSD_PATH, "--config", cfg.string()}, log);
+  ASSERT_GT(pid, 0);
+  const std::string py = std::string(SOURCE_DIR) + "/examples/snapshot_reader.py";
+  const std::string me = ::getpwuid(::getuid())->pw_name;
+  // Navigating: the state word is 2 (running) once the levelling is done.
+  ExampleLine c;
+  for (int i = 0; i < 300; ++i) {
+    c = run_example({EXAMPLE_C_READER, name, me}, dir / "c.txt");
+    if (c.code == 0 && c.state == 2 && c.angles_deg[3] < 90.0) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  ASSERT_EQ(c.code, 0) << c.text << read_text(log);
+  ASSERT_EQ(c.state, 2) << c.text;
+  const ExampleLine p = run_example({PYTHON3, py, name, me}, dir / "py.txt");
+  const ExampleLine c2 = run_example({EXAMPLE_C_READER, name, me}, dir / "c2.txt");
+  ASSERT_EQ(p.code, 0) << p.text;
+  ASSERT_EQ(c2.code, 0) << c2.text;
+  // The same attitude (a static vehicle, error-free sensors), and both
+  // within 3 sigma of the simulator's truth.
+  const SimSettings truth;
+  const double truth_deg[3] = {truth.pitch_deg, truth.roll_deg, truth.heading_deg};
+  for (int a = 0; a < 3; ++a) {
+    EXPECT_NEAR(p.angles_deg[a], c.angles_deg[a], 0.01) << "angle " << a << "\n" << p.text << c.text;
+    EXPECT_NEAR(p.angles_deg[a], c2.angles_deg[a], 0.01) << "angle " << a;
+    EXPECT_LE(std::abs(rotahrs::wrap_deg_180(p.angles_deg[a] - truth_deg[a])), 3.0 * p.angles_deg[3 + a]) << a;
+  }
+
+  // Forged segments, beside the live one: each reader refuses, saying why.
+  const std::string live = read_text(fs::path("/dev/shm") / name);
+  ASSERT_EQ(live.size(), 448u);
+  struct Forgery {
+    const char* suffix;
+    std::string bytes;
+    fs::perms mode;
+    int expected;  // the read result: 3 not ours, 2 no writer
+  };
+  std::string future = live;
+  const std::int64_t ahead_ns = 3'600'000'000'000;  // an hour ahead of this clock
+  timespec ts{};
+  ::clock_gettime(CLOCK_MONOTONIC, &ts);
+  const std::int64_t hb = static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec + ahead_ns;
+  std::memcpy(future.data() + 56, &hb, sizeof hb);
+  const Forgery forgeries[] = {
+      {"-open", live,
+       fs::perms::owner_read | fs::perms::owner_write | fs::perms::group_write | fs::perms::others_read |
+           fs::perms::others_write | fs::perms::group_read,
+       3},
+      {"-short", live.substr(0, 200), fs::perms::owner_read | fs::perms::owner_write, 3},
+      {"-future", future, fs::perms::owner_read | fs::perms::owner_write, 2},
+  };
+  for (const Forgery& f : forgeries) {
+    const rotahrs::test::ShmSegment forged(name + f.suffix);
+    const fs::path path = fs::path("/dev/shm") / forged.name();
+    std::ofstream(path, std::ios::binary) << f.bytes;
+    fs::permissions(path, f.mode);
+    const ExampleLine fc = run_example({EXAMPLE_C_READER, forged.name(), me}, dir / "fc.txt");
+    const ExampleLine fp = run_example({PYTHON3, py, forged.name(), me}, dir / "fp.txt");
+    EXPECT_EQ(fc.code, f.expected) << f.suffix << ": " << fc.text;
+    EXPECT_EQ(fp.code, f.expected) << f.suffix << ": " << fp.text;
+    EXPECT_NE(fc.text.find(": "), std::string::npos) << "no reason: " << fc.text;
+    EXPECT_NE(fp.text.find(": "), std::string::npos) << "no reason: " << fp.text;
+  }
+  ASSERT_EQ(kill(pid, SIGTERM), 0);
+  EXPECT_EQ(wait_exit(pid, std::chrono::seconds(40)), 0) << read_text(log);
 }

@@ -51,6 +51,9 @@ done
 for f in copyright changelog.gz README.md daemon.md snapshot-layout.md; do
   expect_file -rw-r--r-- "/usr/share/doc/rotahrs/$f"
 done
+for f in snapshot_reader.c snapshot_reader.py; do
+  expect_file -rw-r--r-- "/usr/share/doc/rotahrs/examples/$f"
+done
 expect_file -rw-r--r-- /usr/share/man/man1/rotahrs.1.gz
 expect_file -rw-r--r-- /usr/share/man/man8/rotahrsd.8.gz
 expect_file -rw-r--r-- /usr/include/rotahrs/rotahrs_snapshot.h
@@ -134,6 +137,10 @@ esac
 # shellcheck disable=SC2086
 cc -std=c11 -Wall -Wextra -Werror -o "$tmp/client" "$src/tests/packaging/snapshot_client.c" $flags ||
   die "the C client does not build against the package: cc ... $flags"
+# The shipped example, as its comment says to build it.
+# shellcheck disable=SC2086
+cc -std=c11 -Wall -Wextra -Werror -o "$tmp/example" "$root/usr/share/doc/rotahrs/examples/snapshot_reader.c" $flags ||
+  die "the packaged example does not build against the package: cc ... $flags"
 
 "$tmp/client" "$name" 1 >"$tmp/client0.txt" && fail "client: a snapshot '$name' before any daemon ran"
 # The packaged daemon on the simulated rig, writing the segment the client reads.
@@ -148,6 +155,8 @@ if "$tmp/client" "$name" 300 >"$tmp/client1.txt"; then
     fail "client: the snapshot is not the packaged daemon's (pid $daemon_pid): $(cat "$tmp/client1.txt")"
   # The packaged configuration is the simulated rig, and its outputs say so (docs/packaging.md).
   grep -q " source=sim$" "$tmp/client1.txt" || fail "client: the packaged config's snapshot is not marked sim: $(cat "$tmp/client1.txt")"
+  "$tmp/example" "$name" "$(id -un)" >"$tmp/example.txt" ||
+    fail "the packaged example reader: $(cat "$tmp/example.txt")"
 else
   fail "client: no snapshot from the packaged daemon: $(cat "$tmp/client1.txt"); daemon: $(tail -5 "$tmp/daemon.txt")"
 fi
