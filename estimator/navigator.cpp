@@ -197,6 +197,14 @@ void Navigator::add_encoder(const EncoderSample& s) {
     ++counters_.encoder_rejected;
     return;
   }
+  if (enc_count_ > 0) {
+    const double dt_s = static_cast<double>(s.t_ns - encoder(0).t_ns) * kNsToS;
+    if (dt_s <= s_.max_encoder_interval_s) {
+      const double turned_rad = std::max(std::abs(wrap_rad_pi(s.angles.outer_z_rad - encoder(0).angles.outer_z_rad)),
+                                         std::abs(wrap_rad_pi(s.angles.inner_y_rad - encoder(0).angles.inner_y_rad)));
+      table_rate_max_rad_s_ = std::max(table_rate_max_rad_s_, turned_rad / dt_s);
+    }
+  }
   enc_[enc_head_] = s;
   enc_head_ = (enc_head_ + 1) % kEncoderHistory;
   enc_count_ = std::min(enc_count_ + 1, kEncoderHistory);
@@ -305,12 +313,14 @@ Navigator::Lookup Navigator::table_at(std::int64_t t_imu_ns) const {
   if (enc_count_ == 1) {
     r.angles = encoder(0).angles;
     r.extrapolated = encoder(0).t_ns != t_ns;
+    r.beyond_s = std::abs(static_cast<double>(t_ns - encoder(0).t_ns)) * kNsToS;
     r.unknown = std::abs(encoder(0).t_ns - t_ns) > max_interval_ns;
     return r;
   }
   const EncoderSample& b = encoder(age == enc_count_ - 1 ? age - 1 : age);
   const EncoderSample& a = encoder(age == enc_count_ - 1 ? age : age + 1);
   r.extrapolated = t_ns > b.t_ns + max_extrapolation_ns_ || t_ns < a.t_ns;
+  r.beyond_s = static_cast<double>(std::max<std::int64_t>({0, t_ns - b.t_ns, a.t_ns - t_ns})) * kNsToS;
   // Interpolated over a hole, or extrapolated far: the table may have turned meanwhile.
   r.unknown = b.t_ns - a.t_ns > max_interval_ns || t_ns - b.t_ns > max_interval_ns || a.t_ns - t_ns > max_interval_ns;
   const double span_s = static_cast<double>(b.t_ns - a.t_ns) * kNsToS;
@@ -345,6 +355,12 @@ bool Navigator::process(const Pending& p, NavOutput& out) {
   if (table.unknown) ++counters_.table_unknown;
   flags_.encoder_extrapolated = table.extrapolated;
   flags_.table_unknown = table.unknown;
+  // A straight line past the encoder samples is off by at most the change
+  // of the table's rate over the time beyond them, twice its top rate, on
+  // each gimbal: the output's 1-sigma says so (the fault matrix under load
+  // found records 7 sigma off mid-turn otherwise).
+  table_extrapolation_deg_ =
+      table.extrapolated ? 2.0 * std::sqrt(2.0) * table_rate_max_rad_s_ * table.beyond_s * kRadToDeg : 0.0;
   flags_.imu_gap = p.after_gap;
   flags_.clock_jump = p.after_jump;
   if (p.after_gap || p.after_jump || table.unknown || table.extrapolated) {
@@ -653,7 +669,7 @@ std::array<double, 3> Navigator::sigma_deg(double since_align_s, const Mat3& C_d
     // The encoders' count enters the vehicle attitude directly, beside it
     // (the paper's 2 deg budget below dwarfs it).
     const Vec3 sigma = ekf_.euler_sigma_rad(C_d_n) * kRadToDeg;
-    const double q = s_.encoder_resolution_deg;
+    const double q = std::hypot(s_.encoder_resolution_deg, table_extrapolation_deg_);
     return {std::hypot(sigma.x(), q), std::hypot(sigma.y(), q), s_.heading_known ? std::hypot(sigma.z(), q) : kUnknown};
   }
   const double arw_deg = s_.gyro_noise_rad_s_rthz * std::sqrt(std::max(0.0, since_align_s)) * kRadToDeg;
@@ -664,13 +680,16 @@ std::array<double, 3> Navigator::sigma_deg(double since_align_s, const Mat3& C_d
     const double stopped_s = static_cast<double>(last_imu_t_ns_ - rotation_stopped_t_ns_) * kNsToS;
     systematic_deg += s_.gyro_bias_rad_s * std::max(0.0, stopped_s) * kRadToDeg;
   }
-  const double tilt = std::sqrt(level_sigma_deg_ * level_sigma_deg_ + arw_deg * arw_deg +
-                                systematic_deg * systematic_deg + bridge_sigma_deg_ * bridge_sigma_deg_);
+  const double extrapolation_deg = table_extrapolation_deg_;
+  const double tilt =
+      std::sqrt(level_sigma_deg_ * level_sigma_deg_ + arw_deg * arw_deg + systematic_deg * systematic_deg +
+                bridge_sigma_deg_ * bridge_sigma_deg_ + extrapolation_deg * extrapolation_deg);
   // Without a heading reference (heading_known false, until set_heading) the
   // heading is a guess: its 1-sigma says so, as NavigatorSettings promises.
   const double heading = s_.heading_known
                              ? std::sqrt(s_.heading_sigma_deg * s_.heading_sigma_deg + arw_deg * arw_deg +
-                                         systematic_deg * systematic_deg + bridge_sigma_deg_ * bridge_sigma_deg_)
+                                         systematic_deg * systematic_deg + bridge_sigma_deg_ * bridge_sigma_deg_ +
+                                         extrapolation_deg * extrapolation_deg)
                              : kUnknown;
   return {tilt, tilt, heading};
 }

@@ -328,7 +328,8 @@ class Navigator {
   struct Lookup {
     TableAngles angles;
     bool extrapolated = false;
-    bool unknown = false;  // no encoder sample within max_encoder_interval_s: the angles are a guess
+    bool unknown = false;   // no encoder sample within max_encoder_interval_s: the angles are a guess
+    double beyond_s = 0.0;  // extrapolated this far past the encoder samples around it, s
   };
   // The table over one IMU interval: angles at its start and end, length.
   struct Interval {
@@ -383,6 +384,10 @@ class Navigator {
   NavState state_ = NavState::kWaiting;
   NavFlags flags_;
   NavCounters counters_;
+  // The fastest the table has been seen to turn (encoder differences), rad/s,
+  // and what an extrapolated table angle may be off by in this record, deg.
+  double table_rate_max_rad_s_ = 0.0;
+  double table_extrapolation_deg_ = 0.0;
   std::int64_t nominal_dt_ns_;
   std::int64_t encoder_delay_ns_;
   std::int64_t max_extrapolation_ns_;

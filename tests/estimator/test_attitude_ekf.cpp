@@ -31,6 +31,9 @@ struct SimRun {
   sensors::TriadErrorSettings gyro, accel;
   // May change the accelerometer sample at time t (a disturbance).
   std::function<void(double t_s, Vec3& accel)> disturb = [](double, Vec3&) {};
+  // Encoder samples reach the navigator this much after the IMU sample of
+  // the same time (a motor thread running late), s.
+  double encoder_lag_s = 0.0;
   sensors::VehicleMotionSettings motion = [] {
     sensors::VehicleMotionSettings m;
     m.initial = kTruth;
@@ -50,9 +53,11 @@ struct SimRun {
     auto ns = [](double t) { return kT0Ns + std::llround(t * 1e9); };
     nav.set_table_status({rotating, 0});
     nav.add_encoder({ns(0.0), r.at(0.0).table.angles});
+    double encoders_until_s = 0.0;
     for (long k = 1; static_cast<double>(k) * dt <= duration_s; ++k) {
       const double t = static_cast<double>(k) * dt;
-      nav.add_encoder({ns(t), r.at(t).table.angles});
+      for (; encoders_until_s + dt <= t - encoder_lag_s + 1e-9; encoders_until_s += dt)
+        nav.add_encoder({ns(encoders_until_s + dt), r.at(encoders_until_s + dt).table.angles});
       const sensors::IdealImu ideal = r.ideal_imu(t - dt, t);
       Vec3 f = a.apply(ideal.accel_m_s2, dt);
       disturb(t, f);
@@ -301,4 +306,35 @@ TEST(AttitudeEkf, ACreepingVehicleIsNoRateReference) {
     EXPECT_LE(std::abs(nav.ekf().scale_misalignment()(k / 3, k % 3) - run.gyro.dK(k / 3, k % 3)),
               3.0 * std::sqrt(P(9 + k, 9 + k)))
         << "K entry " << k;
+}
+
+TEST(AttitudeEkf, AnExtrapolatedTableAngleWidensTheOneSigma) {
+  // The motor thread 50 ms late (beyond max_encoder_wait_s, 20 ms) while the
+  // table turns at up to 360 deg/s: the navigator goes on with table angles
+  // extrapolated from the last encoder pair, 40 ms beyond it, and every such
+  // record must say how far off that may be.
+  for (const FilterKind filter : {FilterKind::kEkf, FilterKind::kPaper}) {
+    SCOPED_TRACE(to_string(filter));
+    SimRun run;
+    run.encoder_lag_s = 0.05;
+    NavigatorSettings s = ekf_settings();
+    s.filter = filter;
+    s.output_decimation = 1;
+    Navigator nav(s);
+    double worst_ratio = 0.0, worst_error_deg = 0.0;
+    std::uint64_t extrapolated = 0;
+    run.feed(nav, 40.0, [&](const NavOutput& o, const Attitude& t) {
+      if (o.state != NavState::kNavigating) return;
+      extrapolated += o.flags.encoder_extrapolated ? 1 : 0;
+      const double e[3] = {o.pitch_deg - t.pitch_deg, o.roll_deg - t.roll_deg,
+                           std::remainder(o.heading_deg - t.heading_deg, 360.0)};
+      for (int i = 0; i < 3; ++i) {
+        worst_error_deg = std::max(worst_error_deg, std::abs(e[i]));
+        worst_ratio = std::max(worst_ratio, std::abs(e[i]) / o.sigma_deg[i]);
+      }
+    });
+    EXPECT_GT(extrapolated, 1000u);
+    EXPECT_GT(worst_error_deg, 0.1) << "the extrapolation is off by tenths of a degree mid-turn";
+    EXPECT_LT(worst_ratio, 3.0);
+  }
 }
