@@ -365,7 +365,9 @@ bool Navigator::process(const Pending& p, NavOutput& out) {
   flags_.clock_jump = p.after_jump;
   if (p.after_gap || p.after_jump || table.unknown || table.extrapolated) {
     // What the vehicle did in the hole is not known: no rest spans it.
-    ekf_.drop_clone();
+    // Only a held clone needs dropping: under load every extrapolated
+    // sample comes here, and the filter's covariance blocks need no rewrite.
+    if (ekf_.clone_valid()) ekf_.drop_clone();
     rest_dwell_s_ = 0.0;
     turned_since_clone_ = false;
   }
@@ -680,16 +682,15 @@ std::array<double, 3> Navigator::sigma_deg(double since_align_s, const Mat3& C_d
     const double stopped_s = static_cast<double>(last_imu_t_ns_ - rotation_stopped_t_ns_) * kNsToS;
     systematic_deg += s_.gyro_bias_rad_s * std::max(0.0, stopped_s) * kRadToDeg;
   }
-  const double extrapolation_deg = table_extrapolation_deg_;
   const double tilt =
       std::sqrt(level_sigma_deg_ * level_sigma_deg_ + arw_deg * arw_deg + systematic_deg * systematic_deg +
-                bridge_sigma_deg_ * bridge_sigma_deg_ + extrapolation_deg * extrapolation_deg);
+                bridge_sigma_deg_ * bridge_sigma_deg_ + table_extrapolation_deg_ * table_extrapolation_deg_);
   // Without a heading reference (heading_known false, until set_heading) the
   // heading is a guess: its 1-sigma says so, as NavigatorSettings promises.
   const double heading = s_.heading_known
                              ? std::sqrt(s_.heading_sigma_deg * s_.heading_sigma_deg + arw_deg * arw_deg +
                                          systematic_deg * systematic_deg + bridge_sigma_deg_ * bridge_sigma_deg_ +
-                                         extrapolation_deg * extrapolation_deg)
+                                         table_extrapolation_deg_ * table_extrapolation_deg_)
                              : kUnknown;
   return {tilt, tilt, heading};
 }
