@@ -105,21 +105,6 @@ const char* to_string(DiagnosticLevel level) {
   return "unknown";
 }
 
-std::string ros_topic_to_dds(std::string_view ros_name) {
-  const auto bad = [&](const char* why) {
-    return std::invalid_argument("ROS topic name '" + std::string(ros_name) + "': " + why);
-  };
-  if (ros_name.size() < 2 || ros_name.front() != '/') throw bad("must be absolute, e.g. /rotahrs/imu");
-  if (ros_name.back() == '/') throw bad("must not end with '/'");
-  if (ros_name.find("//") != std::string_view::npos) throw bad("must not contain '//'");
-  for (const char c : ros_name) {
-    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '/')) {
-      throw bad("only letters, digits, '_' and '/' are allowed");
-    }
-  }
-  return "rt" + std::string(ros_name);
-}
-
 dds_qos_t* topic_qos(Topic topic) {
   // Rationale per topic in docs/dds.md. Reliable writers serve both reliable
   // and best-effort (ROS sensor-data) readers; keep-last never blocks the writer.
@@ -246,25 +231,7 @@ DdsNode::~DdsNode() {
   if (domain_ != 0) dds_delete(domain_);
 }
 
-std::string DdsNode::topic_name(Topic topic) const {
-  switch (topic) {
-    case Topic::kAttitude:
-      return "rotahrs/attitude";
-    case Topic::kImuRaw:
-      return "rotahrs/imu_raw";
-    case Topic::kStatus:
-      return "rotahrs/status";
-    case Topic::kCommand:
-      return "rotahrs/command";
-    case Topic::kCommandReply:
-      return "rotahrs/command_reply";
-    case Topic::kRosImu:
-      return ros_topic_to_dds(settings_.ros_imu_topic);
-    case Topic::kDiagnostics:
-      return "rt/diagnostics";  // ROS 2 /diagnostics
-  }
-  throw DdsError("DDS: unknown topic");
-}
+std::string DdsNode::topic_name(Topic topic) const { return topic_dds_name(topic, settings_.ros_imu_topic); }
 
 dds_entity_t DdsNode::topic(Topic topic) {
   dds_entity_t& t = topics_[static_cast<int>(topic)];

@@ -23,14 +23,13 @@
 #include "idl/rotahrs.h"
 #include "ipc/commands.hpp"
 #include "ipc/snapshot.hpp"
+#include "ipc/topics.hpp"
 
 namespace rotahrs::ipc {
 
 struct DdsError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
-
-enum class Topic { kAttitude, kImuRaw, kStatus, kCommand, kCommandReply, kRosImu, kDiagnostics };
 
 // ROS 2 diagnostic_msgs/msg/DiagnosticStatus levels (the msg's byte constants).
 enum class DiagnosticLevel : std::uint8_t { kOk = 0, kWarn = 1, kError = 2, kStale = 3 };
@@ -56,10 +55,6 @@ struct DdsSettings {
   // each secure identity its own this way.
   std::string config_xml{};
 };
-
-// "/a/b" -> "rt/a/b", the rmw_cyclonedds mapping. Throws std::invalid_argument
-// naming the problem for anything ROS 2 would not accept as a topic name.
-std::string ros_topic_to_dds(std::string_view ros_name);
 
 // The QoS of a topic, used for its topic, writers and readers alike. Caller
 // deletes with dds_delete_qos.

@@ -19,7 +19,10 @@
 #include <cstring>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <sstream>
+
+#include "ipc/topics.hpp"
 
 #ifndef ROTAHRS_DDS_SECURITY_PLUGIN_DIR
 #error "the build must say where Cyclone's security plugins are (ipc/CMakeLists.txt)"
@@ -126,6 +129,14 @@ std::string xml_date(std::time_t t) {
   return buf.data();
 }
 
+// xml_date's form back to a time; nullopt if it is not that form.
+std::optional<std::time_t> parse_xml_date(const std::string& text) {
+  std::tm tm{};
+  const char* end = strptime(text.c_str(), "%Y-%m-%dT%H:%M:%S", &tm);
+  if (end == nullptr || *end != '\0') return std::nullopt;
+  return timegm(&tm);
+}
+
 std::time_t asn1_time(const ASN1_TIME* t) {
   std::tm tm{};
   if (ASN1_TIME_to_tm(t, &tm) != 1) return 0;
@@ -207,8 +218,13 @@ std::string smime_sign(const std::string& document, X509* cert, EVP_PKEY* key) {
   return bio_text(out.get());
 }
 
-const std::vector<std::string> kDaemonTopics = {"rotahrs/attitude", "rotahrs/imu_raw", "rotahrs/status",
-                                                "rt/diagnostics"};
+// The names of the topics one kind of writer writes (ipc/topics.hpp).
+std::vector<std::string> topics_written_by(TopicWriter writer, const std::string& ros_imu_topic) {
+  std::vector<std::string> names;
+  for (const TopicSpec& t : kTopics)
+    if (t.writer == writer) names.push_back(topic_dds_name(t.topic, ros_imu_topic));
+  return names;
+}
 
 std::string topics_xml(const std::vector<std::string>& topics) {
   std::string s = "<topics>";
@@ -217,24 +233,27 @@ std::string topics_xml(const std::vector<std::string>& topics) {
 }
 
 // What each role may publish and subscribe (docs/security.md, "Roles").
-std::string permissions_xml(const std::string& cn, Role role, const std::string& ros_imu_dds, std::time_t not_before,
+std::string permissions_xml(const std::string& cn, Role role, const std::string& ros_imu_topic, std::time_t not_before,
                             std::time_t not_after) {
-  std::vector<std::string> outputs = kDaemonTopics;
-  outputs.push_back(ros_imu_dds);
+  const std::vector<std::string> outputs = topics_written_by(TopicWriter::kDaemonOutput, ros_imu_topic);
+  const std::vector<std::string> replies = topics_written_by(TopicWriter::kDaemonReply, ros_imu_topic);
+  const std::vector<std::string> commands = topics_written_by(TopicWriter::kCommander, ros_imu_topic);
+  const auto both = [](std::vector<std::string> a, const std::vector<std::string>& b) {
+    a.insert(a.end(), b.begin(), b.end());
+    return a;
+  };
   std::vector<std::string> publish, subscribe;
   switch (role) {
     case Role::kDaemon:
-      publish = outputs;
-      publish.emplace_back("rotahrs/command_reply");
-      subscribe = {"rotahrs/command"};
+      publish = both(outputs, replies);
+      subscribe = commands;
       break;
     case Role::kReader:
       subscribe = outputs;
       break;
     case Role::kCommander:
-      subscribe = outputs;
-      subscribe.emplace_back("rotahrs/command_reply");
-      publish = {"rotahrs/command"};
+      subscribe = both(outputs, replies);
+      publish = commands;
       break;
   }
   std::string rule =
@@ -526,7 +545,11 @@ void init(const InitOptions& o) {
         throw SecurityError("client name '" + o.clients[i].name + "' given twice");
   }
   if (o.valid_days < 1) throw SecurityError("validity must be at least 1 day");
-  const std::string ros_imu_dds = "rt" + o.ros_imu_topic;
+  try {
+    ros_topic_to_dds(o.ros_imu_topic);
+  } catch (const std::invalid_argument& e) {
+    throw SecurityError(e.what());
+  }
   const fs::path& dir = o.dir;
   std::error_code ec;
   fs::create_directories(dir, ec);
@@ -561,7 +584,7 @@ void init(const InitOptions& o) {
   identities.insert(identities.end(), o.clients.begin(), o.clients.end());
   for (const Identity& id : identities) {
     issue(dir, id.name, cas[0], not_before, not_after);
-    const std::string perms = permissions_xml(id.name, id.role, ros_imu_dds, not_before, not_after);
+    const std::string perms = permissions_xml(id.name, id.role, o.ros_imu_topic, not_before, not_after);
     write_text(dir / (id.name + "_permissions.xml"), perms, 0644);
     write_text(dir / (id.name + "_permissions.p7s"),
                smime_sign(perms, permissions_ca.cert.get(), permissions_ca.key.get()), 0644);
@@ -573,6 +596,27 @@ void reissue_identity(const fs::path& dir, const std::string& name, std::time_t 
   check_name(name);
   issue(dir, name, load_ca(dir, "identity_ca"), not_before, not_after);
 }
+
+namespace {
+// The grant's own validity (DDS-Security 9.4.1.3): Cyclone refuses a
+// participant outside it, whatever its certificate says.
+void check_grant_dates(const fs::path& path, const std::string& perms, std::time_t now,
+                       std::vector<std::string>& problems) {
+  const std::string from_text = element(perms, "not_before"), to_text = element(perms, "not_after");
+  const std::optional<std::time_t> from = parse_xml_date(from_text), to = parse_xml_date(to_text);
+  if (!from || !to) {
+    problems.push_back(path.string()
+                           .append(": grant validity not in the form YYYY-MM-DDThh:mm:ss (not_before '")
+                           .append(from_text)
+                           .append("', not_after '")
+                           .append(to_text)
+                           .append("')"));
+    return;
+  }
+  if (now > *to) problems.push_back(path.string().append(": grant expired on ").append(utc_text(*to)));
+  if (now < *from) problems.push_back(path.string().append(": grant not valid before ").append(utc_text(*from)));
+}
+}  // namespace
 
 std::vector<std::string> check_participant(const ParticipantFiles& f, std::time_t now) {
   std::vector<std::string> problems;
@@ -630,6 +674,7 @@ std::vector<std::string> check_participant(const ParticipantFiles& f, std::time_
                                .append(subject)
                                .append("'"));
     }
+    if (!perms.empty()) check_grant_dates(f.permissions, perms, now, problems);
   }
   return problems;
 }

@@ -283,6 +283,11 @@ TEST(SecurityCheck, AcceptsWhatInitMadeAndNamesEachProblem) {
   // Far in the future, every certificate has expired.
   problems = sec::check_dir(dir, std::time(nullptr) + 20L * 365 * 86400);
   EXPECT_TRUE(has(problems, "identity_ca.pem: certificate expired on"));
+  // ... and so has each grant, whose own validity Cyclone enforces too;
+  // two hours back none has begun (init allows one hour of clock skew).
+  EXPECT_TRUE(has(problems, "reader_permissions.p7s: grant expired on"));
+  problems = sec::check_dir(dir, std::time(nullptr) - 2 * 3600);
+  EXPECT_TRUE(has(problems, "reader_permissions.p7s: grant not valid before"));
 }
 
 // A Security section applies to its own <Domain id> only: a participant on
