@@ -1,7 +1,10 @@
 // What the daemon's configuration means to the estimator and the motor: the
 // one mapping, used by rotahrsd, by its recorder (the settings written to a
 // log) and by `rotahrs replay --config`.
+#include <algorithm>
+
 #include "daemon/config.hpp"
+#include "motor/moves.hpp"
 
 namespace rotahrs::daemon {
 
@@ -18,6 +21,11 @@ NavigatorSettings navigator_settings(const DaemonConfig& c) {
   // rig's quantisation, or a real encoder's 360 deg / counts per revolution.
   n.encoder_resolution_deg =
       c.motor.backend == MotorBackend::kSim ? c.motor.encoder_resolution_deg : 360.0 / c.motor.encoder.counts_per_rev;
+  // The table's top acceleration: its scheme's steps, or a homing, parking
+  // or calibration move (motor/moves.hpp), whichever is faster.
+  n.table_accel_max_rad_s2 = std::max({rotary_scheme(c.motor).accel_max_rad_s2(),
+                                       motor::move_accel_max_rad_s2(c.motor.home_rate_deg_s * kDegToRad),
+                                       motor::move_accel_max_rad_s2(c.calibration.peak_rate_deg_s * kDegToRad)});
   n.gyro_range_rad_s = c.imu.gyro_range_deg_s * kDegToRad;
   n.accel_range_m_s2 = c.imu.accel_range_g * 9.80665;
   const bool cycle = c.estimator.level_mode == LevelMode::kCycle;

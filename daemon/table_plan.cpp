@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "motor/moves.hpp"
+
 namespace rotahrs::daemon {
 
 motor::GimbalState evaluate(const TablePlan& plan, const motor::Sequencer& seq, double t_s) {
@@ -45,10 +47,9 @@ double rest_time_s(const TablePlan& plan, const motor::Sequencer& seq, double t_
 }
 
 TablePlan move_plan(const TableAngles& from, const TableAngles& to, double t0_s, double max_rate_rad_s) {
-  const double distance_rad =
-      std::max(std::abs(to.outer_z_rad - from.outer_z_rad), std::abs(to.inner_y_rad - from.inner_y_rad));
-  // The raised cosine peaks at twice the mean rate.
-  return {TablePlan::Kind::kMove, t0_s, from, to, 2.0 * distance_rad / max_rate_rad_s};
+  // The calibration's moves' duration: its floor bounds the acceleration
+  // of short moves, which the estimator's table-angle 1-sigma relies on.
+  return {TablePlan::Kind::kMove, t0_s, from, to, motor::move_duration_s(from, to, max_rate_rad_s)};
 }
 
 }  // namespace rotahrs::daemon

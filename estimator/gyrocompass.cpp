@@ -46,18 +46,45 @@ void Gyrocompass::reset() {
   closed_A_.setZero();
   closed_AA_.setZero();
   cycles_ = 0;
+  chain_open_ = broken_ = false;
+  chain_dt_s_ = last_end_error_rad_ = break_error_rad_ = 0.0;
 }
 
-void Gyrocompass::add(const Vec3& gyro_rad_s, const TableAngles& start, const TableAngles& end, double dt_s) {
+void Gyrocompass::interrupt() {
+  chain_open_ = false;
+  broken_ = true;
+}
+
+void Gyrocompass::add(const Vec3& gyro_rad_s, const TableAngles& start, const TableAngles& end, double dt_s,
+                      bool end_exact, double start_error_rad, double end_error_rad) {
   if (!(dt_s > 0.0)) return;
-  const Mat3 C_b_d_start = C_r_d(start) * C_b_r_;
   const Mat3 C_b_d_end = C_r_d(end) * C_b_r_;
-  const Mat3 step = quat_from_rotation_vector(gyro_rad_s * dt_s).toRotationMatrix();
-  const Vec3 y = rotation_vector(C_b_d_start * step * C_b_d_end.transpose()) / dt_s;
+  if (!chain_open_) {
+    if (broken_ && samples_ > 0) break_error_rad_ += last_end_error_rad_ + start_error_rad;
+    broken_ = false;
+    chain_open_ = true;
+    chain_C_b_d_start_ = C_r_d(start) * C_b_r_;
+    chain_rotation_b_.setIdentity();
+    chain_sum_C_dt_.setZero();
+    chain_dt_s_ = 0.0;
+  }
   // The bias regressor: a bias delta in b changes y dt by C_b_d(end) J_r delta
   // (y is small), which is the bias turned into d and averaged over the
-  // interval: exact for a turn about one axis at a constant rate.
-  const Mat3 C = C_b_d_end * right_jacobian(gyro_rad_s * dt_s);
+  // interval: exact for a turn about one axis at a constant rate. Inside a
+  // chain the inexact angle turns only the bias, second order.
+  chain_rotation_b_ = chain_rotation_b_ * quat_from_rotation_vector(gyro_rad_s * dt_s).toRotationMatrix();
+  chain_sum_C_dt_.noalias() += C_b_d_end * right_jacobian(gyro_rad_s * dt_s) * dt_s;
+  chain_dt_s_ += dt_s;
+  if (!end_exact) return;
+  chain_open_ = false;
+  last_end_error_rad_ = end_error_rad;
+  commit(chain_C_b_d_start_, chain_rotation_b_, C_b_d_end, chain_sum_C_dt_, chain_dt_s_);
+}
+
+void Gyrocompass::commit(const Mat3& C_b_d_start, const Mat3& rotation_b, const Mat3& C_b_d_end, const Mat3& sum_C_dt,
+                         double dt_s) {
+  const Vec3 y = rotation_vector(C_b_d_start * rotation_b * C_b_d_end.transpose()) / dt_s;
+  const Mat3 C = sum_C_dt / dt_s;
   sum_dt_s_ += dt_s;
   sum_C_dt_.noalias() += C * dt_s;
   sum_y_dt_.noalias() += y * dt_s;
@@ -139,10 +166,27 @@ GyrocompassEstimate Gyrocompass::estimate(const Vec3& mean_f_d, double level_sig
   const double var_fit = J * P_L.topLeftCorner<2, 2>() * J.transpose();
   // A tilt error turns the vertical Earth rate into the horizontal.
   const double tilt_term = level_sigma_rad * std::abs(w_L.z()) / std::sqrt(h2);
+  // Angle errors left at breaks add straight to the summed rotation: at
+  // their bounds (on both gimbals), as a rate over the time averaged, across north.
+  const double break_term = std::sqrt(2.0) * break_error_rad_ / (sum_dt_s_ * std::sqrt(h2));
   e.heading_deg = heading_deg_from_yaw(yaw);
-  e.sigma_deg = std::sqrt(std::max(0.0, var_fit) + tilt_term * tilt_term) * kRadToDeg;
+  e.sigma_deg = std::sqrt(std::max(0.0, var_fit) + tilt_term * tilt_term + break_term * break_term) * kRadToDeg;
+  // At rest the vehicle turns with the Earth alone: the fit must find its
+  // rate, Omega sin(latitude) up and Omega cos(latitude) across. A steady
+  // turn of the vehicle adds to it, and no scatter shows it: a yaw of
+  // 0.01 deg/s is 40 times the horizontal Earth rate at 30 deg, and with
+  // a heading wrong by degrees the fit's 1-sigma would be the ARW's. The
+  // tilt's error moves Earth rate between the two parts.
+  const double up_rad_s = kEarthRate_rad_s * std::sin(latitude_rad_);
+  const double across_rad_s = kEarthRate_rad_s * std::cos(latitude_rad_);
+  const Eigen::RowVector2d u_h = Eigen::RowVector2d(w_L.x(), w_L.y()) / std::sqrt(h2);
+  const double var_up = P_L(2, 2) + std::pow(level_sigma_rad * across_rad_s, 2);
+  const double var_across = u_h * P_L.topLeftCorner<2, 2>() * u_h.transpose() + std::pow(level_sigma_rad * up_rad_s, 2);
+  const double gate = kGyrocompassTurnGateSigma, scale_rad_s = kGyrocompassScaleAllowance * kEarthRate_rad_s;
+  e.vehicle_turned = std::abs(w_L.z() - up_rad_s) > gate * std::sqrt(var_up) + scale_rad_s ||
+                     std::abs(std::sqrt(h2) - across_rad_s) > gate * std::sqrt(var_across) + scale_rad_s;
   // A 1-sigma beyond half a turn says nothing: no heading.
-  e.valid = std::isfinite(e.heading_deg) && std::isfinite(e.sigma_deg) && e.sigma_deg <= 180.0;
+  e.valid = std::isfinite(e.heading_deg) && std::isfinite(e.sigma_deg) && e.sigma_deg <= 180.0 && !e.vehicle_turned;
   return e;
 }
 

@@ -15,13 +15,23 @@
 // per-sample residuals (larger: conservative). The horizontal part of
 // w_ie_d, levelled with gravity, points north.
 //
+// That telescoping of the angle errors is what the fit rests on: an angle
+// off by delta at one interval's end is off by the same at the next one's
+// start, and the two cancel in the sums. Intervals whose end angle is
+// inexact (interpolated across a hole in the encoder samples) are therefore
+// chained with the gyro into one interval, closed at the next exact angle,
+// never left out; only where the gyro itself breaks off (a gap, unknown
+// table angles) does a chain end, and the two angles at the break, which no
+// longer cancel, enter the 1-sigma at their error bounds.
+//
 // Pure computation, no allocation.
 #include "core/frames.hpp"
 
 namespace rotahrs {
 
 struct GyrocompassEstimate {
-  bool valid = false;                // enough data for a fit (and a noise estimate)
+  bool valid = false;                // enough data for a fit (and a noise estimate), and the vehicle did not turn
+  bool vehicle_turned = false;       // the rate found is not the Earth's: the vehicle turned meanwhile
   double heading_deg = 0.0;          // vehicle heading, compass, deg
   double sigma_deg = 180.0;          // its 1-sigma from the fit's covariance (noise from residuals) and the tilt, deg
   double averaged_s = 0.0;           // s of data in the fit
@@ -34,11 +44,22 @@ struct GyrocompassEstimate {
 class Gyrocompass {
  public:
   // cycle_s: the table's rotation cycle (from home, where the data start); 0: no cycles.
-  explicit Gyrocompass(const Mat3& C_b_r = Mat3::Identity(), double cycle_s = 0.0) : C_b_r_(C_b_r), cycle_s_(cycle_s) {}
+  // latitude_rad: where the vehicle rests, which gives the Earth rate's
+  // vertical and horizontal parts that the fit must find.
+  explicit Gyrocompass(const Mat3& C_b_r = Mat3::Identity(), double cycle_s = 0.0, double latitude_rad = 0.0)
+      : C_b_r_(C_b_r), cycle_s_(cycle_s), latitude_rad_(latitude_rad) {}
   void reset();
-  // One gyro sample (mean rate over dt_s) and the table angles at the
-  // start and end of its interval.
-  void add(const Vec3& gyro_rad_s, const TableAngles& start, const TableAngles& end, double dt_s);
+  // One gyro sample (mean rate over dt_s) and the table angles at the start
+  // and end of its interval, and what they may be off by, rad. An interval
+  // whose end is not exact is chained to the next; its start is the last
+  // one's end unless after interrupt().
+  void add(const Vec3& gyro_rad_s, const TableAngles& start, const TableAngles& end, double dt_s, bool end_exact = true,
+           double start_error_rad = 0.0, double end_error_rad = 0.0);
+  // The gyro or the table broke off (a gap, unknown angles): an open chain
+  // is dropped and the next interval starts afresh.
+  void interrupt();
+  // A chain is open: the next interval continues it, whatever its start.
+  bool chain_open() const { return chain_open_; }
   double averaged_s() const { return sum_dt_s_; }
   // Heading from the fit and the mean specific force in d (gravity: the
   // vertical); level_sigma_rad is the tilt's 1-sigma, whose error turns the
@@ -46,8 +67,22 @@ class Gyrocompass {
   GyrocompassEstimate estimate(const Vec3& mean_f_d_m_s2, double level_sigma_rad) const;
 
  private:
+  // One interval (or a chain of them) into the sums.
+  void commit(const Mat3& C_b_d_start, const Mat3& rotation_b, const Mat3& C_b_d_end, const Mat3& sum_C_dt,
+              double dt_s);
+
   Mat3 C_b_r_;
   double cycle_s_;
+  double latitude_rad_;
+  // The open chain: its start, the gyro's rotation and the bias regressor so far.
+  bool chain_open_ = false;
+  Mat3 chain_C_b_d_start_ = Mat3::Identity();
+  Mat3 chain_rotation_b_ = Mat3::Identity();
+  Mat3 chain_sum_C_dt_ = Mat3::Zero();
+  double chain_dt_s_ = 0.0;
+  bool broken_ = false;            // interrupt() since the last committed interval
+  double last_end_error_rad_ = 0;  // error bound of the last committed end angle, rad
+  double break_error_rad_ = 0;     // sum of the angle errors left at breaks, rad
   // Weighted normal equations, weight dt: [sum dt I, sum dt C; sum dt C^T, sum dt I].
   double sum_dt_s_ = 0.0;
   Mat3 sum_C_dt_ = Mat3::Zero();
@@ -69,6 +104,12 @@ class Gyrocompass {
   Vec3 closed_Ay_ = Vec3::Zero();
   Mat3 closed_AA_ = Mat3::Zero();
 };
+
+// A fit's rate differs from the Earth's by more than this many of its
+// 1-sigma (vertically, or in the horizontal magnitude), beside the gyro's
+// scale factor (up to this fraction of the Earth rate): the vehicle turned.
+inline constexpr double kGyrocompassTurnGateSigma = 4.0;
+inline constexpr double kGyrocompassScaleAllowance = 0.01;
 
 // The angle random walk limit of gyrocompassing: heading 1-sigma
 // N / (Omega_ie cos(latitude) sqrt(T)), deg.

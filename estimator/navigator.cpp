@@ -103,7 +103,8 @@ Navigator::Navigator(const NavigatorSettings& settings)
     : s_(checked(settings)),
       ahrs_(settings.ahrs),
       leveller_(settings.ahrs.C_b_r),
-      gyrocompass_(settings.ahrs.C_b_r, settings.level_whole_cycles ? settings.level_window_s : 0.0),
+      gyrocompass_(settings.ahrs.C_b_r, settings.level_whole_cycles ? settings.level_window_s : 0.0,
+                   settings.ahrs.strapdown.latitude_deg * kDegToRad),
       w_ie_n_rad_s_(earth_rate_n_rad_s(settings.ahrs.strapdown.latitude_deg * kDegToRad)),
       gyro_cal_(settings.gyro_cal_settings, settings.ahrs.C_b_r, w_ie_n_rad_s_),
       ekf_(settings.ekf, ekf_sensor_spec(settings)),
@@ -111,6 +112,11 @@ Navigator::Navigator(const NavigatorSettings& settings)
       nominal_dt_ns_(std::llround(1e9 / settings.imu_rate_hz)),
       encoder_delay_ns_(std::llround(settings.encoder_delay_s * 1e9)),
       max_extrapolation_ns_(std::llround(settings.max_encoder_extrapolation_s * 1e9)) {
+  // A count, or what an interpolation between encoder samples as far apart
+  // as an IMU gap (gap_factor periods) may be off by: more means a hole.
+  const double hole_s = settings.gap_factor / settings.imu_rate_hz;
+  table_tolerance_rad_ =
+      std::max(settings.encoder_resolution_deg * kDegToRad, table_accel_max_rad_s2() * hole_s * hole_s / 8.0);
   flags_.heading_known = s_.heading_known;
   gyrocompass_next_check_s_ = s_.level_window_s;
 }
@@ -168,7 +174,8 @@ void Navigator::set_installation(const Mat3& C_b_r) {
   ekf_.drop_clone();            // the clone's attitude is of the old installation
   leveller_ = Leveller(C_b_r);  // a levelling in progress starts over with it
   level_table_rotated_ = true;
-  gyrocompass_ = Gyrocompass(C_b_r, s_.level_whole_cycles ? s_.level_window_s : 0.0);
+  gyrocompass_ =
+      Gyrocompass(C_b_r, s_.level_whole_cycles ? s_.level_window_s : 0.0, s_.ahrs.strapdown.latitude_deg * kDegToRad);
   if (state_ == NavState::kAligning) restart_alignment();
 }
 
@@ -315,6 +322,8 @@ Navigator::Lookup Navigator::table_at(std::int64_t t_imu_ns) const {
     r.extrapolated = encoder(0).t_ns != t_ns;
     r.beyond_s = std::abs(static_cast<double>(t_ns - encoder(0).t_ns)) * kNsToS;
     r.unknown = std::abs(encoder(0).t_ns - t_ns) > max_interval_ns;
+    r.error_rad = 2.0 * table_rate_max_rad_s_ * r.beyond_s;
+    r.inexact = r.error_rad > table_tolerance_rad_;
     return r;
   }
   const EncoderSample& b = encoder(age == enc_count_ - 1 ? age - 1 : age);
@@ -325,6 +334,23 @@ Navigator::Lookup Navigator::table_at(std::int64_t t_imu_ns) const {
   r.unknown = b.t_ns - a.t_ns > max_interval_ns || t_ns - b.t_ns > max_interval_ns || a.t_ns - t_ns > max_interval_ns;
   const double span_s = static_cast<double>(b.t_ns - a.t_ns) * kNsToS;
   const double u_s = static_cast<double>(t_ns - a.t_ns) * kNsToS;
+  // A line through two samples is off from a curve whose rate is at most R
+  // by 2 R times the distance to the nearer sample; with its acceleration
+  // at most A, by A u (h - u) / 2 between them and A e (e + h) / 2 at e
+  // beyond them (h the span). The smaller holds.
+  // Without A only extrapolated angles are bounded: the rate alone bounds
+  // an interpolation by R h, 0.18 deg between 1 kHz samples at 180 deg/s,
+  // where it is off by mdeg.
+  const double inside_s = std::clamp(u_s, 0.0, span_s);
+  const double near_s = std::min(inside_s, span_s - inside_s) + r.beyond_s;
+  r.error_rad = r.beyond_s > 0.0 ? 2.0 * table_rate_max_rad_s_ * r.beyond_s : 0.0;
+  if (const double accel = table_accel_max_rad_s2(); accel > 0.0) {
+    r.error_rad = 2.0 * table_rate_max_rad_s_ * near_s;
+    const double by_accel =
+        r.beyond_s > 0.0 ? 0.5 * accel * r.beyond_s * (r.beyond_s + span_s) : 0.5 * accel * u_s * (span_s - u_s);
+    r.error_rad = std::min(r.error_rad, by_accel);
+  }
+  r.inexact = r.error_rad > table_tolerance_rad_;
   const double dz = wrap_rad_pi(b.angles.outer_z_rad - a.angles.outer_z_rad);
   const double dy = wrap_rad_pi(b.angles.inner_y_rad - a.angles.inner_y_rad);
   r.angles.outer_z_rad = a.angles.outer_z_rad + dz * (u_s / span_s);
@@ -355,15 +381,14 @@ bool Navigator::process(const Pending& p, NavOutput& out) {
   if (table.unknown) ++counters_.table_unknown;
   flags_.encoder_extrapolated = table.extrapolated;
   flags_.table_unknown = table.unknown;
-  // A straight line past the encoder samples is off by at most the change
-  // of the table's rate over the time beyond them, twice its top rate, on
-  // each gimbal: the output's 1-sigma says so (the fault matrix under load
-  // found records 7 sigma off mid-turn otherwise).
-  table_extrapolation_deg_ =
-      table.extrapolated ? 2.0 * std::sqrt(2.0) * table_rate_max_rad_s_ * table.beyond_s * kRadToDeg : 0.0;
+  // What the line through the encoder samples may be off by, on each
+  // gimbal: the output's 1-sigma says so (the fault matrix under load found
+  // records 7 sigma off mid-turn when extrapolated, and a gyrocompass
+  // command under load 5 deg across a 0.1 s hole in the encoder samples).
+  table_angle_sigma_deg_ = std::sqrt(2.0) * table.error_rad * kRadToDeg;
   flags_.imu_gap = p.after_gap;
   flags_.clock_jump = p.after_jump;
-  if (p.after_gap || p.after_jump || table.unknown || table.extrapolated) {
+  if (p.after_gap || p.after_jump || table.unknown || table.extrapolated || table.inexact) {
     // What the vehicle did in the hole is not known: no rest spans it.
     // Only a held clone needs dropping: under load every extrapolated
     // sample comes here, and the filter's covariance blocks need no rewrite.
@@ -376,7 +401,8 @@ bool Navigator::process(const Pending& p, NavOutput& out) {
   const bool fresh_start = p.after_gap || counters_.imu_accepted == 0;
   ++counters_.imu_accepted;
   const Lookup before =
-      fresh_start ? table_at(s.t_ns - nominal_dt_ns_) : Lookup{last_table_, false, last_table_unknown_};
+      fresh_start ? table_at(s.t_ns - nominal_dt_ns_)
+                  : Lookup{last_table_, false, last_table_unknown_, 0.0, last_table_error_rad_, last_table_inexact_};
   const Interval iv{before.angles, table.angles, fresh_start ? nominal_dt_s : ns_to_s(s.t_ns - last_imu_t_ns_)};
   const double gap_s = ns_to_s(s.t_ns - last_imu_t_ns_);
 
@@ -392,7 +418,7 @@ bool Navigator::process(const Pending& p, NavOutput& out) {
   if (s_.gyro_cal) {
     // The table is the rate reference in every state: a fit from the
     // levelling cycle is ready when navigation starts (docs/design.md sec. 9).
-    if (p.after_gap || p.after_jump || table.unknown) gyro_cal_.interrupt();
+    if (p.after_gap || p.after_jump || table.unknown || table.inexact) gyro_cal_.interrupt();
     const Mat3 C_b_n = state_ == NavState::kNavigating ? ahrs_.q_b_n().toRotationMatrix() : provisional_C_b_n(iv.start);
     gyro_cal_.add(s.gyro_rad_s, iv.length_s, table.angles, C_b_n);
     gyro_rad_s = gyro_cal_.correct(s.gyro_rad_s);
@@ -430,18 +456,27 @@ bool Navigator::process(const Pending& p, NavOutput& out) {
     // table positions: samples lost in a gap, or left out because their
     // table angles are a guess, leave part of it. A little lost time grows
     // the 1-sigma; more starts the window over (the fault matrix found a
-    // freeze mid-levelling 4 sigma off). The gyrocompass fits the gyro bias
-    // with the Earth rate, so it takes the intervals it has and goes on.
+    // freeze mid-levelling 4 sigma off), and so does a sample whose table
+    // angle is off by more than a count. The gyrocompass fits the gyro bias
+    // with the Earth rate, so it takes the intervals it has and goes on,
+    // chaining those with inexact ends (estimator/gyrocompass.hpp).
     if (p.after_gap) level_missing_s_ += std::max(0.0, gap_s - nominal_dt_s);
-    if (table.unknown) level_missing_s_ += nominal_dt_s;
+    const bool table_exact = !table.unknown && !table.inexact;
+    if (!table_exact) level_missing_s_ += nominal_dt_s;
     if (level_missing_s_ > s_.level_max_missing_fraction * s_.level_window_s) {
       restart_levelling();
       ++counters_.level_restarts;
     }
-    if (!table.unknown) leveller_.add(s.accel_m_s2, table.angles, nominal_dt_s);
+    if (table_exact) leveller_.add(s.accel_m_s2, table.angles, nominal_dt_s);
     level_table_rotated_ = level_table_rotated_ && flags_.rotation_active;
-    if (gyrocompassing() && !table.unknown && !before.unknown)
-      gyrocompass_.add(gyro_rad_s, iv.start, iv.end, iv.length_s);
+    if (gyrocompassing()) {
+      if (p.after_gap || p.after_jump || table.unknown || before.unknown) gyrocompass_.interrupt();
+      // A new chain starts at an exact angle only (after a hole the next
+      // angles are inexact until the encoder samples are close again).
+      const bool start_usable = gyrocompass_.chain_open() || !before.inexact;
+      if (!table.unknown && !before.unknown && start_usable)
+        gyrocompass_.add(gyro_rad_s, iv.start, iv.end, iv.length_s, !table.inexact, before.error_rad, table.error_rad);
+    }
     if (alignment_done(nominal_dt_s)) {
       const LevelEstimate level = leveller_.estimate();
       const LevelAccuracy acc = level_accuracy(level);
@@ -476,6 +511,8 @@ bool Navigator::process(const Pending& p, NavOutput& out) {
   last_imu_t_ns_ = s.t_ns;
   last_table_ = table.angles;
   last_table_unknown_ = table.unknown;
+  last_table_inexact_ = table.inexact;
+  last_table_error_rad_ = table.error_rad;
   if (state_ == NavState::kNavigating && !table.unknown) {
     last_known_table_ = table.angles;
     last_known_q_b_n_ = ahrs_.q_b_n();
@@ -671,7 +708,7 @@ std::array<double, 3> Navigator::sigma_deg(double since_align_s, const Mat3& C_d
     // The encoders' count enters the vehicle attitude directly, beside it
     // (the paper's 2 deg budget below dwarfs it).
     const Vec3 sigma = ekf_.euler_sigma_rad(C_d_n) * kRadToDeg;
-    const double q = std::hypot(s_.encoder_resolution_deg, table_extrapolation_deg_);
+    const double q = std::hypot(s_.encoder_resolution_deg, table_angle_sigma_deg_);
     return {std::hypot(sigma.x(), q), std::hypot(sigma.y(), q), s_.heading_known ? std::hypot(sigma.z(), q) : kUnknown};
   }
   const double arw_deg = s_.gyro_noise_rad_s_rthz * std::sqrt(std::max(0.0, since_align_s)) * kRadToDeg;
@@ -684,13 +721,13 @@ std::array<double, 3> Navigator::sigma_deg(double since_align_s, const Mat3& C_d
   }
   const double tilt =
       std::sqrt(level_sigma_deg_ * level_sigma_deg_ + arw_deg * arw_deg + systematic_deg * systematic_deg +
-                bridge_sigma_deg_ * bridge_sigma_deg_ + table_extrapolation_deg_ * table_extrapolation_deg_);
+                bridge_sigma_deg_ * bridge_sigma_deg_ + table_angle_sigma_deg_ * table_angle_sigma_deg_);
   // Without a heading reference (heading_known false, until set_heading) the
   // heading is a guess: its 1-sigma says so, as NavigatorSettings promises.
   const double heading = s_.heading_known
                              ? std::sqrt(s_.heading_sigma_deg * s_.heading_sigma_deg + arw_deg * arw_deg +
                                          systematic_deg * systematic_deg + bridge_sigma_deg_ * bridge_sigma_deg_ +
-                                         table_extrapolation_deg_ * table_extrapolation_deg_)
+                                         table_angle_sigma_deg_ * table_angle_sigma_deg_)
                              : kUnknown;
   return {tilt, tilt, heading};
 }

@@ -8,6 +8,7 @@
 // notion of time is the samples' own timestamps (CLOCK_MONOTONIC ns).
 // No allocation after construction.
 #include <array>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 
@@ -49,6 +50,14 @@ struct NavigatorSettings {
   // covariance is the IMU attitude's, which the encoders do not enter (the
   // fault matrix with 0.03 deg encoders found records 3.6 sigma off), deg.
   double encoder_resolution_deg = 0.0;
+  // The table's top angular acceleration (its scheme's steps, its moves).
+  // A straight line between encoder samples h apart is off by at most a
+  // u (h - u) / 2 at u from one end: the 1-sigma carries it, and the
+  // levelling, gyrocompass and table calibration leave out samples off by
+  // more than a count, such as those inside a hole the motor thread left
+  // under load (docs/design.md sec. 10.1). 0: not known (then only
+  // extrapolated angles are bounded, by the table's top rate), rad/s^2.
+  double table_accel_max_rad_s2 = 0.0;
   double max_encoder_wait_s = 0.02;  // hold an IMU sample at most this long (IMU time) for a later encoder sample, s
   // Do not hold an IMU sample whose time is at most this far past the newest
   // encoder sample (delay applied), that sample at most this far after the
@@ -115,15 +124,15 @@ struct NavigatorSettings {
 template <FieldsOf<NavigatorSettings> T, typename F>
 void for_each_field(T& n, F&& f) {
   auto& [imu_rate_hz, gyro_range_rad_s, accel_range_m_s2, saturation_fraction, encoder_delay_s, encoder_resolution_deg,
-         max_encoder_wait_s, max_encoder_extrapolation_s, gap_factor, clock_jump_tolerance_s, max_encoder_interval_s,
-         max_bridge_s, vehicle_rate_bound_deg_s, initial_attitude, given_attitude, level_window_s, level_whole_cycles,
-         level_max_missing_fraction, heading_deg, heading_known, heading_source, gyrocompass_budget_s,
-         gyrocompass_target_sigma_deg, gyro_cal, gyro_cal_settings, filter, ekf, output_decimation, heading_sigma_deg,
-         gyro_noise_rad_s_rthz, accel_noise_m_s2_rthz, accel_bias_m_s2, gyro_bias_rad_s, rotation_residual_deg, ahrs] =
-      n;
+         table_accel_max_rad_s2, max_encoder_wait_s, max_encoder_extrapolation_s, gap_factor, clock_jump_tolerance_s,
+         max_encoder_interval_s, max_bridge_s, vehicle_rate_bound_deg_s, initial_attitude, given_attitude,
+         level_window_s, level_whole_cycles, level_max_missing_fraction, heading_deg, heading_known, heading_source,
+         gyrocompass_budget_s, gyrocompass_target_sigma_deg, gyro_cal, gyro_cal_settings, filter, ekf,
+         output_decimation, heading_sigma_deg, gyro_noise_rad_s_rthz, accel_noise_m_s2_rthz, accel_bias_m_s2,
+         gyro_bias_rad_s, rotation_residual_deg, ahrs] = n;
   f("imu_rate_hz", imu_rate_hz), f("gyro_range_rad_s", gyro_range_rad_s), f("accel_range_m_s2", accel_range_m_s2);
   f("saturation_fraction", saturation_fraction), f("encoder_delay_s", encoder_delay_s);
-  f("encoder_resolution_deg", encoder_resolution_deg);
+  f("encoder_resolution_deg", encoder_resolution_deg), f("table_accel_max_rad_s2", table_accel_max_rad_s2);
   f("max_encoder_wait_s", max_encoder_wait_s), f("max_encoder_extrapolation_s", max_encoder_extrapolation_s);
   f("gap_factor", gap_factor);
   f("clock_jump_tolerance_s", clock_jump_tolerance_s), f("max_encoder_interval_s", max_encoder_interval_s);
@@ -328,8 +337,10 @@ class Navigator {
   struct Lookup {
     TableAngles angles;
     bool extrapolated = false;
-    bool unknown = false;   // no encoder sample within max_encoder_interval_s: the angles are a guess
-    double beyond_s = 0.0;  // extrapolated this far past the encoder samples around it, s
+    bool unknown = false;    // no encoder sample within max_encoder_interval_s: the angles are a guess
+    double beyond_s = 0.0;   // extrapolated this far past the encoder samples around it, s
+    double error_rad = 0.0;  // what each gimbal angle may be off by (interpolated or extrapolated), rad
+    bool inexact = false;    // error_rad beyond one encoder count: no reference for levelling or calibration
   };
   // The table over one IMU interval: angles at its start and end, length.
   struct Interval {
@@ -387,7 +398,13 @@ class Navigator {
   // The fastest the table has been seen to turn (encoder differences), rad/s,
   // and what an extrapolated table angle may be off by in this record, deg.
   double table_rate_max_rad_s_ = 0.0;
-  double table_extrapolation_deg_ = 0.0;
+  // The configured top acceleration when usable, else 0 (not known).
+  double table_accel_max_rad_s2() const {
+    const double a = s_.table_accel_max_rad_s2;
+    return std::isfinite(a) && a > 0.0 ? a : 0.0;
+  }
+  double table_angle_sigma_deg_ = 0.0;  // what this sample's table angles may be off by, on the vehicle attitude
+  double table_tolerance_rad_ = 0.0;    // a table angle off by more is inexact: one count, or a normal interpolation
   std::int64_t nominal_dt_ns_;
   std::int64_t encoder_delay_ns_;
   std::int64_t max_extrapolation_ns_;
@@ -408,6 +425,8 @@ class Navigator {
   int since_output_ = 0;                      // accepted samples since the last record
   TableAngles last_table_;                    // table angles at the last accepted IMU time
   bool last_table_unknown_ = true;            // ... and whether they were a guess
+  bool last_table_inexact_ = true;            // ... or off by more than a count
+  double last_table_error_rad_ = 0.0;         // ... what they may be off by, rad
   TableAngles last_known_table_;              // the last navigating sample whose table angles were measured ...
   Quat last_known_q_b_n_ = Quat::Identity();  // ... and the IMU attitude then
   double bridge_sigma_deg_ = 0.0;             // what bridged gaps may have hidden (vehicle rate bound x gap), deg

@@ -55,6 +55,12 @@ double move_duration_s(const TableAngles& from, const TableAngles& to, double pe
   return std::max(min_s, 2.0 * travel / peak_rate_rad_s);
 }
 
+double move_accel_max_rad_s2(double peak_rate_rad_s, double min_s) {
+  // 2 pi travel / duration^2 with duration = max(min_s, 2 travel / peak_rate)
+  // grows with travel to the size at min_s, then falls as 1 / travel.
+  return kPi * peak_rate_rad_s / min_s;
+}
+
 CalibrationPlan make_calibration_plan(const std::vector<TableAngles>& directions, double settle_s, double dwell_s,
                                       double peak_rate_rad_s) {
   if (!(dwell_s > 0.0) || !(settle_s >= 0.0) || !(peak_rate_rad_s > 0.0))

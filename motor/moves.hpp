@@ -34,6 +34,9 @@ class MovePlan {
 // Duration for a move of the given size at a peak rate (raised cosine: the
 // peak rate is twice the mean), at least min_s.
 double move_duration_s(const TableAngles& from, const TableAngles& to, double peak_rate_rad_s, double min_s = 0.5);
+// The largest angular acceleration of such a move, of any size: pi
+// peak_rate / min_s, at the size whose duration is just min_s, rad/s^2.
+double move_accel_max_rad_s2(double peak_rate_rad_s, double min_s = 0.5);
 
 // The installation calibration as a table procedure: from home, visit each
 // direction, settle, dwell (the window where samples are averaged), and come

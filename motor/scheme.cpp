@@ -53,6 +53,12 @@ double RotaryScheme::cycle_s() const {
   return c;
 }
 
+double RotaryScheme::accel_max_rad_s2() const {
+  double a = 0.0;
+  for (const auto& st : steps) a = std::max(a, 2.0 * kPi * st.angle_deg * kDegToRad / (st.duration_s * st.duration_s));
+  return a;
+}
+
 TableAngles RotaryScheme::net_angles() const {
   TableAngles a;
   for (const auto& st : steps) {

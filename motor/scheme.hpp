@@ -37,6 +37,9 @@ struct RotaryScheme {
                                   double dwell_s);
 
   double cycle_s() const;
+  // The largest angular acceleration of any step's raised-cosine profile:
+  // 2 pi angle / duration^2, rad/s^2.
+  double accel_max_rad_s2() const;
   // Net gimbal angles after one cycle (deg); a closed scheme returns to zero.
   TableAngles net_angles() const;
   // Empty string when usable, else why not (empty, bad sense, non-positive

@@ -129,6 +129,7 @@ NavigatorSettings study_navigator_settings(const Scenario& sc, const Mat3& C_b_r
   NavigatorSettings n;
   n.imu_rate_hz = sc.sample_rate_hz;
   n.encoder_resolution_deg = sc.encoder.resolution_deg;
+  n.table_accel_max_rad_s2 = sc.scheme.accel_max_rad_s2();
   // The paper starts from its calibrated turntable's attitude: error zero.
   n.initial_attitude = InitialAttitude::kGiven;
   n.given_attitude = start;

@@ -186,14 +186,21 @@ TEST(RecordReplay, AGyrocompassCommandFindsNorthAndReplaysBitIdentically) {
   const daemon::SimSettings truth = daemon::DaemonConfig{}.sim;
   EXPECT_NEAR(wrap_deg_180(live.back().heading_deg - truth.heading_deg), 0.0, 0.2);
   // And every record marked valid within 3 sigma of the truth (a static vehicle).
-  double worst_ratio = 0.0;
+  double worst_ratio = 0.0, worst_t_s = 0.0;
+  std::size_t worst_axis = 0;
   for (const NavOutput& o : live) {
     if (o.state != NavState::kNavigating) continue;
     const double err[3] = {o.pitch_deg - truth.pitch_deg, o.roll_deg - truth.roll_deg,
                            wrap_deg_180(o.heading_deg - truth.heading_deg)};
-    for (std::size_t a = 0; a < 3; ++a) worst_ratio = std::max(worst_ratio, std::abs(err[a]) / (3.0 * o.sigma_deg[a]));
+    for (std::size_t a = 0; a < 3; ++a) {
+      const double ratio = std::abs(err[a]) / (3.0 * o.sigma_deg[a]);
+      if (ratio <= worst_ratio) continue;
+      worst_ratio = ratio;
+      worst_axis = a;
+      worst_t_s = static_cast<double>(o.t_ns - live.front().t_ns) * 1e-9;
+    }
   }
-  EXPECT_LE(worst_ratio, 1.0);
+  EXPECT_LE(worst_ratio, 1.0) << "axis " << worst_axis << " (pitch, roll, heading) at " << worst_t_s << " s";
 }
 
 TEST(RecordReplay, TinyRingDropsAndCountsButNeverBlocksTheEstimator) {

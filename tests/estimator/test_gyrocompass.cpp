@@ -31,18 +31,21 @@ struct Rig {
   Mat3 C_b_r = dcm_from_euler({0.3 * kDegToRad, -0.2 * kDegToRad, 0.5 * kDegToRad});
   motor::Sequencer seq{motor::RotaryScheme::paper16(2.0)};  // 32 s cycle
   bool table_held = false;                                  // the table stopped where it starts
+  double yaw_rate_deg_s = 0.0;                              // the vehicle's heading drifts (not at rest)
   TableAngles table(double t_s) const { return seq.at(table_held ? 0.0 : t_s).angles; }
 
   Mat3 C_b_i(double t_s) const {
     const Mat3 C_n_i = exp_so3(earth_rate_n_rad_s(latitude_deg * kDegToRad) * t_s);
-    return C_n_i * dcm_from_attitude(vehicle) * C_r_d(table(t_s)) * C_b_r;
+    Attitude now = vehicle;
+    now.heading_deg += yaw_rate_deg_s * t_s;
+    return C_n_i * dcm_from_attitude(now) * C_r_d(table(t_s)) * C_b_r;
   }
   // Feeds duration_s; the gyro sample of interval k is its exact rotation
   // increment / dt, plus bias and white noise of density noise (rad/s/sqrt(Hz)).
   // quantum_deg: encoder resolution (the angles the estimator is given are quantised).
   GyrocompassEstimate run(double duration_s, const Vec3& bias_b, double noise, std::mt19937_64* rng,
                           bool per_cycle_noise = false, double quantum_deg = 0.0) const {
-    Gyrocompass gc(C_b_r, per_cycle_noise ? seq.cycle_s() : 0.0);
+    Gyrocompass gc(C_b_r, per_cycle_noise ? seq.cycle_s() : 0.0, latitude_deg * kDegToRad);
     auto measured = [&](double t) {
       TableAngles a = table(t);
       if (quantum_deg > 0.0) {
@@ -196,3 +199,29 @@ TEST(Gyrocompass, WithTheTableHeldThereIsNoHeading) {
 }
 
 }  // namespace
+
+// A vehicle that turns while it gyrocompasses adds its rate to the Earth's,
+// and a steady turn shows in no scatter: 0.01 deg/s of yaw (40 times the
+// horizontal Earth rate here) over 5 cycles. The fit finds a rate that is
+// not the Earth's (its vertical part 0.01 deg/s off) and gives no heading
+// rather than one 1-sigma says is good; a yaw the gate lets through is one
+// the 1-sigma covers.
+TEST(Gyrocompass, AVehicleThatTurnsMeanwhileGivesNoHeading) {
+  Rig rig;
+  std::mt19937_64 rng(11);
+  const double noise = 1e-5;
+  const GyrocompassEstimate still = rig.run(5 * rig.seq.cycle_s(), Vec3::Zero(), noise, &rng, true);
+  ASSERT_TRUE(still.valid);
+  EXPECT_FALSE(still.vehicle_turned);
+  rig.yaw_rate_deg_s = 0.01;
+  const GyrocompassEstimate turning = rig.run(5 * rig.seq.cycle_s(), Vec3::Zero(), noise, &rng, true);
+  EXPECT_TRUE(turning.vehicle_turned);
+  EXPECT_FALSE(turning.valid);
+  // Much slower, within the fit's own sigma of the Earth rate: a heading,
+  // within 3 sigma of the vehicle's mean heading over the fit.
+  rig.yaw_rate_deg_s = 2e-6;
+  const GyrocompassEstimate creeping = rig.run(5 * rig.seq.cycle_s(), Vec3::Zero(), noise, &rng, true);
+  ASSERT_TRUE(creeping.valid);
+  const double mean_heading = rig.vehicle.heading_deg + rig.yaw_rate_deg_s * 2.5 * rig.seq.cycle_s();
+  EXPECT_LT(std::abs(wrap_deg_180(creeping.heading_deg - mean_heading)), 3.0 * creeping.sigma_deg);
+}

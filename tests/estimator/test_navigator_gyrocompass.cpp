@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 #include <string>
 
@@ -33,8 +34,13 @@ NavigatorSettings gyrocompass_settings(FilterKind filter) {
   s.gyro_noise_rad_s_rthz = 1e-5;
   s.rotation_residual_deg = 0.0;  // the paper model's heading 1-sigma is then the gyrocompass's and the ARW since
   s.ahrs.strapdown.latitude_deg = 30.0;
+  s.table_accel_max_rad_s2 = kScheme.accel_max_rad_s2();
   return s;
 }
+
+// No encoder samples at t (a motor thread late under load); none by default.
+using EncoderHole = bool (*)(double t_s);
+bool no_hole(double) { return false; }
 
 struct Result {
   bool navigating = false;
@@ -49,7 +55,7 @@ struct Result {
 // restart_at_s >= 0: start_gyrocompass() then (the command), and the result
 // is the alignment after it.
 Result run(const NavigatorSettings& s, const Vec3& gyro_bias, double gyro_noise, double duration_s,
-           double restart_at_s = -1.0) {
+           double restart_at_s = -1.0, EncoderHole hole = no_hole) {
   sensors::VehicleMotionSettings at_rest;
   at_rest.initial = kTruth;
   const sensors::SimRig rig(sensors::RigSettings{}, sensors::VehicleMotion(at_rest),
@@ -71,7 +77,7 @@ Result run(const NavigatorSettings& s, const Vec3& gyro_bias, double gyro_noise,
       r = Result{};
       r.restarted = true;
     }
-    nav.add_encoder({ns(t), rig.at(t).table.angles});
+    if (!hole(t)) nav.add_encoder({ns(t), rig.at(t).table.angles});
     const sensors::IdealImu ideal = rig.ideal_imu(t - dt, t);
     nav.add_imu({ns(t), gyro.apply(ideal.gyro_rad_s, dt), ideal.accel_m_s2});
     for (NavOutput out; nav.next(out);) {
@@ -114,6 +120,39 @@ TEST(NavigatorGyrocompass, FindsNorthWithinThreeSigmaAndCarriesTheSigmaIntoNavig
     EXPECT_NEAR(r.heading_sigma_deg / limit, 1.0, 0.35);
     EXPECT_LT(std::abs(r.heading_error_deg), 3.0 * r.heading_sigma_deg);
   }
+}
+
+// Holes in the encoder samples, as a motor thread starved under load leaves
+// them, mid-turn: 60 ms ones (the angles across them interpolated, off by
+// up to 0.5 deg) and 150 ms ones (unknown). The fit telescopes the angle
+// errors from one interval to the next; it must chain across the first and
+// start afresh at an exact angle after the second, not take or drop parts of
+// either (leaving a whole hole's angle error in the sum, where the Earth
+// turns the vehicle by 0.03 deg per second only).
+TEST(NavigatorGyrocompass, HolesInTheEncoderSamplesMidTurnLeaveNorthWithinItsSigma) {
+  const Vec3 bias = Vec3(12.0, -9.0, 15.0) * kDegPerHourToRadPerSec;
+  const NavigatorSettings s = gyrocompass_settings(FilterKind::kEkf);
+  const double noise = 1e-7;  // a quiet gyro: the holes' errors stand out
+  const Result clean = run(s, bias, noise, s.gyrocompass_budget_s + 2.0);
+  // Every 2.3 s, so they fall at every phase of the 1 s turns.
+  const EncoderHole holes = [](double t) {
+    const double phase = std::fmod(t, 2.3);
+    const bool long_one = std::fmod(t, 4.6) >= 2.3;
+    return phase >= 1.0 && phase < 1.0 + (long_one ? 0.15 : 0.06);
+  };
+  const Result r = run(s, bias, noise, s.gyrocompass_budget_s + 10.0, -1.0, holes);
+  ASSERT_TRUE(clean.navigating);
+  ASSERT_TRUE(r.navigating);
+  EXPECT_TRUE(r.heading_known);
+  EXPECT_LT(std::abs(r.heading_error_deg), 3.0 * r.heading_sigma_deg);
+  // And near what it is without them: the holes cost averaging time, and
+  // the levelling counts their samples as lost (its tilt 1-sigma grows,
+  // and with it the heading's). Taking the intervals around the holes one
+  // by one gave 125 deg off at a 1-sigma of 29 deg.
+  EXPECT_LT(std::abs(r.heading_error_deg), 3.0 * clean.heading_sigma_deg);
+  EXPECT_LT(r.heading_sigma_deg, 3.0 * clean.heading_sigma_deg);
+  std::printf("heading error %.4f sigma %.4f; without holes %.4f sigma %.4f deg\n", r.heading_error_deg,
+              r.heading_sigma_deg, clean.heading_error_deg, clean.heading_sigma_deg);
 }
 
 // The gyrocompass command: a navigator started with a wrong given heading

@@ -2,6 +2,9 @@
 // table, closed forms and numerical differentiation.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+
 #include "motor/kinematics.hpp"
 #include "motor/moves.hpp"
 #include "motor/scheme.hpp"
@@ -83,6 +86,40 @@ TEST(Sequencer, AccelerationsMatchNumericalDifferentiation) {
     EXPECT_NEAR(g.inner_y_accel_rad_s2, (b.inner_y_rate_rad_s - a.inner_y_rate_rad_s) / (2 * h), 1e-7) << t;
   }
   EXPECT_EQ(plan.at(6.0).outer_z_accel_rad_s2, 0.0);
+}
+
+// The estimator's bound on a table-angle lookup rests on these tops: the
+// largest acceleration found by numerical differentiation over a scheme
+// of mixed steps, and over moves of every size at a peak rate.
+TEST(Sequencer, TopAccelerationsAreTheLargestFoundNumerically) {
+  // The quicker small turns, not the larger ones, are the fastest to accelerate.
+  RotaryScheme scheme;
+  scheme.steps = {{Gimbal::kOuterZ, +1, 90.0, 0.4, 0.0},
+                  {Gimbal::kInnerY, +1, 180.0, 0.7, 0.1},
+                  {Gimbal::kOuterZ, -1, 90.0, 0.4, 0.0},
+                  {Gimbal::kInnerY, -1, 180.0, 0.7, 0.0}};
+  const Sequencer seq(scheme);
+  const double h = 1e-6;
+  double seen = 0.0;
+  for (double t = 0.0; t < scheme.cycle_s(); t += 1e-4) {
+    const GimbalState a = seq.at(t - h), b = seq.at(t + h);
+    seen = std::max({seen, std::abs(b.outer_z_rate_rad_s - a.outer_z_rate_rad_s) / (2 * h),
+                     std::abs(b.inner_y_rate_rad_s - a.inner_y_rate_rad_s) / (2 * h)});
+  }
+  EXPECT_NEAR(seen, scheme.accel_max_rad_s2(), 1e-3 * seen);
+  const double peak_rate = 0.8;  // rad/s
+  double seen_moves = 0.0;
+  for (double travel = 0.01; travel < 3.0; travel *= 1.07) {
+    MovePlan plan({0.0, 0.0});
+    const double duration_s = move_duration_s({0.0, 0.0}, {travel, 0.0}, peak_rate);
+    plan.move_to({travel, 0.0}, duration_s);
+    for (double t = 0.0; t < duration_s; t += duration_s / 400.0) {
+      const GimbalState a = plan.at(t - h), b = plan.at(t + h);
+      seen_moves = std::max(seen_moves, std::abs(b.outer_z_rate_rad_s - a.outer_z_rate_rad_s) / (2 * h));
+    }
+  }
+  EXPECT_LE(seen_moves, move_accel_max_rad_s2(peak_rate) * (1.0 + 1e-6));
+  EXPECT_GT(seen_moves, 0.98 * move_accel_max_rad_s2(peak_rate));
 }
 
 TEST(Sequencer, TurnEndIsWhereTheRateReturnsToZero) {
