@@ -52,11 +52,12 @@ struct NavigatorSettings {
   double encoder_resolution_deg = 0.0;
   // The table's top angular acceleration (its scheme's steps, its moves).
   // A straight line between encoder samples h apart is off by at most a
-  // u (h - u) / 2 at u from one end: the 1-sigma carries it, and the
-  // levelling, gyrocompass and table calibration leave out samples off by
-  // more than a count, such as those inside a hole the motor thread left
-  // under load (docs/design.md sec. 10.1). 0: not known (then only
-  // extrapolated angles are bounded, by the table's top rate), rad/s^2.
+  // u (h - u) / 2 at u from one end: the 1-sigma carries it; levelling and
+  // the table calibration leave out samples off by more than a count, such
+  // as those inside a hole the motor thread left under load, and the
+  // gyrocompass chains across them (docs/design.md sec. 10.1). 0: not
+  // known (then only extrapolated angles are bounded, by the table's top
+  // rate), rad/s^2.
   double table_accel_max_rad_s2 = 0.0;
   double max_encoder_wait_s = 0.02;  // hold an IMU sample at most this long (IMU time) for a later encoder sample, s
   // Do not hold an IMU sample whose time is at most this far past the newest
