@@ -119,6 +119,7 @@ Navigator::Navigator(const NavigatorSettings& settings)
       std::max(settings.encoder_resolution_deg * kDegToRad, table_accel_max_rad_s2() * hole_s * hole_s / 8.0);
   flags_.heading_known = s_.heading_known;
   gyrocompass_next_check_s_ = s_.level_window_s;
+  if (s_.heading_source == InitialHeading::kGyrocompass) s_.gyro_cal = true;
 }
 
 void Navigator::set_table_status(const TableStatus& table) {
@@ -187,6 +188,11 @@ const char* gyrocompass_start_refusal(const NavigatorSettings& s) {
 const char* Navigator::start_gyrocompass() {
   if (const char* why = gyrocompass_start_refusal(s_)) return why;
   s_.heading_source = InitialHeading::kGyrocompass;
+  // The gyro's misalignment times the table's rate cancels over whole
+  // cycles only, and a budget may end mid-turn (0.6 deg of it: north 13 deg
+  // off at a 1-sigma of 4): the gyrocompass needs the table as its rate
+  // reference (docs/estimator.md sec. 8.5), whatever gyro_cal says.
+  s_.gyro_cal = true;
   // The heading now comes from the fit; until then nothing is known of it.
   s_.heading_known = flags_.heading_known = false;
   restart_alignment();

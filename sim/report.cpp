@@ -9,6 +9,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "estimator/gyrocompass.hpp"
+
 namespace rotahrs::sim {
 namespace fs = std::filesystem;
 
@@ -204,6 +206,52 @@ void write_csv(const fs::path& file, const StudyResult& r) {
     out << "\n";
   }
   if (!out.flush()) throw std::runtime_error("write failed: " + file.string());
+}
+
+bool write_gyrocompass_sigma_csv(const fs::path& file, const StudyResult& r) {
+  const Scenario& sc = r.scenario;
+  if (sc.heading_source != InitialHeading::kGyrocompass || r.modes.empty()) return false;
+  std::ofstream out(file);
+  if (!out) throw std::runtime_error("cannot write " + file.string());
+  out << "t_s,limit_deg";
+  for (const auto& m : r.modes) out << "," << m.label << "_heading_spread_deg," << m.label << "_heading_reported_deg";
+  out << "\n" << std::setprecision(9);
+  const std::vector<double>& t_s = r.modes.front().t_s;
+  // While aligning the heading is the fit so far: up to the budget.
+  for (std::size_t i = 0; i < t_s.size() && t_s[i] <= sc.gyrocompass_budget_s + 1e-9; ++i) {
+    out << t_s[i] << "," << gyrocompass_limit_deg(sc.gyro.noise_density, sc.rig.latitude_deg, t_s[i]);
+    for (const auto& m : r.modes) out << "," << m.sigma_deg[2][i] << "," << m.reported_sigma_deg[2][i];
+    out << "\n";
+  }
+  if (!out.flush()) throw std::runtime_error("write failed: " + file.string());
+  return true;
+}
+
+std::string write_gyrocompass_sigma_plot(const fs::path& dir, const StudyResult& r, const fs::path& csv) {
+  const fs::path gp = dir / (r.scenario.name + "-sigma.gp");
+  const fs::path png = dir / (r.scenario.name + "-sigma.png");
+  {
+    std::ofstream g(gp);
+    if (!g) return "cannot write " + gp.string();
+    // Log-log: the limit falls as 1 / sqrt(t), a straight line. Before two
+    // whole cycles the reported 1-sigma comes from per-sample residuals
+    // (docs/estimator.md sec. 8.2): far above it, honestly.
+    g << "set terminal pngcairo size 900,600 font ',10'\n"
+      << "set output '" << png.string() << "'\n"
+      << "set datafile separator ','\nset key top right\nset grid\nset logscale xy\n"
+      << "set title '" << r.scenario.name << ": heading 1-sigma while aligning (" << r.scenario.runs << " runs)'\n"
+      << "set xlabel 'time averaged (s)'\nset ylabel 'heading 1-sigma (deg)'\nset yrange [:180]\n"
+      << "plot '" << csv.string()
+      << "' every ::1 using 1:2 with lines lw 2 lc rgb 'black' title 'limit N / (Omega cos(lat) sqrt(t))'";
+    int col = 3;
+    for (const auto& m : r.modes) {
+      g << ", '' every ::1 using 1:" << col << " with linespoints title '" << m.label << " spread of the errors'"
+        << ", '' every ::1 using 1:" << col + 1 << " with lines dt 2 title '" << m.label << " reported'";
+      col += 2;
+    }
+    g << "\n";
+  }
+  return run_gnuplot(gp);
 }
 
 std::string write_plot(const fs::path& dir, const StudyResult& r, const fs::path& csv) {

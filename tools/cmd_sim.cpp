@@ -68,6 +68,14 @@ int run_sim(const SimArgs& a) {
       const std::string why = sim::write_plot(out, r, csv);
       plot_note = why.empty() ? (out / (sc.name + ".png")).string() : "no figure: " + why;
     }
+    const fs::path sigma_csv = out / (sc.name + "-sigma.csv");
+    if (sim::write_gyrocompass_sigma_csv(sigma_csv, r)) {
+      plot_note += (plot_note.empty() ? "" : ", ") + sigma_csv.string();
+      if (!a.no_plot) {
+        const std::string why = sim::write_gyrocompass_sigma_plot(out, r, sigma_csv);
+        plot_note += ", " + (why.empty() ? (out / (sc.name + "-sigma.png")).string() : "no figure: " + why);
+      }
+    }
     if (a.json) {
       all.push_back(j);
     } else {

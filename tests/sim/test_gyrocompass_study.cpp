@@ -8,9 +8,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <string>
 #include <vector>
 
+#include "sim/report.hpp"
 #include "sim/study.hpp"
 
 using namespace rotahrs;
@@ -41,11 +45,70 @@ void expect_at_the_limit(const std::vector<std::string>& overrides, double toler
 
 #ifndef ROTAHRS_GYROCOMPASS_LONG
 
+const std::vector<std::string> kShortStudy = {"scheme.step_duration_s=1", "estimator.gyrocompass_budget_s=160",
+                                              "run.duration_s=170",       "run.output_interval_s=10",
+                                              "run.sample_rate_hz=50",    "run.runs=40"};
+
 TEST(GyrocompassStudy, ShortStudyReachesTheRandomWalkLimit) {
   // 40 runs give the spread to ~11 % (1-sigma): 35 % is 3 sigma.
-  expect_at_the_limit({"scheme.step_duration_s=1", "estimator.gyrocompass_budget_s=160", "run.duration_s=170",
-                       "run.output_interval_s=10", "run.sample_rate_hz=50", "run.runs=40"},
-                      0.35);
+  expect_at_the_limit(kShortStudy, 0.35);
+}
+
+// A gyro whose axes are misaligned by the paper's 0.6 deg, the scenario's
+// 15 min budget ending 4 s into a turn of its eighth 128 s cycle: the turns
+// leak into the other axes, which the scheme cancels over whole cycles
+// only. Without the table as a rate reference north was 13.5 deg off at a
+// 1-sigma of 4.2 (20 runs; with a 640 s budget, 5 whole cycles, 0.2 deg);
+// the navigator runs the table gyro calibration whenever it gyrocompasses,
+// whatever gyro_cal says.
+TEST(GyrocompassStudy, MisalignedGyroAxesDoNotTurnNorth) {
+  expect_at_the_limit(
+      {"run.runs=40", "gyro.noise_deg_s_rthz=0.0016667", "gyro.misalignment_deg=[-0.6,-0.6,-0.6,-0.6,-0.6,0.6]"}, 0.35);
+}
+
+// The 1-sigma against time (the study's -sigma.csv and its figure): the
+// limit column is N / (Omega cos(lat) sqrt(t)) at each row's time, and
+// from two whole cycles on (the noise from their scatter) the spread
+// follows it within 3 of its own 1-sigma (11 % with 40 runs), and so does
+// the reported 1-sigma, with the Student-t factor it carries for the few
+// cycles that gave it.
+TEST(GyrocompassStudy, TheSigmaAgainstTimeFollowsTheLimit) {
+  const Scenario sc = load_scenario("gyrocompass", default_scenario_dir(), kShortStudy);
+  const StudyResult r = run_study(sc);
+  const std::filesystem::path csv = std::filesystem::temp_directory_path() / "rotahrs-gyrocompass-sigma-test.csv";
+  ASSERT_TRUE(write_gyrocompass_sigma_csv(csv, r));
+  std::ifstream in(csv);
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line, "t_s,limit_deg,rotating+ekf_heading_spread_deg,rotating+ekf_heading_reported_deg");
+  int rows = 0, judged = 0;
+  double last_t = 0.0;
+  while (std::getline(in, line)) {
+    double t = 0, limit = 0, spread = 0, reported = 0;
+    ASSERT_EQ(std::sscanf(line.c_str(), "%lf,%lf,%lf,%lf", &t, &limit, &spread, &reported), 4) << line;
+    ++rows;
+    last_t = t;
+    const double closed_form = sc.gyro.noise_density /
+                               (7.2921151467e-5 * std::cos(sc.rig.latitude_deg * kDegToRad) * std::sqrt(t)) * kRadToDeg;
+    EXPECT_NEAR(limit, closed_form, 1e-6 * closed_form) << t;
+    const double cycles = std::floor(t / sc.scheme.cycle_s() + 1e-9);
+    if (cycles < 2.0) continue;
+    ++judged;
+    EXPECT_NEAR(spread / limit, 1.0, 0.35) << t;
+    // The noise from K cycles' scatter has 3 K - 3 degrees of freedom; the
+    // reported 1-sigma carries Student-t's sqrt(nu / (nu - 2)) for it.
+    const double nu = 3.0 * cycles - 3.0;
+    EXPECT_NEAR(reported / (limit * std::sqrt(nu / (nu - 2.0))), 1.0, 0.35) << t;
+  }
+  std::filesystem::remove(csv);
+  EXPECT_EQ(rows, 16);  // every 10 s up to the 160 s budget
+  EXPECT_DOUBLE_EQ(last_t, sc.gyrocompass_budget_s);
+  EXPECT_GE(judged, 12);
+  // A study that does not gyrocompass has no such file.
+  StudyResult given = r;
+  given.scenario.heading_source = InitialHeading::kGiven;
+  EXPECT_FALSE(write_gyrocompass_sigma_csv(csv, given));
+  EXPECT_FALSE(std::filesystem::exists(csv));
 }
 
 TEST(GyrocompassStudy, BadSettingsAreRefusedNamingTheKey) {
