@@ -348,14 +348,11 @@ Navigator::Lookup Navigator::table_at(std::int64_t t_imu_ns) const {
   // an interpolation by R h, 0.18 deg between 1 kHz samples at 180 deg/s,
   // where it is off by mdeg.
   const double inside_s = std::clamp(u_s, 0.0, span_s);
-  const double near_s = std::min(inside_s, span_s - inside_s) + r.beyond_s;
-  r.error_rad = r.beyond_s > 0.0 ? 2.0 * table_rate_max_rad_s_ * r.beyond_s : 0.0;
-  if (const double accel = table_accel_max_rad_s2(); accel > 0.0) {
-    r.error_rad = 2.0 * table_rate_max_rad_s_ * near_s;
-    const double by_accel =
-        r.beyond_s > 0.0 ? 0.5 * accel * r.beyond_s * (r.beyond_s + span_s) : 0.5 * accel * u_s * (span_s - u_s);
-    r.error_rad = std::min(r.error_rad, by_accel);
-  }
+  const double by_rate = 2.0 * table_rate_max_rad_s_ * (std::min(inside_s, span_s - inside_s) + r.beyond_s);
+  const double accel = table_accel_max_rad_s2();
+  const double by_accel =
+      r.beyond_s > 0.0 ? 0.5 * accel * r.beyond_s * (r.beyond_s + span_s) : 0.5 * accel * u_s * (span_s - u_s);
+  r.error_rad = accel > 0.0 ? std::min(by_rate, by_accel) : (r.beyond_s > 0.0 ? by_rate : 0.0);
   r.inexact = r.error_rad > table_tolerance_rad_;
   const double dz = wrap_rad_pi(b.angles.outer_z_rad - a.angles.outer_z_rad);
   const double dy = wrap_rad_pi(b.angles.inner_y_rad - a.angles.inner_y_rad);

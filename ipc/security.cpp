@@ -375,13 +375,19 @@ fs::path file_uri(const std::string& uri) {
   return uri;
 }
 
-void check_dates(const fs::path& path, X509* cert, std::time_t now, std::vector<std::string>& problems) {
-  const std::time_t not_before = asn1_time(X509_get0_notBefore(cert));
-  const std::time_t not_after = asn1_time(X509_get0_notAfter(cert));
+// A validity window, a certificate's or a grant's: "WHAT expired on DATE".
+void check_window(const fs::path& path, const char* what, std::time_t not_before, std::time_t not_after,
+                  std::time_t now, std::vector<std::string>& problems) {
   if (now > not_after)
-    problems.push_back(path.string().append(": certificate expired on ").append(utc_text(not_after)));
+    problems.push_back(path.string().append(": ").append(what).append(" expired on ").append(utc_text(not_after)));
   if (now < not_before)
-    problems.push_back(path.string().append(": certificate not valid before ").append(utc_text(not_before)));
+    problems.push_back(
+        path.string().append(": ").append(what).append(" not valid before ").append(utc_text(not_before)));
+}
+
+void check_dates(const fs::path& path, X509* cert, std::time_t now, std::vector<std::string>& problems) {
+  check_window(path, "certificate", asn1_time(X509_get0_notBefore(cert)), asn1_time(X509_get0_notAfter(cert)), now,
+               problems);
 }
 
 void check_key_file(const fs::path& path, std::vector<std::string>& problems) {
@@ -613,8 +619,7 @@ void check_grant_dates(const fs::path& path, const std::string& perms, std::time
                            .append("')"));
     return;
   }
-  if (now > *to) problems.push_back(path.string().append(": grant expired on ").append(utc_text(*to)));
-  if (now < *from) problems.push_back(path.string().append(": grant not valid before ").append(utc_text(*from)));
+  check_window(path, "grant", *from, *to, now, problems);
 }
 }  // namespace
 
