@@ -11,4 +11,7 @@ endfunction()
 
 rotahrs_bench(bench_estimator SOURCES bench_estimator.cpp LIBS rotahrs_sim rotahrs_estimator)
 rotahrs_bench(bench_ipc SOURCES bench_ipc.cpp LIBS rotahrs_dds rotahrs_dds_loopback)
+# BM_RotahrsdDds runs the daemon binary.
+target_compile_definitions(bench_ipc PRIVATE ROTAHRSD_PATH="$<TARGET_FILE:rotahrsd>")
+add_dependencies(bench_ipc rotahrsd)
 rotahrs_bench(bench_daemon SOURCES bench_daemon.cpp LIBS rotahrs_daemon rotahrs_daemon_outputs)

@@ -145,9 +145,9 @@ static void BM_DaemonUnderLoad(benchmark::State& state) {
     stop = true;
     for (auto& t : load) t.join();
   }
-  state.counters["lat_p50_us"] = sum.latency_p50_us;
-  state.counters["lat_p99_us"] = sum.latency_p99_us;
-  state.counters["lat_max_us"] = sum.latency_max_us;
+  state.counters["lat_p50_us"] = sum.to_snapshot.p50_us;
+  state.counters["lat_p99_us"] = sum.to_snapshot.p99_us;
+  state.counters["lat_max_us"] = sum.to_snapshot.max_us;
   state.counters["miss_imu"] = static_cast<double>(st.counters.imu_deadline_misses);
   state.counters["miss_motor"] = static_cast<double>(st.counters.motor_deadline_misses);
   state.counters["miss_est"] = static_cast<double>(st.counters.estimator_deadline_misses);
@@ -182,11 +182,11 @@ static void BM_RealtimePath(benchmark::State& state) {
     ct = run_cyclictest(rate_hz, fifo ? 80 : 0, fifo, seconds);
   }
   ipc::SnapshotWriter::remove(shm_name);
-  state.counters["lat_p50_us"] = sum.latency_p50_us;
-  state.counters["lat_p99_us"] = sum.latency_p99_us;
-  state.counters["lat_p999_us"] = sum.latency_p999_us;
-  state.counters["lat_max_us"] = sum.latency_max_us;
-  state.counters["records"] = static_cast<double>(sum.latency_samples);
+  state.counters["lat_p50_us"] = sum.to_snapshot.p50_us;
+  state.counters["lat_p99_us"] = sum.to_snapshot.p99_us;
+  state.counters["lat_p999_us"] = sum.to_snapshot.p999_us;
+  state.counters["lat_max_us"] = sum.to_snapshot.max_us;
+  state.counters["records"] = static_cast<double>(sum.to_snapshot.samples);
   state.counters["realtime"] = st.flags.realtime ? 1.0 : 0.0;  // 0: SCHED_FIFO or mlockall refused
   state.counters["miss_est"] = static_cast<double>(st.counters.estimator_deadline_misses);
   state.counters["cpu_pct"] = sum.cpu_percent;

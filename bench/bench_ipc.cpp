@@ -4,6 +4,9 @@
 //   bench_ipc [benchmark flags]          run everything, then ddsperf and the ratio
 //   bench_ipc --pong                     (internal) the echo process
 //   bench_ipc --command-pong DIR|-       (internal) the command echo, secure with DIR's commander identity
+//   bench_ipc --attitude-reader XML      (internal) an attitude subscriber on Cyclone configuration XML
+#include <signal.h>
+#include <time.h>
 #include <unistd.h>
 
 #include <benchmark/benchmark.h>
@@ -14,6 +17,8 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -23,6 +28,7 @@
 #include "ipc/snapshot.hpp"
 #include "tests/ipc/child_process.hpp"
 #include "tests/ipc/pattern.hpp"
+#include "tests/support/isolation.hpp"
 
 namespace ipc = rotahrs::ipc;
 using namespace std::chrono_literals;
@@ -32,9 +38,11 @@ namespace {
 const std::string kSegment = "rotahrs_bench_" + std::to_string(getpid());
 constexpr const char* kPongTopic = "rotahrs_bench/pong";
 
-double g_dds_rtt_median_us = 0.0;        // filled by BM_DdsRoundTrip, compared with ddsperf in main
-std::string g_security_dir;              // made by main (rotahrs security init) for the secure round trip
-double g_command_rtt_median_us[2] = {};  // BM_DdsCommandRoundTrip, security off / on
+double g_dds_rtt_median_us = 0.0;          // filled by BM_DdsRoundTrip, compared with ddsperf in main
+std::string g_security_dir;                // made by main (rotahrs security init) for the secure round trip
+double g_command_rtt_median_us[2] = {};    // BM_DdsCommandRoundTrip, security off / on
+double g_attitude_one_way_p50_us[2] = {};  // BM_DdsAttitudeOneWay, security off / on
+double g_rotahrsd_cpu_pct[2] = {};         // BM_RotahrsdDds, security off / on
 
 void BM_SnapshotPublish(benchmark::State& state) {
   ipc::SnapshotWriter writer({.name = kSegment, .mode = 0600, .group = {}});
@@ -325,6 +333,212 @@ int run_command_pong(const std::string& dir) {
   return serve_echo("command pong", node, out, on_attitude_to_command);
 }
 
+// Issue 18: what security costs the attitude itself, publish -> receive
+// one way (CLOCK_MONOTONIC is one clock for both processes, so no round
+// trip is needed), and what it costs rotahrsd. Both run off and on in turn
+// on a wire domain claimed like the tests' (tests/support/isolation.hpp),
+// so a rotahrsd live on domain 0 neither receives the bench's attitudes nor
+// sends it its own. The subscriber is a reader-role identity when secure,
+// as a vehicle's client would be.
+
+std::int64_t monotonic_ns() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
+std::filesystem::path g_bench_dir;  // made by main: the security directory, configurations, state
+int g_wire_domain = -1;             // claimed by main
+
+// A Cyclone configuration file for IDENTITY (the plain loopback one when not
+// secure) on the claimed wire domain.
+std::string config_file(bool secure, const std::string& identity) {
+  const std::string xml = secure ? ipc::security::cyclone_config(g_security_dir, identity, g_wire_domain)
+                                 : ipc::security::loopback_config(g_wire_domain);
+  const std::filesystem::path path = g_bench_dir / (identity + (secure ? "-secure.xml" : "-plain.xml"));
+  std::ofstream(path) << xml;
+  return path.string();
+}
+
+// Its own domain instance on the file's configuration (wire domain from its ExternalDomainId).
+ipc::DdsSettings settings_from_file(const std::string& path) {
+  std::ifstream in(path);
+  std::ostringstream text;
+  text << in.rdbuf();
+  ipc::DdsSettings s;
+  s.domain_id = 0;
+  s.config_xml = text.str();
+  return s;
+}
+
+struct Latencies {
+  std::vector<double> one_way_us;  // receive time - the sample's t_ns
+  std::atomic<bool> overflow{false};
+};
+
+void on_attitude_received(dds_entity_t reader, void* arg) {
+  auto& lat = *static_cast<Latencies*>(arg);
+  rotahrs_dds_Attitude a{};
+  void* samples[1] = {&a};
+  dds_sample_info_t info{};
+  while (dds_take(reader, samples, &info, 1, 1) == 1) {
+    const std::int64_t now = monotonic_ns();
+    if (!info.valid_data) continue;
+    if (lat.one_way_us.size() == lat.one_way_us.capacity()) {
+      lat.overflow = true;  // never reallocates under the listener
+      continue;
+    }
+    lat.one_way_us.push_back(static_cast<double>(now - a.t_ns) * 1e-3);
+  }
+}
+
+// The subscriber process: "ready" once its reader exists, then every
+// attitude's receive time - t_ns until SIGTERM (capped at 300 s); then
+// "received N p50 P50 p99 P99" (us) on stdout.
+int run_attitude_reader(const std::string& config_path) {
+  sigset_t term;
+  sigemptyset(&term);
+  sigaddset(&term, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &term, nullptr);  // before Cyclone's threads, which inherit it
+  Latencies lat;
+  lat.one_way_us.reserve(1'000'000);
+  try {
+    ipc::DdsNode node(settings_from_file(config_path));
+    dds_listener_t* listener = dds_create_listener(&lat);
+    dds_lset_data_available(listener, on_attitude_received);
+    dds_qos_t* qos = ipc::topic_qos(ipc::Topic::kAttitude);
+    const dds_entity_t reader = dds_create_reader(node.participant(), node.topic(ipc::Topic::kAttitude), qos, listener);
+    dds_delete_qos(qos);
+    dds_delete_listener(listener);
+    if (reader < 0) {
+      std::fprintf(stderr, "attitude reader: %s\n", dds_strretcode(reader));
+      return 1;
+    }
+    std::printf("ready\n");
+    std::fflush(stdout);
+    const timespec cap{300, 0};
+    sigtimedwait(&term, nullptr, &cap);
+    dds_delete(reader);  // no listener call after this
+  } catch (const ipc::DdsError& e) {
+    std::fprintf(stderr, "attitude reader: %s\n", e.what());
+    return 1;
+  }
+  std::vector<double>& v = lat.one_way_us;
+  std::sort(v.begin(), v.end());
+  const auto at = [&](double q) {
+    return v.empty() ? -1.0 : v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1))];
+  };
+  std::printf("received %zu p50 %.1f p99 %.1f%s\n", v.size(), at(0.5), at(0.99), lat.overflow ? " overflow" : "");
+  return 0;
+}
+
+// The reader's figures: {samples, p50 us, p99 us}, or samples -1 when it gave none.
+struct ReaderFigures {
+  double samples = -1.0, p50_us = 0.0, p99_us = 0.0;
+};
+ReaderFigures stop_reader(rotahrs::ipc::test::ChildProcess& reader) {
+  kill(reader.pid(), SIGTERM);
+  ReaderFigures f;
+  if (const auto line = reader.read_line(20s)) {
+    if (std::sscanf(line->c_str(), "received %lf p50 %lf p99 %lf", &f.samples, &f.p50_us, &f.p99_us) != 3)
+      f.samples = -1.0;
+  }
+  reader.wait_exit();
+  return f;
+}
+
+// The attitude at the daemon's top rate (200 Hz), published by the daemon's
+// identity, t_ns stamped just before dds_write.
+void BM_DdsAttitudeOneWay(benchmark::State& state) {
+  constexpr int kRateHz = 200, kSamples = 4000;
+  const bool secure = state.range(0) != 0;
+  state.SetLabel(secure ? "security on" : "security off");
+  if (g_bench_dir.empty() || (secure && g_security_dir.empty())) {
+    state.SkipWithError("no bench or security directory");
+    return;
+  }
+  rotahrs::ipc::test::ChildProcess reader({"/proc/self/exe", "--attitude-reader", config_file(secure, "reader")});
+  if (reader.read_line(20s) != "ready") {
+    state.SkipWithError("attitude reader did not start");
+    return;
+  }
+  ipc::DdsNode node(settings_from_file(config_file(secure, "daemon")));
+  ipc::DdsPublisher publisher(node, false);
+  if (!ipc::wait_for_readers(publisher.writer(ipc::Topic::kAttitude), 1, DDS_SECS(20))) {
+    state.SkipWithError("the attitude reader never matched");
+    return;
+  }
+  dds_sleepfor(DDS_MSECS(300));  // past the handshake's aftermath
+  ipc::Snapshot snapshot = ipc::test::make_pattern(1);
+  snapshot.state = ROTAHRS_STATE_RUNNING;  // the pattern's words are no valid enumerators
+  snapshot.source = ROTAHRS_SOURCE_SIM;
+  for (auto _ : state) {
+    auto next = std::chrono::steady_clock::now();
+    for (int i = 0; i < kSamples; ++i) {
+      next += std::chrono::microseconds(1'000'000 / kRateHz);
+      std::this_thread::sleep_until(next);
+      ++snapshot.output_count;
+      snapshot.t_ns = monotonic_ns();
+      publisher.publish_attitude(snapshot);
+    }
+  }
+  dds_sleepfor(DDS_MSECS(200));  // the last ones in flight
+  const ReaderFigures f = stop_reader(reader);
+  if (f.samples < 0.9 * kSamples) {
+    state.SkipWithError("the reader received too few attitudes");
+    return;
+  }
+  state.counters["received"] = f.samples;
+  state.counters["one_way_p50_us"] = f.p50_us;
+  state.counters["one_way_p99_us"] = f.p99_us;
+  g_attitude_one_way_p50_us[secure ? 1 : 0] = f.p50_us;
+}
+BENCHMARK(BM_DdsAttitudeOneWay)->Arg(0)->Arg(1)->Iterations(1)->Unit(benchmark::kMillisecond);
+
+// rotahrsd itself on the simulated rig, IMU and attitude at 200 Hz, one
+// subscriber: its CPU from --bench, and the subscriber's IMU stamp ->
+// received latency (the whole path: estimator, publisher thread, DDS).
+void BM_RotahrsdDds(benchmark::State& state) {
+  constexpr double kRunS = 20.0;
+  const bool secure = state.range(0) != 0;
+  state.SetLabel(secure ? "security on" : "security off");
+  if (g_bench_dir.empty() || (secure && g_security_dir.empty())) {
+    state.SkipWithError("no bench or security directory");
+    return;
+  }
+  const std::filesystem::path toml = g_bench_dir / (secure ? "rotahrsd-secure.toml" : "rotahrsd-plain.toml");
+  std::ofstream(toml) << "[daemon]\nstate_dir = \"" << (g_bench_dir / "state").string() << "\"\n"
+                      << "log_level = \"warn\"\nlock_memory = false\n"
+                      << "[imu]\nrate_hz = 200\n"
+                      << "[outputs]\nshm_name = \"\"\ndds_config = \"" << config_file(secure, "daemon") << "\"\n"
+                      << "attitude_rate_hz = 200\n";
+  rotahrs::ipc::test::ChildProcess reader({"/proc/self/exe", "--attitude-reader", config_file(secure, "reader")});
+  if (reader.read_line(20s) != "ready") {
+    state.SkipWithError("attitude reader did not start");
+    return;
+  }
+  double cpu_pct = -1.0;
+  for (auto _ : state) {
+    rotahrs::ipc::test::ChildProcess daemon(
+        {ROTAHRSD_PATH, "--config", toml.string(), "--run-for", std::to_string(kRunS), "--bench"});
+    while (const auto line = daemon.read_line(std::chrono::seconds(static_cast<int>(kRunS) + 30))) {
+      std::sscanf(line->c_str(), "bench: CPU %lf", &cpu_pct);
+    }
+    if (daemon.wait_exit() != 0) cpu_pct = -1.0;
+  }
+  const ReaderFigures f = stop_reader(reader);
+  if (cpu_pct < 0.0 || f.samples < 100.0 * kRunS) {
+    state.SkipWithError("rotahrsd failed or the reader received too few attitudes");
+    return;
+  }
+  state.counters["cpu_pct"] = cpu_pct;
+  state.counters["received"] = f.samples;
+  state.counters["stamp_to_rx_p50_us"] = f.p50_us;
+  state.counters["stamp_to_rx_p99_us"] = f.p99_us;
+  g_rotahrsd_cpu_pct[secure ? 1 : 0] = cpu_pct;
+}
+BENCHMARK(BM_RotahrsdDds)->Arg(0)->Arg(1)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
+
 // Cyclone's ddsperf ping-pong on the same loopback config: median of its
 // per-second "50%" figures. ddsperf reports half the round trip (its
 // update_roundtrip records (tnow - tsent) / 2), i.e. one-way latency.
@@ -351,11 +565,15 @@ int main(int argc, char** argv) {
   setenv("CYCLONEDDS_URI", "file://" ROTAHRS_LOOPBACK_CONFIG, 1);
   if (argc == 2 && std::strcmp(argv[1], "--pong") == 0) return run_pong();
   if (argc == 3 && std::strcmp(argv[1], "--command-pong") == 0) return run_command_pong(argv[2]);
+  if (argc == 3 && std::strcmp(argv[1], "--attitude-reader") == 0) return run_attitude_reader(argv[2]);
+  const rotahrs::test::DdsDomain wire_domain;
+  g_wire_domain = wire_domain.id();
   {
     char dir[] = "/tmp/rotahrs-bench-security-XXXXXX";
     if (mkdtemp(dir) != nullptr) {
+      g_bench_dir = dir;
       ipc::security::InitOptions o;
-      o.dir = std::string(dir) + "/sec";
+      o.dir = g_bench_dir / "sec";
       ipc::security::init(o);
       g_security_dir = o.dir;
     }
@@ -386,6 +604,17 @@ int main(int argc, char** argv) {
                 g_command_rtt_median_us[0] / 2, g_command_rtt_median_us[1] / 2,
                 g_command_rtt_median_us[1] / g_command_rtt_median_us[0]);
   }
-  if (!g_security_dir.empty()) std::filesystem::remove_all(std::filesystem::path(g_security_dir).parent_path());
+  if (g_attitude_one_way_p50_us[0] > 0.0 && g_attitude_one_way_p50_us[1] > 0.0) {
+    std::printf(
+        "DDS attitude publish -> receive at 200 Hz, one way, median: security off %.1f us, on %.1f us (x%.2f)\n",
+        g_attitude_one_way_p50_us[0], g_attitude_one_way_p50_us[1],
+        g_attitude_one_way_p50_us[1] / g_attitude_one_way_p50_us[0]);
+  }
+  if (g_rotahrsd_cpu_pct[0] > 0.0 && g_rotahrsd_cpu_pct[1] > 0.0) {
+    std::printf(
+        "rotahrsd at 200 Hz, attitude on DDS at 200 Hz: CPU security off %.2f %%, on %.2f %% of one core (x%.2f)\n",
+        g_rotahrsd_cpu_pct[0], g_rotahrsd_cpu_pct[1], g_rotahrsd_cpu_pct[1] / g_rotahrsd_cpu_pct[0]);
+  }
+  if (!g_bench_dir.empty()) std::filesystem::remove_all(g_bench_dir);
   return 0;
 }

@@ -172,7 +172,8 @@ struct Daemon::Impl {
   MotorController motor;
 
   LoopStats motor_loop, estimator_loop;
-  LatencyHistogram latency;
+  LatencyHistogram latency;       // estimator: IMU stamp -> real-time sinks
+  LatencyHistogram sink_latency;  // housekeeping (Publisher): IMU stamp -> OutputSinks
   // Estimator -> housekeeping.
   std::atomic<NavState> nav_state{NavState::kWaiting};
   std::atomic<bool> imu_stale{false};
@@ -186,6 +187,9 @@ struct Daemon::Impl {
   // encoder_ring. The motor's too: an IMU sample is held until the encoder
   // angle after it, which comes with the next motor tick.
   WakeSignal samples_ready;
+  // Estimator -> housekeeping: records in output_ring. The OutputSinks (DDS,
+  // NMEA) get them as they come, not at the next housekeeping period.
+  WakeSignal outputs_ready;
 
   double cpu_start_s;
   TruthError truth_error;  // housekeeping writes (Publisher)
@@ -376,6 +380,7 @@ void Daemon::estimator_thread() {
         table.rotation_active != last_table.rotation_active || table.cycles_completed != last_table.cycles_completed;
     last_table = table;
     PassRecorder rec(m.recorder.get(), now_ns, table, table_changed);
+    bool produced = false;
     estimator_step(
         nav, table,
         [&](EncoderSample& e) {
@@ -399,8 +404,10 @@ void Daemon::estimator_thread() {
           m.latency.add(monotonic_ns() - out.t_ns);
           m.output_ring.push(out);
           m.outputs.fetch_add(1, std::memory_order_relaxed);
+          produced = true;
           rec.produced(out);
         });
+    if (produced) m.outputs_ready.notify();  // once a pass: one wake-up for a burst of records
     const bool stale_now = now_ns - last_arrival_ns > stale_ns;
     if (stale_now != stale) {
       stale = stale_now;
@@ -448,7 +455,7 @@ void Daemon::housekeeping_thread() {
   pthread_setname_np(pthread_self(), "rotahrs-hk");
   SystemdNotifier systemd;
   Lifecycle lifecycle(cfg_.daemon.shutdown_bound_s);
-  Publisher publisher(m.output_ring, sinks_, rt_sinks_, m.truth(), m.truth_error);
+  Publisher publisher(m.output_ring, sinks_, rt_sinks_, m.truth(), m.truth_error, m.sink_latency);
   CalibrationJob calibration(cfg_, calibration_path(), m.motor, m.calibration, m.estimator_requests);
   CommandJob commands(commands_, m.motor, m.estimator_requests, calibration);
   DaemonStatus st;
@@ -458,7 +465,13 @@ void Daemon::housekeeping_thread() {
 
   for (auto next = std::chrono::steady_clock::now(); lifecycle.state() != DaemonState::kStopped;
        next += kHousekeepingPeriod) {
-    std::this_thread::sleep_until(next);
+    // Until the period is up, records go to the sinks as the estimator
+    // produces them: a DDS subscriber waits a wake-up, not up to a period.
+    for (auto left = next - std::chrono::steady_clock::now(); left.count() > 0;
+         left = next - std::chrono::steady_clock::now()) {
+      if (m.outputs_ready.wait(std::chrono::duration_cast<std::chrono::nanoseconds>(left).count()) >= 0)
+        publisher.drain(st, lifecycle.state());
+    }
     const std::int64_t now_ns = monotonic_ns();
     st.uptime_s = static_cast<double>(now_ns - m.t0_ns) * 1e-9;
 
@@ -526,10 +539,12 @@ void Daemon::teardown(const DaemonStatus& st) {
       st.last.counters.clock_jumps, st.counters.stalls, st.counters.imu_ring_overflows,
       st.counters.encoder_ring_overflows, st.counters.output_ring_overflows, st.counters.event_ring_overflows);
   spdlog::info(
-      "exit: latency IMU stamp -> record published p50 {:.0f} us, p99 {:.0f} us, p99.9 {:.0f} us, max {:.0f} us; "
-      "deadline misses imu {} motor {} estimator {}; CPU {:.2f} % of one core",
-      sum.latency_p50_us, sum.latency_p99_us, sum.latency_p999_us, sum.latency_max_us, st.counters.imu_deadline_misses,
-      st.counters.motor_deadline_misses, st.counters.estimator_deadline_misses, sum.cpu_percent);
+      "exit: latency IMU stamp -> snapshot p50 {:.0f} us, p99 {:.0f} us, p99.9 {:.0f} us, max {:.0f} us; "
+      "-> DDS/NMEA p50 {:.0f} us, p99 {:.0f} us; deadline misses imu {} motor {} estimator {}; CPU {:.2f} % of one "
+      "core",
+      sum.to_snapshot.p50_us, sum.to_snapshot.p99_us, sum.to_snapshot.p999_us, sum.to_snapshot.max_us,
+      sum.to_sinks.p50_us, sum.to_sinks.p99_us, st.counters.imu_deadline_misses, st.counters.motor_deadline_misses,
+      st.counters.estimator_deadline_misses, sum.cpu_percent);
   spdlog::info("exit: max |error| vs sim truth while navigating: pitch {:.3f} roll {:.3f} heading {:.3f} deg; code {}",
                sum.max_error_deg[0], sum.max_error_deg[1], sum.max_error_deg[2], exit_code_);
   finished_.store(true);
@@ -545,15 +560,19 @@ std::vector<Transition> Daemon::transitions() const {
   return transitions_;
 }
 
+namespace {
+LatencyFigures figures(const LatencyHistogram& h) {
+  return {h.quantile_ns(0.5) * 1e-3, h.quantile_ns(0.99) * 1e-3, h.quantile_ns(0.999) * 1e-3,
+          static_cast<double>(h.max_ns()) * 1e-3, h.count()};
+}
+}  // namespace
+
 RunSummary Daemon::summary() const {
   RunSummary s;
   if (!impl_) return s;
   const Impl& m = *impl_;
-  s.latency_p50_us = m.latency.quantile_ns(0.5) * 1e-3;
-  s.latency_p99_us = m.latency.quantile_ns(0.99) * 1e-3;
-  s.latency_p999_us = m.latency.quantile_ns(0.999) * 1e-3;
-  s.latency_max_us = static_cast<double>(m.latency.max_ns()) * 1e-3;
-  s.latency_samples = m.latency.count();
+  s.to_snapshot = figures(m.latency);
+  s.to_sinks = figures(m.sink_latency);
   s.max_late_us_imu = static_cast<double>(impl_->backends.imu->loop_stats().max_late_ns.load()) * 1e-3;
   s.max_late_us_motor = static_cast<double>(m.motor_loop.max_late_ns.load()) * 1e-3;
   s.max_late_us_estimator = static_cast<double>(m.estimator_loop.max_late_ns.load()) * 1e-3;

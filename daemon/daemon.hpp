@@ -28,10 +28,15 @@
 namespace rotahrs::daemon {
 
 // Figures of a run, for the benchmark and the exit log.
+// Quantiles of a LatencyHistogram (upper bucket edges, 1/12 octave), us; max exact.
+struct LatencyFigures {
+  double p50_us = 0.0, p99_us = 0.0, p999_us = 0.0, max_us = 0.0;
+  std::uint64_t samples = 0;
+};
+
 struct RunSummary {
-  // IMU stamp -> record published to the real-time sinks (the shared-memory snapshot).
-  double latency_p50_us = 0.0, latency_p99_us = 0.0, latency_p999_us = 0.0, latency_max_us = 0.0;
-  std::uint64_t latency_samples = 0;
+  LatencyFigures to_snapshot;  // IMU stamp -> record published to the real-time sinks (the shared-memory snapshot)
+  LatencyFigures to_sinks;     // IMU stamp -> record through the OutputSinks (DDS written, NMEA sent)
   double max_late_us_imu = 0.0, max_late_us_motor = 0.0, max_late_us_estimator = 0.0;
   double cpu_percent = 0.0;             // of one core, over the run (getrusage)
   double max_error_deg[3] = {0, 0, 0};  // vs the simulator's truth while navigating (pitch, roll, heading)

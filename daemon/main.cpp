@@ -35,10 +35,15 @@ void print_bench(const RunSummary& s, const DaemonStatus& st) {
   std::printf("bench: run %.1f s, %llu IMU samples, %llu records\n", st.uptime_s,
               static_cast<unsigned long long>(c.imu_samples), static_cast<unsigned long long>(c.outputs));
   std::printf(
-      "bench: latency IMU stamp -> record published: p50 %.1f us, p99 %.1f us, p99.9 %.1f us, max %.1f us (%llu "
+      "bench: latency IMU stamp -> snapshot published: p50 %.1f us, p99 %.1f us, p99.9 %.1f us, max %.1f us (%llu "
       "samples)\n",
-      s.latency_p50_us, s.latency_p99_us, s.latency_p999_us, s.latency_max_us,
-      static_cast<unsigned long long>(s.latency_samples));
+      s.to_snapshot.p50_us, s.to_snapshot.p99_us, s.to_snapshot.p999_us, s.to_snapshot.max_us,
+      static_cast<unsigned long long>(s.to_snapshot.samples));
+  std::printf(
+      "bench: latency IMU stamp -> DDS written / NMEA sent: p50 %.1f us, p99 %.1f us, p99.9 %.1f us, max %.1f us "
+      "(%llu samples)\n",
+      s.to_sinks.p50_us, s.to_sinks.p99_us, s.to_sinks.p999_us, s.to_sinks.max_us,
+      static_cast<unsigned long long>(s.to_sinks.samples));
   std::printf(
       "bench: deadline misses: imu %llu, motor %llu, estimator %llu; worst wake-up lateness %.0f / %.0f / %.0f us\n",
       static_cast<unsigned long long>(c.imu_deadline_misses), static_cast<unsigned long long>(c.motor_deadline_misses),

@@ -7,8 +7,13 @@ namespace rotahrs::daemon {
 
 Publisher::Publisher(Ring<NavOutput>& outputs, const std::vector<std::unique_ptr<OutputSink>>& sinks,
                      const std::vector<std::unique_ptr<RealtimeSink>>& realtime_sinks, const TruthSource* truth,
-                     TruthError& error)
-    : outputs_(outputs), sinks_(sinks), realtime_sinks_(realtime_sinks), truth_(truth), error_(error) {}
+                     TruthError& error, LatencyHistogram& latency)
+    : outputs_(outputs),
+      sinks_(sinks),
+      realtime_sinks_(realtime_sinks),
+      truth_(truth),
+      error_(error),
+      latency_(latency) {}
 
 void Publisher::track_error(const NavOutput& out) {
   const Attitude t = truth_->vehicle_attitude(out.t_ns);
@@ -30,6 +35,7 @@ void Publisher::drain(DaemonStatus& st, DaemonState state) {
     const bool navigating_with_rotation = state == DaemonState::kNavigating && out.state == NavState::kNavigating;
     if (navigating_with_rotation && truth_ != nullptr) track_error(out);
     for (const auto& sink : sinks_) sink->on_output(out, st);
+    if (!sinks_.empty()) latency_.add(monotonic_ns() - out.t_ns);
   }
   for (const auto& sink : sinks_) sink->add_counters(st.counters);
 }

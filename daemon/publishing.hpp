@@ -8,6 +8,7 @@
 
 #include "daemon/backends.hpp"
 #include "daemon/rings.hpp"
+#include "daemon/rt.hpp"
 
 namespace rotahrs::daemon {
 
@@ -23,10 +24,11 @@ class Publisher {
   // truth: nullptr without a simulator. The sink lists are read at each call.
   Publisher(Ring<NavOutput>& outputs, const std::vector<std::unique_ptr<OutputSink>>& sinks,
             const std::vector<std::unique_ptr<RealtimeSink>>& realtime_sinks, const TruthSource* truth,
-            TruthError& error);
+            TruthError& error, LatencyHistogram& latency);
 
-  // The records queued since the last period to the sinks (st.last follows
-  // them); then the sinks' own counters into st.
+  // The records queued since the last call to the sinks (st.last follows
+  // them), each one's IMU stamp -> sinks done into `latency`; then the
+  // sinks' own counters into st.
   void drain(DaemonStatus& st, DaemonState state);
   void state_changed(const DaemonStatus& st);
   // Timed outputs, liveness and commands of the sinks, once per period.
@@ -40,6 +42,7 @@ class Publisher {
   const std::vector<std::unique_ptr<RealtimeSink>>& realtime_sinks_;
   const TruthSource* truth_;
   TruthError& error_;
+  LatencyHistogram& latency_;
 };
 
 }  // namespace rotahrs::daemon

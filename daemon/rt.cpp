@@ -93,7 +93,7 @@ std::int64_t PeriodicLoop::wait() {
 }
 
 WakeSignal::WakeSignal() : fd_(::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC)) {
-  if (fd_ < 0) throw std::system_error(errno, std::generic_category(), "eventfd for the estimator's wake-up");
+  if (fd_ < 0) throw std::system_error(errno, std::generic_category(), "eventfd for a thread's wake-up");
 }
 
 WakeSignal::~WakeSignal() { ::close(fd_); }

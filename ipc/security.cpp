@@ -478,6 +478,27 @@ ParticipantFiles files_of(const fs::path& dir, const std::string& name) {
           dir / "permissions_ca.pem", dir / "governance.p7s",     dir / (name + "_permissions.p7s")};
 }
 
+namespace {
+// network_xml with ExternalDomainId set (external_domain_id >= 0).
+std::string with_external_domain(std::string xml, int external_domain_id) {
+  const std::size_t end = xml.rfind("</Domain>");
+  if (end == std::string::npos) throw SecurityError("network configuration has no <Domain> element");
+  if (external_domain_id < 0) return xml;
+  const std::string ext =
+      std::string("<ExternalDomainId>").append(std::to_string(external_domain_id)).append("</ExternalDomainId>");
+  const std::size_t d = xml.rfind("</Discovery>");
+  if (d != std::string::npos)
+    xml.insert(d, ext);
+  else
+    xml.insert(end, "    <Discovery>" + ext + "</Discovery>\n");
+  return xml;
+}
+}  // namespace
+
+std::string loopback_config(int external_domain_id) {
+  return with_external_domain(read_text(ROTAHRS_LOOPBACK_CONFIG), external_domain_id);
+}
+
 std::string cyclone_config(const fs::path& dir, const std::string& name, int external_domain_id) {
   return cyclone_config(dir, name, read_text(ROTAHRS_LOOPBACK_CONFIG), external_domain_id);
 }
@@ -524,18 +545,8 @@ std::string cyclone_config(const fs::path& dir_in, const std::string& name, cons
           .append("</Permissions>\n      </AccessControl>\n      <Cryptographic>\n        ")
           .append(library("crypto", "crypto"))
           .append("\n      </Cryptographic>\n    </Security>\n");
-  std::string xml = network_xml;
-  if (external_domain_id >= 0) {
-    const std::string ext =
-        std::string("<ExternalDomainId>").append(std::to_string(external_domain_id)).append("</ExternalDomainId>");
-    const std::size_t d = xml.rfind("</Discovery>");
-    if (d != std::string::npos)
-      xml.insert(d, ext);
-    else
-      security.append("    <Discovery>").append(ext).append("</Discovery>\n");
-  }
+  std::string xml = with_external_domain(network_xml, external_domain_id);
   const std::size_t end = xml.rfind("</Domain>");
-  if (end == std::string::npos) throw SecurityError("network configuration has no <Domain> element to add security to");
   if (xml.find("<Security>") != std::string::npos || xml.find("<SharedMemory>") != std::string::npos)
     throw SecurityError("network configuration already has a Security or SharedMemory element");
   xml.insert(end, security);

@@ -83,6 +83,11 @@ std::string cyclone_config_from_env();
 // than the one created (which would then run with no security at all).
 void preflight(std::string_view cyclone_xml, std::time_t now, long domain_id = -1);
 
+// config/cyclonedds-loopback.xml, every domain instance of the process on
+// wire domain external_domain_id (ExternalDomainId) when >= 0: the plain
+// (insecure) counterpart of cyclone_config below.
+std::string loopback_config(int external_domain_id = -1);
+
 // A Cyclone configuration for identity NAME of DIR: the loopback-only network
 // settings of config/cyclonedds-loopback.xml, shared memory off, and the
 // Security element. external_domain_id >= 0 puts every domain instance of a

@@ -65,11 +65,7 @@ fs::path init_dir(const char* tag) {
   return o.dir;
 }
 
-std::string plain_loopback_config() {
-  std::string xml = read(ROTAHRS_LOOPBACK_CONFIG);
-  xml.insert(xml.rfind("</Discovery>"), "<ExternalDomainId>" + std::to_string(wire_domain()) + "</ExternalDomainId>");
-  return xml;
-}
+std::string plain_loopback_config() { return sec::loopback_config(wire_domain()); }
 
 ipc::DdsSettings client_settings(const fs::path& dir, const std::string& name, int domain) {
   ipc::DdsSettings s;
