@@ -125,7 +125,8 @@ ipc::Snapshot make_snapshot(const NavOutput& out, std::uint64_t output_count, co
   s.status_flags = st.status_flags | (out.flags.aligned ? ROTAHRS_FLAG_ALIGNED : 0) |
                    (out.flags.encoder_extrapolated ? ROTAHRS_FLAG_ENCODER_TIMEOUT : 0) |
                    (out.flags.heading_known ? 0 : ROTAHRS_FLAG_HEADING_UNKNOWN) |
-                   (out.flags.gyro_cal_valid ? ROTAHRS_FLAG_GYRO_CAL : 0);
+                   (out.flags.gyro_cal_valid ? ROTAHRS_FLAG_GYRO_CAL : 0) |
+                   (out.flags.gyrocompassing ? ROTAHRS_FLAG_GYROCOMPASS : 0);
   s.imu_samples = out.counters.imu_accepted + out.counters.rejected();
   s.imu_dropped = out.counters.rejected() + st.imu_ring_overflows;
   s.encoder_samples = st.encoder_samples;

@@ -32,12 +32,7 @@ Mat3 right_jacobian(const Vec3& phi) {
 }  // namespace
 
 void Gyrocompass::reset() {
-  sum_dt_s_ = 0.0;
-  sum_C_dt_.setZero();
-  sum_y_dt_.setZero();
-  sum_Cty_dt_.setZero();
-  sum_yy_dt_ = 0.0;
-  samples_ = 0;
+  all_ = whole_ = Sums{};
   cyc_dt_s_ = closed_dt_s_ = closed_yy_ = 0.0;
   cyc_y_.setZero();
   closed_y_.setZero();
@@ -47,7 +42,7 @@ void Gyrocompass::reset() {
   closed_AA_.setZero();
   cycles_ = 0;
   chain_open_ = broken_ = false;
-  chain_dt_s_ = last_end_error_rad_ = break_error_rad_ = 0.0;
+  chain_dt_s_ = last_end_error_rad_ = 0.0;
 }
 
 void Gyrocompass::interrupt() {
@@ -60,7 +55,7 @@ void Gyrocompass::add(const Vec3& gyro_rad_s, const TableAngles& start, const Ta
   if (!(dt_s > 0.0)) return;
   const Mat3 C_b_d_end = C_r_d(end) * C_b_r_;
   if (!chain_open_) {
-    if (broken_ && samples_ > 0) break_error_rad_ += last_end_error_rad_ + start_error_rad;
+    if (broken_ && all_.samples > 0) all_.break_error_rad += last_end_error_rad_ + start_error_rad;
     broken_ = false;
     chain_open_ = true;
     chain_C_b_d_start_ = C_r_d(start) * C_b_r_;
@@ -85,12 +80,12 @@ void Gyrocompass::commit(const Mat3& C_b_d_start, const Mat3& rotation_b, const 
                          double dt_s) {
   const Vec3 y = rotation_vector(C_b_d_start * rotation_b * C_b_d_end.transpose()) / dt_s;
   const Mat3 C = sum_C_dt / dt_s;
-  sum_dt_s_ += dt_s;
-  sum_C_dt_.noalias() += C * dt_s;
-  sum_y_dt_.noalias() += y * dt_s;
-  sum_Cty_dt_.noalias() += C.transpose() * y * dt_s;
-  sum_yy_dt_ += y.squaredNorm() * dt_s;
-  ++samples_;
+  all_.dt_s += dt_s;
+  all_.C_dt.noalias() += C * dt_s;
+  all_.y_dt.noalias() += y * dt_s;
+  all_.Cty_dt.noalias() += C.transpose() * y * dt_s;
+  all_.yy_dt += y.squaredNorm() * dt_s;
+  ++all_.samples;
   if (!(cycle_s_ > 0.0)) return;
   cyc_dt_s_ += dt_s;
   cyc_y_.noalias() += y * dt_s;
@@ -107,16 +102,18 @@ void Gyrocompass::commit(const Mat3& C_b_d_start, const Mat3& rotation_b, const 
   cyc_dt_s_ = 0.0;
   cyc_y_.setZero();
   cyc_A_.setZero();
+  whole_ = all_;
 }
 
 GyrocompassEstimate Gyrocompass::estimate(const Vec3& mean_f_d, double level_sigma_rad) const {
   GyrocompassEstimate e;
-  e.averaged_s = sum_dt_s_;
-  if (samples_ < 4 || !(sum_dt_s_ > 0.0)) return e;
+  const Sums& n = cycles_ >= 1 ? whole_ : all_;
+  e.averaged_s = n.dt_s;
+  if (n.samples < 4 || !(n.dt_s > 0.0)) return e;
   Eigen::Matrix<double, 6, 6> AtA;
-  AtA << Mat3::Identity() * sum_dt_s_, sum_C_dt_, sum_C_dt_.transpose(), Mat3::Identity() * sum_dt_s_;
+  AtA << Mat3::Identity() * n.dt_s, n.C_dt, n.C_dt.transpose(), Mat3::Identity() * n.dt_s;
   Eigen::Matrix<double, 6, 1> Aty;
-  Aty << sum_y_dt_, sum_Cty_dt_;
+  Aty << n.y_dt, n.Cty_dt;
   // The Earth rate and the bias separate only if the table turned the bias
   // around: with the table held the bias regressor is constant and the
   // Schur complement of the bias block (T I over whole cycles) collapses to
@@ -132,7 +129,7 @@ GyrocompassEstimate Gyrocompass::estimate(const Vec3& mean_f_d, double level_sig
   // sum dt |y - A theta|^2 = sum dt |y|^2 - theta^T A^T W y at the optimum;
   // each sample contributes 3 N^2 in expectation (e has variance N^2 / dt per axis).
   const Vec3 w = theta.head<3>(), b = theta.tail<3>();
-  double noise2 = std::max(0.0, sum_yy_dt_ - theta.dot(Aty)) / (3.0 * static_cast<double>(samples_) - 6.0);
+  double noise2 = std::max(0.0, n.yy_dt - theta.dot(Aty)) / (3.0 * static_cast<double>(n.samples) - 6.0);
   if (cycles_ >= 2) {
     // sum_k T_k |w_k - w|^2 = sum |S_y - S_A b|^2 / T - 2 w . (sum S_y - sum S_A b) + |w|^2 sum T,
     // each cycle contributing 3 N^2 in expectation, less the 3 of w (b is shared by all samples).
@@ -168,7 +165,7 @@ GyrocompassEstimate Gyrocompass::estimate(const Vec3& mean_f_d, double level_sig
   const double tilt_term = level_sigma_rad * std::abs(w_L.z()) / std::sqrt(h2);
   // Angle errors left at breaks add straight to the summed rotation: at
   // their bounds (on both gimbals), as a rate over the time averaged, across north.
-  const double break_term = std::sqrt(2.0) * break_error_rad_ / (sum_dt_s_ * std::sqrt(h2));
+  const double break_term = std::sqrt(2.0) * n.break_error_rad / (n.dt_s * std::sqrt(h2));
   e.heading_deg = heading_deg_from_yaw(yaw);
   e.sigma_deg = std::sqrt(std::max(0.0, var_fit) + tilt_term * tilt_term + break_term * break_term) * kRadToDeg;
   // At rest the vehicle turns with the Earth alone: the fit must find its

@@ -24,6 +24,13 @@
 // table angles) does a chain end, and the two angles at the break, which no
 // longer cancel, enter the 1-sigma at their error bounds.
 //
+// The scheme cancels the bias, and its leak through the gyro's scale factor
+// and misalignment, over whole cycles only: mid-cycle the fit is off by more
+// than its noise says (13.5 deg at a 1-sigma of 4.2 with the paper's 0.6 deg
+// misalignment, a 15-minute budget ending 4 s into a turn). So once a whole
+// cycle is in, the estimate is the fit over whole cycles only (the sums as
+// they were at the last cycle end); before, over all data so far.
+//
 // Pure computation, no allocation.
 #include "core/frames.hpp"
 
@@ -60,7 +67,9 @@ class Gyrocompass {
   void interrupt();
   // A chain is open: the next interval continues it, whatever its start.
   bool chain_open() const { return chain_open_; }
-  double averaged_s() const { return sum_dt_s_; }
+  double averaged_s() const { return all_.dt_s; }
+  // Whole cycles in the fit (from its start; any phase of the scheme will do).
+  int cycles() const { return cycles_; }
   // Heading from the fit and the mean specific force in d (gravity: the
   // vertical); level_sigma_rad is the tilt's 1-sigma, whose error turns the
   // vertical Earth rate into a heading error.
@@ -70,6 +79,18 @@ class Gyrocompass {
   // One interval (or a chain of them) into the sums.
   void commit(const Mat3& C_b_d_start, const Mat3& rotation_b, const Mat3& C_b_d_end, const Mat3& sum_C_dt,
               double dt_s);
+
+  // Weighted normal equations, weight dt: [sum dt I, sum dt C; sum dt C^T,
+  // sum dt I], the right-hand side, and what the breaks left.
+  struct Sums {
+    double dt_s = 0.0;
+    Mat3 C_dt = Mat3::Zero();
+    Vec3 y_dt = Vec3::Zero();
+    Vec3 Cty_dt = Vec3::Zero();
+    double yy_dt = 0.0;
+    long samples = 0;
+    double break_error_rad = 0.0;  // sum of the angle errors left at breaks, rad
+  };
 
   Mat3 C_b_r_;
   double cycle_s_;
@@ -82,14 +103,8 @@ class Gyrocompass {
   double chain_dt_s_ = 0.0;
   bool broken_ = false;            // interrupt() since the last committed interval
   double last_end_error_rad_ = 0;  // error bound of the last committed end angle, rad
-  double break_error_rad_ = 0;     // sum of the angle errors left at breaks, rad
-  // Weighted normal equations, weight dt: [sum dt I, sum dt C; sum dt C^T, sum dt I].
-  double sum_dt_s_ = 0.0;
-  Mat3 sum_C_dt_ = Mat3::Zero();
-  Vec3 sum_y_dt_ = Vec3::Zero();
-  Vec3 sum_Cty_dt_ = Vec3::Zero();
-  double sum_yy_dt_ = 0.0;
-  long samples_ = 0;
+  Sums all_;                       // every committed interval
+  Sums whole_;                     // as all_ was at the last cycle end
   // The cycle in progress (sums of dt, dt y, dt A) and, over closed cycles k,
   // sum |S_y|^2 / T, sum S_A^T S_y / T, sum S_A^T S_A / T and the totals: the
   // scatter sum_k T_k |w_k - w|^2 of w_k = (S_y - S_A b) / T_k for any b.

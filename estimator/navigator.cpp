@@ -470,7 +470,15 @@ bool Navigator::process(const Pending& p, NavOutput& out) {
       restart_levelling();
       ++counters_.level_restarts;
     }
-    if (table_exact) leveller_.add(s.accel_m_s2, table.angles, nominal_dt_s);
+    // The specific force is the interval's mean: into d with the table at
+    // mid-interval. At the end angle it lags half a sample of the table's
+    // turn (0.9 deg at 180 deg/s and 200 Hz), which cancels over whole
+    // cycles only; a window that lost samples mid-turn kept 0.4 deg of roll.
+    if (table_exact) {
+      const TableAngles mid{iv.start.outer_z_rad + 0.5 * wrap_rad_pi(iv.end.outer_z_rad - iv.start.outer_z_rad),
+                            iv.start.inner_y_rad + 0.5 * wrap_rad_pi(iv.end.inner_y_rad - iv.start.inner_y_rad)};
+      leveller_.add(s.accel_m_s2, mid, nominal_dt_s);
+    }
     level_table_rotated_ = level_table_rotated_ && flags_.rotation_active;
     if (gyrocompassing()) {
       if (p.after_gap || p.after_jump || table.unknown || before.unknown) gyrocompass_.interrupt();
@@ -653,9 +661,14 @@ void Navigator::fill_output(const ImuSample& s, const Vec3& gyro_rad_s, const In
   const Mat3 C_b_d = C_r_d * s_.ahrs.C_b_r;
   Quat q_d_n;
   Mat3 C_d_n;
-  // Gyrocompassing: the heading so far and its 1-sigma, published while aligning.
+  // Gyrocompassing: the heading so far and its 1-sigma, published while
+  // aligning once the fit has a whole cycle (before it, the bias is not
+  // cancelled) and the levelling a whole window (the tilt turns the vertical
+  // Earth rate into heading: a window just restarted has no tilt yet).
   GyrocompassEstimate north;
-  if (state_ == NavState::kAligning && gyrocompassing()) north = gyrocompass_estimate();
+  const bool north_so_far = state_ == NavState::kAligning && gyrocompassing() && gyrocompass_.cycles() >= 1 &&
+                            leveller_.averaged_s() >= s_.level_window_s - 0.5 / s_.imu_rate_hz;
+  if (north_so_far) north = gyrocompass_estimate();
   if (state_ == NavState::kNavigating) {
     // q_r_d = qz(az) qy(ay); C_d_n = C_b_n C_b_d^T, i.e. q_d_n = q_b_n conj(q_r_d q_b_r).
     const Quat q_r_d(chz * chy, -shz * shy, chz * shy, shz * chy);
@@ -699,7 +712,14 @@ void Navigator::fill_output(const ImuSample& s, const Vec3& gyro_rad_s, const In
   to_array(ekf_.gyro_bias_rad_s(), out.gyro_bias_b_rad_s);
   to_array(ekf_.accel_bias_m_s2(), out.accel_bias_b_m_s2);
   out.sigma_deg = sigma_deg(static_cast<double>(s.t_ns - aligned_t_ns_) * kNsToS, C_d_n);
-  if (north.valid && !flags_.table_unknown) out.sigma_deg[2] = std::min(out.sigma_deg[2], north.sigma_deg);
+  // While gyrocompassing the heading is known as far as the fit has got: the
+  // flag and the 1-sigma say so together (readers drop the heading while
+  // heading_known is false, whatever its sigma).
+  out.flags.gyrocompassing = state_ == NavState::kAligning && gyrocompassing();
+  if (out.flags.gyrocompassing) {
+    out.flags.heading_known = north.valid && !flags_.table_unknown;
+    if (out.flags.heading_known) out.sigma_deg[2] = north.sigma_deg;
+  }
 }
 
 std::array<double, 3> Navigator::sigma_deg(double since_align_s, const Mat3& C_d_n) const {

@@ -98,10 +98,11 @@ struct NavigatorSettings {
   // set_heading() provides one; pitch and roll are unaffected.
   bool heading_known = true;
   // Gyrocompassing (kGyrocompass): alignment lasts until the fit has averaged
-  // gyrocompass_budget_s (whole rotation cycles: the bias decouples), or
-  // ends at a cycle end once the heading 1-sigma is at most
-  // gyrocompass_target_sigma_deg (0: the whole budget). The result becomes
-  // heading_deg and heading_sigma_deg.
+  // gyrocompass_budget_s, or ends at a cycle end once the heading 1-sigma is
+  // at most gyrocompass_target_sigma_deg (0: the whole budget). The heading
+  // comes from the whole rotation cycles within it (the bias decouples over
+  // whole cycles only; a budget shorter than one cycle uses it all) and
+  // becomes heading_deg and heading_sigma_deg.
   InitialHeading heading_source = InitialHeading::kGiven;
   double gyrocompass_budget_s = 1800.0;       // s
   double gyrocompass_target_sigma_deg = 0.0;  // deg, 0 = none
@@ -182,15 +183,17 @@ struct NavFlags {
   bool gyro_cal_valid = false;        // a gyro scale-factor/misalignment fit is being removed
   bool table_unknown = false;         // no encoder sample near this IMU time: vehicle attitude unknown (1-sigma 180)
   bool gravity_rejected = false;      // ekf: the last gravity measurement was gated out (the vehicle accelerates)
+  bool gyrocompassing = false;        // aligning by gyrocompass: the heading is the north found so far, with its
+                                      // 1-sigma (heading_known once the fit has one)
 };
 template <FieldsOf<NavFlags> T, typename F>
 void for_each_field(T& fl, F&& f) {
   auto& [aligned, rotation_active, imu_gap, clock_jump, encoder_extrapolated, sample_rejected, heading_known,
-         gyro_cal_valid, table_unknown, gravity_rejected] = fl;
+         gyro_cal_valid, table_unknown, gravity_rejected, gyrocompassing] = fl;
   f("aligned", aligned), f("rotation_active", rotation_active), f("imu_gap", imu_gap), f("clock_jump", clock_jump);
   f("encoder_extrapolated", encoder_extrapolated), f("sample_rejected", sample_rejected);
   f("heading_known", heading_known), f("gyro_cal_valid", gyro_cal_valid), f("table_unknown", table_unknown);
-  f("gravity_rejected", gravity_rejected);
+  f("gravity_rejected", gravity_rejected), f("gyrocompassing", gyrocompassing);
 }
 
 struct NavCounters {

@@ -109,8 +109,12 @@ enum rotahrs_source {
 #define ROTAHRS_FLAG_HEADING_UNKNOWN (1ull << 6)
 /* version 3: the online gyro scale-factor/misalignment fit is being removed */
 #define ROTAHRS_FLAG_GYRO_CAL (1ull << 7)
+/* aligning by gyrocompass (north from the Earth rate): heading_rad and
+   sigma_heading_rad are the north found so far and its 1-sigma (pi, with
+   HEADING_UNKNOWN, until the fit has one) */
+#define ROTAHRS_FLAG_GYROCOMPASS (1ull << 8)
 /* Every assigned bit; a new flag extends it (the name table is checked against it). */
-#define ROTAHRS_FLAG_ASSIGNED ((1ull << 8) - 1u)
+#define ROTAHRS_FLAG_ASSIGNED ((1ull << 9) - 1u)
 
 /* ---- the snapshot: one estimator output; offsets from ROTAHRS_SHM_OFF_SNAPSHOT ----
  * Frames as in docs/design.md sec. 2: n = ENU, d = vehicle (x right, y

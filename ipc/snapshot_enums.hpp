@@ -28,7 +28,8 @@
 #define ROTAHRS_FLAG_LIST(X, P)                                                             \
   X(P, ALIGNED, "aligned") X(P, HEADING_SET, "heading-set") X(P, IMU_TIMEOUT, "imu-timeout") \
   X(P, ENCODER_TIMEOUT, "encoder-timeout") X(P, TABLE_FAULT, "table-fault")                  \
-  X(P, SENSOR_SATURATED, "saturated") X(P, HEADING_UNKNOWN, "heading-unknown") X(P, GYRO_CAL, "gyro-cal")
+  X(P, SENSOR_SATURATED, "saturated") X(P, HEADING_UNKNOWN, "heading-unknown") X(P, GYRO_CAL, "gyro-cal")   \
+  X(P, GYROCOMPASS, "gyrocompass")
 
 // Row expanders.
 #define ROTAHRS_ROW_VALUE(P, S, N) P##S,

@@ -296,7 +296,9 @@ TEST(Navigator, LevellingRidesOutLostSamplesWithAnHonestSigma) {
   const LossyLevelling gap = level_losing([&](double t_s, long) { return t_s > 5.0 && t_s < 8.0; });
   EXPECT_EQ(gap.counters.level_restarts, 0u);
   EXPECT_NEAR(gap.navigating_from_s, cycle_s + 3.0, 0.05);
-  EXPECT_GT(gap.worst_tilt_deg, 1e-3);  // a real error to judge the sigma by
+  // A real error to judge the sigma by: 7e-4 deg (levelled with the table at
+  // mid-interval; at the end angle, its half-sample lag added to it).
+  EXPECT_GT(gap.worst_tilt_deg, 3e-4);
   EXPECT_LE(gap.worst_ratio, 3.0);
 }
 

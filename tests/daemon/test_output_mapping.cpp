@@ -145,11 +145,14 @@ TEST(OutputMapping, AKnownHeadingKeepsTheRecordsSigmaAndNoFlag) {
   EXPECT_DOUBLE_EQ(ipc::to_ros_imu(s, "base", 0).orientation_covariance[8], std::pow(2.0 * M_PI / 180, 2));
 }
 
-TEST(OutputMapping, OnlineGyroCalibrationInUseIsTheGyroCalFlag) {
+TEST(OutputMapping, GyroCalibrationAndGyrocompassingAreTheirFlags) {
   NavOutput out = navigating_record(true);
   EXPECT_EQ(make_snapshot(out, 1, SnapshotStatus{}).status_flags & ROTAHRS_FLAG_GYRO_CAL, 0U);
   out.flags.gyro_cal_valid = true;
   EXPECT_EQ(make_snapshot(out, 2, SnapshotStatus{}).status_flags & ROTAHRS_FLAG_GYRO_CAL, ROTAHRS_FLAG_GYRO_CAL);
+  EXPECT_EQ(make_snapshot(out, 3, SnapshotStatus{}).status_flags & ROTAHRS_FLAG_GYROCOMPASS, 0U);
+  out.flags.gyrocompassing = true;
+  EXPECT_EQ(make_snapshot(out, 4, SnapshotStatus{}).status_flags & ROTAHRS_FLAG_GYROCOMPASS, ROTAHRS_FLAG_GYROCOMPASS);
 }
 
 TEST(OutputMapping, TheRateWordIsTheVehicleRateWithEarthRateRemoved) {

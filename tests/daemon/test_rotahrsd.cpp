@@ -593,14 +593,21 @@ TEST(Rotahrsd, GyrocompassFindsNorthAndNavigatesWithinThreeSigma) {
   const std::vector<fs::path> files = record_log_files(dir, prefix);
   ASSERT_FALSE(files.empty()) << read_text(log);
   const SimSettings truth;  // the static vehicle of the [sim] defaults
-  bool reached = false, known_while_aligning = false;
+  bool reached = false;
+  long known_while_aligning = 0, beyond_3_sigma_while_aligning = 0, method_missing = 0;
   double error_deg = 0.0, sigma_deg = 0.0, last_aligning_sigma_deg = 180.0;
   rotahrs::record::LogReader reader(files);
   const rotahrs::record::ReplayResult r =
       rotahrs::record::replay_log(reader, std::nullopt, [&](const rotahrs::NavOutput& o, const rotahrs::NavOutput*) {
         if (o.state == rotahrs::NavState::kAligning) {
           last_aligning_sigma_deg = o.sigma_deg[2];
-          known_while_aligning = known_while_aligning || o.flags.heading_known;
+          method_missing += o.flags.gyrocompassing ? 0 : 1;
+          // The heading so far, once the fit has one: as right as its 1-sigma says.
+          if (o.flags.heading_known) {
+            ++known_while_aligning;
+            if (std::abs(rotahrs::wrap_deg_180(o.heading_deg - truth.heading_deg)) > 3.0 * o.sigma_deg[2])
+              ++beyond_3_sigma_while_aligning;
+          }
         }
         if (o.state != rotahrs::NavState::kNavigating || reached) return;
         reached = true;
@@ -611,7 +618,9 @@ TEST(Rotahrsd, GyrocompassFindsNorthAndNavigatesWithinThreeSigma) {
   std::cout << "[ gyrocompass ] heading error " << error_deg << " deg, reported 1-sigma " << sigma_deg
             << " deg (last aligning record: " << last_aligning_sigma_deg << ")\n";
   ASSERT_TRUE(reached);
-  EXPECT_FALSE(known_while_aligning);
+  EXPECT_EQ(method_missing, 0) << "every aligning record says it gyrocompasses";
+  EXPECT_GT(known_while_aligning, 0);
+  EXPECT_EQ(beyond_3_sigma_while_aligning, 0) << "of " << known_while_aligning;
   // The gyrocompass's 1-sigma, not 180 (unknown) nor the configured heading_sigma_deg.
   EXPECT_LT(sigma_deg, 10.0);
   EXPECT_LT(std::abs(error_deg), 3.0 * sigma_deg);

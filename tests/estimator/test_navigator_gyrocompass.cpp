@@ -50,6 +50,8 @@ struct Result {
   double sigma_while_aligning_deg = 0.0;   // the last aligning record's heading 1-sigma
   double first_sigma_aligning_deg = -1.0;  // ... and the first's
   bool restarted = false;                  // start_gyrocompass() was called
+  long aligning_known = 0;                 // aligning records with the heading known (the fit so far) ...
+  long aligning_beyond_3_sigma = 0;        // ... of which off the truth by more than 3 of their 1-sigma
 };
 
 // restart_at_s >= 0: start_gyrocompass() then (the command), and the result
@@ -84,7 +86,18 @@ Result run(const NavigatorSettings& s, const Vec3& gyro_bias, double gyro_noise,
       if (out.state == NavState::kAligning && (restart_at_s < 0.0 || r.restarted)) {
         r.sigma_while_aligning_deg = out.sigma_deg[2];
         if (r.first_sigma_aligning_deg < 0.0) r.first_sigma_aligning_deg = out.sigma_deg[2];
-        EXPECT_FALSE(out.flags.heading_known);
+        // The method, while aligning; the heading so far is known once the fit has a 1-sigma.
+        EXPECT_TRUE(out.flags.gyrocompassing);
+        EXPECT_EQ(out.flags.heading_known, out.sigma_deg[2] < 180.0);
+        if (out.flags.heading_known) {
+          ++r.aligning_known;
+          const Attitude truth = attitude_from_dcm(rig.at(t).C_d_n);
+          if (std::abs(wrap_deg_180(out.heading_deg - truth.heading_deg)) > 3.0 * out.sigma_deg[2])
+            ++r.aligning_beyond_3_sigma;
+        }
+      }
+      if (out.state == NavState::kNavigating) {
+        EXPECT_FALSE(out.flags.gyrocompassing);
       }
       if (out.state != NavState::kNavigating || r.navigating) continue;
       r.navigating = true;
@@ -95,6 +108,8 @@ Result run(const NavigatorSettings& s, const Vec3& gyro_bias, double gyro_noise,
       r.heading_known = out.flags.heading_known;
     }
   }
+  // What aligning publishes as known must be as right as it says.
+  EXPECT_EQ(r.aligning_beyond_3_sigma, 0) << "of " << r.aligning_known << " aligning records with a heading";
   return r;
 }
 
@@ -114,6 +129,7 @@ TEST(NavigatorGyrocompass, FindsNorthWithinThreeSigmaAndCarriesTheSigmaIntoNavig
     // end close to the final 1-sigma (one sample less).
     EXPECT_EQ(r.first_sigma_aligning_deg, 180.0);
     EXPECT_NEAR(r.sigma_while_aligning_deg, r.heading_sigma_deg, 0.25 * r.heading_sigma_deg);
+    EXPECT_GT(r.aligning_known, 0);
     const double limit = gyrocompass_limit_deg(noise, 30.0, s.gyrocompass_budget_s);
     // The sigma comes from the scatter of the 8 cycles' Earth rates (21
     // degrees of freedom: the noise to ~15 %, 1-sigma).
