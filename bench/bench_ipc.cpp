@@ -1,7 +1,8 @@
 // Output path costs: snapshot publish/read (ns) and DDS publish-to-receive
-// latency on loopback, next to Cyclone's own ddsperf ping-pong run in the
-// same invocation. DDS always uses config/cyclonedds-loopback.xml.
-//   bench_ipc [benchmark flags]          run everything, then ddsperf and the ratio
+// latency on loopback, in turn with Cyclone's own ddsperf ping-pong (same
+// payload size), and DDS Security's cost. DDS always uses
+// config/cyclonedds-loopback.xml.
+//   bench_ipc [benchmark flags]          run everything; then the ratios
 //   bench_ipc --pong                     (internal) the echo process
 //   bench_ipc --command-pong DIR|-       (internal) the command echo, secure with DIR's commander identity
 //   bench_ipc --attitude-reader XML      (internal) an attitude subscriber on Cyclone configuration XML
@@ -38,7 +39,8 @@ namespace {
 const std::string kSegment = "rotahrs_bench_" + std::to_string(getpid());
 constexpr const char* kPongTopic = "rotahrs_bench/pong";
 
-double g_dds_rtt_median_us = 0.0;          // filled by BM_DdsRoundTrip, compared with ddsperf in main
+double g_dds_rtt_median_us = 0.0;          // filled by BM_DdsRoundTrip
+double g_ddsperf_ratio = 0.0;              // ... with the median of its rounds' ratios to ddsperf
 std::string g_security_dir;                // made by main (rotahrs security init) for the secure round trip
 double g_command_rtt_median_us[2] = {};    // BM_DdsCommandRoundTrip, security off / on
 double g_attitude_one_way_p50_us[2] = {};  // BM_DdsAttitudeOneWay, security off / on
@@ -163,8 +165,14 @@ dds_entity_t echo_endpoint(ipc::DdsNode& node, bool writer, dds_listener_t* list
   return e;
 }
 
+double ddsperf_one_way_median_us(int seconds);
+
+// Ours and ddsperf's in turn, kRounds times, so that both see the same
+// machine load; the ratio is the median of the rounds' ratios.
 void BM_DdsRoundTrip(benchmark::State& state) {
-  constexpr std::uint64_t kRoundTrips = 20'000;
+  constexpr int kRounds = 5, kDdsperfSeconds = 2;
+  constexpr std::uint64_t kRoundTrips = 4'000;  // per round: about as long as ddsperf's
+
   rotahrs::ipc::test::ChildProcess pong({"/proc/self/exe", "--pong"});
   if (pong.read_line(20s) != "ready") {
     state.SkipWithError("pong process did not start");
@@ -187,15 +195,39 @@ void BM_DdsRoundTrip(benchmark::State& state) {
     return;
   }
   dds_sleepfor(DDS_MSECS(300));  // let the return path match too
-  for (auto _ : state) run_round_trips(ping, publisher, kRoundTrips);
+  std::vector<double> ratios;
+  bool complete = true;
+  for (auto _ : state) {
+    for (int round = 0; round < kRounds && complete; ++round) {
+      const std::size_t first = ping.rtt_us.size();
+      ping.done = false;
+      run_round_trips(ping, publisher, kRoundTrips);
+      complete = ping.done && !ping.failed && ping.rtt_us.size() > first;
+      if (!complete) break;
+      std::vector<double> this_round(ping.rtt_us.begin() + static_cast<std::ptrdiff_t>(first), ping.rtt_us.end());
+      std::sort(this_round.begin(), this_round.end());
+      const double ours_us = this_round[this_round.size() / 2] / 2;
+      const double ddsperf_us = ddsperf_one_way_median_us(kDdsperfSeconds);
+      std::printf("round %d: rotahrs attitude %.1f us, ddsperf %.1f us (one way, medians)\n", round + 1, ours_us,
+                  ddsperf_us);
+      if (ddsperf_us > 0.0) ratios.push_back(ours_us / ddsperf_us);
+    }
+  }
   dds_delete(reader);  // stops the listener before `ping` goes out of scope
-  if (!ping.done || ping.failed || ping.rtt_us.empty()) {
+  pong.kill_hard();
+  pong.wait_exit();
+  if (!complete || ping.rtt_us.empty()) {
     state.SkipWithError("round trips did not complete");
     return;
   }
+  if (ratios.empty()) {
+    state.SkipWithError("no figures from ddsperf (is cyclonedds-tools installed?)");
+    return;
+  }
   g_dds_rtt_median_us = report_round_trips(state, ping);
-  pong.kill_hard();
-  pong.wait_exit();
+  std::sort(ratios.begin(), ratios.end());
+  g_ddsperf_ratio = ratios[ratios.size() / 2];
+  state.counters["ratio_to_ddsperf"] = g_ddsperf_ratio;
 }
 BENCHMARK(BM_DdsRoundTrip)->Iterations(1)->Unit(benchmark::kMillisecond);
 
@@ -539,13 +571,14 @@ void BM_RotahrsdDds(benchmark::State& state) {
 }
 BENCHMARK(BM_RotahrsdDds)->Arg(0)->Arg(1)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
 
-// Cyclone's ddsperf ping-pong on the same loopback config: median of its
-// per-second "50%" figures. ddsperf reports half the round trip (its
-// update_roundtrip records (tnow - tsent) / 2), i.e. one-way latency.
+// Cyclone's ddsperf ping-pong on the same loopback config, with our
+// attitude's payload size: median of its per-second "50%" figures. ddsperf
+// reports half the round trip (its update_roundtrip records (tnow - tsent) /
+// 2), i.e. one-way latency.
 double ddsperf_one_way_median_us(int seconds) {
-  const std::string duration = std::to_string(seconds);
+  const std::string duration = std::to_string(seconds), size = std::to_string(sizeof(rotahrs_dds_Attitude));
   rotahrs::ipc::test::ChildProcess pong({"/usr/bin/ddsperf", "-D", duration, "pong"});
-  rotahrs::ipc::test::ChildProcess ping({"/usr/bin/ddsperf", "-D", duration, "ping"});
+  rotahrs::ipc::test::ChildProcess ping({"/usr/bin/ddsperf", "-D", duration, "ping", "size", size});
   std::vector<double> medians;
   while (auto line = ping.read_line(std::chrono::seconds(seconds + 10))) {
     const auto at = line->find(" 50% ");
@@ -586,18 +619,12 @@ int main(int argc, char** argv) {
   benchmark::Shutdown();
   ipc::SnapshotWriter::remove(kSegment);
 
-  // 3. ddsperf in the same run, and the ratio of one-way latencies (target: within 1.5x).
-  if (g_dds_rtt_median_us > 0.0) {
-    const double ddsperf_us = ddsperf_one_way_median_us(5);
-    if (ddsperf_us <= 0.0) {
-      std::fprintf(stderr, "bench_ipc: no figures from ddsperf (is cyclonedds-tools installed?)\n");
-      return 1;
-    }
-    const double ours_us = g_dds_rtt_median_us / 2;
+  // 3. The ratio of one-way latencies to ddsperf's, measured in turn (target: within 1.5x).
+  if (g_ddsperf_ratio > 0.0) {
     std::printf(
-        "\nDDS publish-to-receive (half round trip), loopback, median: rotahrs attitude %.1f us, "
-        "ddsperf ping-pong %.1f us, ratio %.2f (target <= 1.5)\n",
-        ours_us, ddsperf_us, ours_us / ddsperf_us);
+        "\nDDS publish-to-receive (half round trip), loopback, median: rotahrs attitude %.1f us; against "
+        "ddsperf ping-pong (%zu-byte payload) round by round, median ratio %.2f (target <= 1.5)\n",
+        g_dds_rtt_median_us / 2, sizeof(rotahrs_dds_Attitude), g_ddsperf_ratio);
   }
   if (g_command_rtt_median_us[0] > 0.0 && g_command_rtt_median_us[1] > 0.0) {
     std::printf("DDS attitude -> command round trip, one way, median: security off %.1f us, on %.1f us (x%.2f)\n",
