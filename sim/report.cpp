@@ -217,10 +217,18 @@ bool write_gyrocompass_sigma_csv(const fs::path& file, const StudyResult& r) {
   for (const auto& m : r.modes) out << "," << m.label << "_heading_spread_deg," << m.label << "_heading_reported_deg";
   out << "\n" << std::setprecision(9);
   const std::vector<double>& t_s = r.modes.front().t_s;
-  // While aligning the heading is the fit so far: up to the budget.
+  // While aligning the heading is the fit so far: up to the budget. Where
+  // no run has one yet (1-sigma 180 in all) there is no spread to give:
+  // nan, which gnuplot leaves out.
   for (std::size_t i = 0; i < t_s.size() && t_s[i] <= sc.gyrocompass_budget_s + 1e-9; ++i) {
     out << t_s[i] << "," << gyrocompass_limit_deg(sc.gyro.noise_density, sc.rig.latitude_deg, t_s[i]);
-    for (const auto& m : r.modes) out << "," << m.sigma_deg[2][i] << "," << m.reported_sigma_deg[2][i];
+    for (const auto& m : r.modes) {
+      if (m.reported_sigma_deg[2][i] >= 180.0)
+        out << ",nan";
+      else
+        out << "," << m.sigma_deg[2][i];
+      out << "," << m.reported_sigma_deg[2][i];
+    }
     out << "\n";
   }
   if (!out.flush()) throw std::runtime_error("write failed: " + file.string());

@@ -92,6 +92,10 @@ TEST(GyrocompassStudy, TheSigmaAgainstTimeFollowsTheLimit) {
                                (7.2921151467e-5 * std::cos(sc.rig.latitude_deg * kDegToRad) * std::sqrt(t)) * kRadToDeg;
     EXPECT_NEAR(limit, closed_form, 1e-6 * closed_form) << t;
     const double cycles = std::floor(t / sc.scheme.cycle_s() + 1e-9);
+    if (cycles < 1.0) {  // no heading before the first whole cycle: none published, no spread
+      EXPECT_TRUE(std::isnan(spread)) << t;
+      EXPECT_EQ(reported, 180.0) << t;
+    }
     if (cycles < 2.0) continue;
     ++judged;
     EXPECT_NEAR(spread / limit, 1.0, 0.35) << t;
