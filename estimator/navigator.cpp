@@ -101,6 +101,8 @@ const NavigatorSettings& checked(const NavigatorSettings& s) {
 
 Navigator::Navigator(const NavigatorSettings& settings)
     : s_(checked(settings)),
+      heading_{s_.heading_source, s_.heading_deg, s_.heading_sigma_deg, s_.heading_known},
+      gyro_cal_on_(s_.gyro_cal || s_.heading_source == InitialHeading::kGyrocompass),
       ahrs_(settings.ahrs),
       leveller_(settings.ahrs.C_b_r),
       gyrocompass_(settings.ahrs.C_b_r, settings.level_whole_cycles ? settings.level_window_s : 0.0,
@@ -117,16 +119,15 @@ Navigator::Navigator(const NavigatorSettings& settings)
   const double hole_s = settings.gap_factor / settings.imu_rate_hz;
   table_tolerance_rad_ =
       std::max(settings.encoder_resolution_deg * kDegToRad, table_accel_max_rad_s2() * hole_s * hole_s / 8.0);
-  flags_.heading_known = s_.heading_known;
+  flags_.heading_known = heading_.known;
   gyrocompass_next_check_s_ = s_.level_window_s;
-  if (s_.heading_source == InitialHeading::kGyrocompass) s_.gyro_cal = true;
 }
 
 void Navigator::set_table_status(const TableStatus& table) {
   set_rotation_active(table.rotation_active);
   if (table.cycles_completed == cycles_seen_) return;
   cycles_seen_ = table.cycles_completed;
-  if (cycles_seen_ == 0 || !s_.gyro_cal) return;  // 0: the scheme restarted from home, no cycle ended
+  if (cycles_seen_ == 0 || !gyro_cal_on_) return;  // 0: the scheme restarted from home, no cycle ended
   gyro_cal_.apply_at_cycle_end();
   flags_.gyro_cal_valid = gyro_cal_.state().estimate_valid;
   // The filter's K is what the fit left; a new fit starts it over.
@@ -155,13 +156,13 @@ void Navigator::set_rotation_active(bool active) {
 }
 
 void Navigator::set_heading(double heading_deg) {
-  s_.heading_deg = heading_deg;
-  s_.heading_known = flags_.heading_known = true;
+  heading_.deg = heading_deg;
+  heading_.known = flags_.heading_known = true;
   // A heading from outside ends a gyrocompass alignment in progress: the
   // levelling finishes as with a given heading.
-  s_.heading_source = InitialHeading::kGiven;
+  heading_.source = InitialHeading::kGiven;
   if (state_ != NavState::kNavigating) return;
-  if (ekf_on()) ekf_.set_heading_sigma(s_.heading_sigma_deg * kDegToRad);
+  if (ekf_on()) ekf_.set_heading_sigma(heading_.sigma_deg * kDegToRad);
   Attitude a = ahrs_.vehicle_attitude(last_table_);
   a.heading_deg = heading_deg;
   ahrs_.set_vehicle_attitude(dcm_from_attitude(a), last_table_);
@@ -187,14 +188,14 @@ const char* gyrocompass_start_refusal(const NavigatorSettings& s) {
 
 const char* Navigator::start_gyrocompass() {
   if (const char* why = gyrocompass_start_refusal(s_)) return why;
-  s_.heading_source = InitialHeading::kGyrocompass;
+  heading_.source = InitialHeading::kGyrocompass;
   // The gyro's misalignment times the table's rate cancels over whole
   // cycles only, and a budget may end mid-turn (0.6 deg of it: north 13 deg
   // off at a 1-sigma of 4): the gyrocompass needs the table as its rate
   // reference (docs/estimator.md sec. 8.5), whatever gyro_cal says.
-  s_.gyro_cal = true;
+  gyro_cal_on_ = true;
   // The heading now comes from the fit; until then nothing is known of it.
-  s_.heading_known = flags_.heading_known = false;
+  heading_.known = flags_.heading_known = false;
   restart_alignment();
   return nullptr;
 }
@@ -373,7 +374,7 @@ void Navigator::start_navigating(std::int64_t t_ns, double level_sigma_deg, doub
 }
 
 Mat3 Navigator::provisional_C_b_n(const TableAngles& table) const {
-  return C_d_n_from_level(leveller_.estimate(), s_.heading_deg) * C_r_d(table) * s_.ahrs.C_b_r;
+  return C_d_n_from_level(leveller_.estimate(), heading_.deg) * C_r_d(table) * s_.ahrs.C_b_r;
 }
 
 bool Navigator::process(const Pending& p, NavOutput& out) {
@@ -418,7 +419,7 @@ bool Navigator::process(const Pending& p, NavOutput& out) {
   }
 
   Vec3 gyro_rad_s = s.gyro_rad_s;
-  if (s_.gyro_cal) {
+  if (gyro_cal_on_) {
     // The table is the rate reference in every state: a fit from the
     // levelling cycle is ready when navigation starts (docs/design.md sec. 9).
     if (p.after_gap || p.after_jump || table.unknown || table.inexact) gyro_cal_.interrupt();
@@ -441,8 +442,8 @@ bool Navigator::process(const Pending& p, NavOutput& out) {
       // The heading of the last sample whose table angles were measured:
       // the best guess to level with, flagged unknown all the same.
       const Mat3 C_d_n_known = vehicle_dcm(last_known_q_b_n_.toRotationMatrix(), s_.ahrs.C_b_r, last_known_table_);
-      s_.heading_deg = attitude_from_dcm(C_d_n_known).heading_deg;
-      s_.heading_known = flags_.heading_known = false;
+      heading_.deg = attitude_from_dcm(C_d_n_known).heading_deg;
+      heading_.known = flags_.heading_known = false;
       restart_alignment();
       ++counters_.realignments;
     } else if (p.after_gap) {
@@ -494,16 +495,16 @@ bool Navigator::process(const Pending& p, NavOutput& out) {
       if (gyrocompassing()) {
         // North found: it is the heading reference from now on, with its own 1-sigma.
         const GyrocompassEstimate g = gyrocompass_.estimate(level.mean_f_d_m_s2, acc.total_deg * kDegToRad);
-        s_.heading_known = flags_.heading_known = g.valid;
+        heading_.known = flags_.heading_known = g.valid;
         if (g.valid) {
-          s_.heading_deg = g.heading_deg;
-          s_.heading_sigma_deg = g.sigma_deg;
+          heading_.deg = g.heading_deg;
+          heading_.sigma_deg = g.sigma_deg;
         }
       }
-      ahrs_.set_vehicle_attitude(C_d_n_from_level(level, s_.heading_deg), table.angles);
+      ahrs_.set_vehicle_attitude(C_d_n_from_level(level, heading_.deg), table.angles);
       // The filter starts no better than its floor: the levelling model knows
       // the accelerometers only (docs/estimator.md sec. 4.5).
-      start_navigating(s.t_ns, acc.total_deg, s_.heading_sigma_deg,
+      start_navigating(s.t_ns, acc.total_deg, heading_.sigma_deg,
                        std::max(acc.total_deg, s_.ekf.levelled_sigma_min_deg));
     }
   } else if (state_ == NavState::kNavigating) {
@@ -676,7 +677,7 @@ void Navigator::fill_output(const ImuSample& s, const Vec3& gyro_rad_s, const In
     C_d_n = q_d_n.toRotationMatrix();
   } else {
     // Provisional while levelling.
-    C_d_n = C_d_n_from_level(leveller_.estimate(), north.valid ? north.heading_deg : s_.heading_deg);
+    C_d_n = C_d_n_from_level(leveller_.estimate(), north.valid ? north.heading_deg : heading_.deg);
     q_d_n = Quat(C_d_n);
   }
   // q and -q are the same attitude: publish the one with w >= 0.
@@ -732,7 +733,7 @@ std::array<double, 3> Navigator::sigma_deg(double since_align_s, const Mat3& C_d
     // (the paper's 2 deg budget below dwarfs it).
     const Vec3 sigma = ekf_.euler_sigma_rad(C_d_n) * kRadToDeg;
     const double q = std::hypot(s_.encoder_resolution_deg, table_angle_sigma_deg_);
-    return {std::hypot(sigma.x(), q), std::hypot(sigma.y(), q), s_.heading_known ? std::hypot(sigma.z(), q) : kUnknown};
+    return {std::hypot(sigma.x(), q), std::hypot(sigma.y(), q), heading_.known ? std::hypot(sigma.z(), q) : kUnknown};
   }
   const double arw_deg = s_.gyro_noise_rad_s_rthz * std::sqrt(std::max(0.0, since_align_s)) * kRadToDeg;
   // With rotation the bias is modulated away and the scale-factor and
@@ -747,11 +748,11 @@ std::array<double, 3> Navigator::sigma_deg(double since_align_s, const Mat3& C_d
                 bridge_sigma_deg_ * bridge_sigma_deg_ + table_angle_sigma_deg_ * table_angle_sigma_deg_);
   // Without a heading reference (heading_known false, until set_heading) the
   // heading is a guess: its 1-sigma says so, as NavigatorSettings promises.
-  const double heading = s_.heading_known
-                             ? std::sqrt(s_.heading_sigma_deg * s_.heading_sigma_deg + arw_deg * arw_deg +
-                                         systematic_deg * systematic_deg + bridge_sigma_deg_ * bridge_sigma_deg_ +
-                                         table_angle_sigma_deg_ * table_angle_sigma_deg_)
-                             : kUnknown;
+  const double heading =
+      heading_.known
+          ? std::sqrt(heading_.sigma_deg * heading_.sigma_deg + arw_deg * arw_deg + systematic_deg * systematic_deg +
+                      bridge_sigma_deg_ * bridge_sigma_deg_ + table_angle_sigma_deg_ * table_angle_sigma_deg_)
+          : kUnknown;
   return {tilt, tilt, heading};
 }
 

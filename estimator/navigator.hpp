@@ -367,14 +367,26 @@ class Navigator {
   // ekf: one IMU sample into the filter's window; at its end the gravity update.
   void ekf_step(const Vec3& gyro_rad_s, const Vec3& accel_m_s2, double dt_s, const TableAngles& table);
   bool ekf_on() const { return s_.filter == FilterKind::kEkf; }
-  bool gyrocompassing() const { return s_.heading_source == InitialHeading::kGyrocompass; }
+  bool gyrocompassing() const { return heading_.source == InitialHeading::kGyrocompass; }
   // Levelled long enough, and the gyrocompass (if on) has spent its budget or met its target.
   bool alignment_done(double nominal_dt_s);
   // The tilt 1-sigma of the levelling so far (accelerometer noise, the bias
   // the window did not cancel).
   LevelAccuracy level_accuracy(const LevelEstimate& level) const;
 
-  NavigatorSettings s_;
+  NavigatorSettings s_;  // as configured; what changes at run time is below
+  // The heading reference: from the settings at the start, then from
+  // set_heading(), a gyrocompass fit, or lost with the table angle.
+  struct HeadingReference {
+    InitialHeading source;
+    double deg;        // compass
+    double sigma_deg;  // its 1-sigma
+    bool known;
+  } heading_;
+  // The table gyro calibration runs: gyro_cal, or forced on by
+  // gyrocompassing (the misalignment's leak cancels over whole cycles only,
+  // docs/estimator.md sec. 8.5).
+  bool gyro_cal_on_;
   Ahrs ahrs_;
   Leveller leveller_;
   // The table ran the scheme through every sample of the levelling window:

@@ -102,8 +102,14 @@ std::string human(const ipc::Snapshot& s, const ipc::WriterInfo& w) {
   o << "pitch " << std::setw(7) << s.pitch_rad * kRadToDeg << "  roll " << std::setw(7) << s.roll_rad * kRadToDeg
     << "  heading " << std::setw(7) << s.heading_rad * kRadToDeg << " deg   (1-sigma " << s.sigma_pitch_rad * kRadToDeg
     << " / " << s.sigma_roll_rad * kRadToDeg << " / " << s.sigma_heading_rad * kRadToDeg << ")\n";
-  if (s.status_flags & ROTAHRS_FLAG_HEADING_UNKNOWN)
+  if (s.status_flags & ROTAHRS_FLAG_GYROCOMPASS) {
+    if (s.status_flags & ROTAHRS_FLAG_HEADING_UNKNOWN)
+      o << "gyrocompassing: no north yet (it comes with the first whole table cycle)\n";
+    else
+      o << "gyrocompassing: the heading is the north found so far (1-sigma above); aligning goes on\n";
+  } else if (s.status_flags & ROTAHRS_FLAG_HEADING_UNKNOWN) {
     o << "heading unknown: no heading reference (rotahrs cmd set-heading); heading is relative to the start\n";
+  }
   o << "rate   " << std::setw(7) << s.w_nd_d_rad_s[0] * kRadToDeg << " " << std::setw(7)
     << s.w_nd_d_rad_s[1] * kRadToDeg << " " << std::setw(7) << s.w_nd_d_rad_s[2] * kRadToDeg << " deg/s    table az "
     << std::setw(8) << s.table_az_rad * kRadToDeg << "  ay " << std::setw(8) << s.table_ay_rad * kRadToDeg << " deg\n";

@@ -20,6 +20,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <iostream>
 #include <map>
 #include <optional>
 #include <set>
@@ -53,17 +54,20 @@ struct RunningDaemon {
   rotahrs::test::DdsDomain domain;     // this test's own while the daemon runs
   std::unique_ptr<ChildProcess> child;
 
-  // sim_extra: more [sim] keys; sections: whole extra sections.
+  // sim_extra: more [sim] keys; sections: whole extra sections; estimator,
+  // step_s: as short_daemon_config's.
   explicit RunningDaemon(const char* name, const std::string& sim_extra = "", const std::string& sections = "",
-                         const std::string& outputs_extra = "")
+                         const std::string& outputs_extra = "",
+                         const std::string& estimator = "level_mode = \"static\"\nstatic_level_s = 1.0\n",
+                         const std::string& step_s = "2.0")
       : dir(fs::temp_directory_path() / (std::string("rotahrsd-out-") + name + "-" + std::to_string(::getpid()))),
         shm_name(std::string("rotahrs-test-") + name + "-" + std::to_string(::getpid())) {
     fs::remove_all(dir);
     fs::create_directories(dir);
     const std::string outputs = "shm_name = \"" + shm_name.name() + "\"\ndds_domain = " + domain.str() +
                                 "\nattitude_rate_hz = 20.0\nstatus_rate_hz = 2.0\n" + outputs_extra;
-    std::ofstream(dir / "rotahrsd.toml") << short_daemon_config((dir / "state").string(), sim_extra + sections,
-                                                                outputs);
+    std::ofstream(dir / "rotahrsd.toml") << short_daemon_config((dir / "state").string(), sim_extra + sections, outputs,
+                                                                estimator, step_s);
     // A bounded run: the daemon stops by itself even if this test dies.
     child = std::make_unique<ChildProcess>(
         std::vector<std::string>{ROTAHRSD_PATH, "--config", (dir / "rotahrsd.toml").string(), "--run-for", "90"});
@@ -340,6 +344,74 @@ TEST(DaemonOutputs, InvalidCommandsAreRejectedWithAReasonValidOnesApplied) {
   EXPECT_EQ(snap.commands_accepted, 3u);
   EXPECT_EQ(snap.commands_rejected, 3u);
   EXPECT_EQ(snap.state, std::uint64_t{ROTAHRS_STATE_RUNNING});
+  d.stop();
+}
+
+// Issue 13 end to end: `gyrocompass` over DDS to a daemon navigating with a
+// heading 40 deg off (heading_source "config"), as a client would send it.
+// The snapshot says how it aligns (GYROCOMPASS), `rotahrs get` names it, the
+// north it publishes while aligning is within 3 of its 1-sigma of the
+// simulator's truth whenever it is marked known, and navigation resumes
+// with the truth within 3 sigma. A low-noise gyro and 0.5 s steps (an 8 s
+// cycle, a 40 s budget: five cycles) keep it short.
+TEST(DaemonOutputs, GyrocompassCommandFindsNorthAndSaysHowItAligns) {
+  RunningDaemon d("gyrocompass", "gyro_noise_deg_s_rthz = 0.0002\n", "", "",
+                  "level_mode = \"cycle\"\nheading_source = \"config\"\nheading_deg = 70.0\n"
+                  "gyrocompass_budget_s = 40.0\n",
+                  "0.5");
+  ipc::SnapshotReader reader({.name = d.shm_name});
+  ipc::Snapshot snap{};
+  ASSERT_TRUE(wait_snapshot(reader, snap, is_running, 40s)) << "state " << snap.state;
+  EXPECT_NEAR(wrap_deg(snap.heading_rad * kRadToDeg - 70.0), 0.0, 0.5) << "the configured, wrong heading";
+  EXPECT_EQ(snap.status_flags & ROTAHRS_FLAG_GYROCOMPASS, 0U);
+
+  ipc::DdsNode node(d.dds());
+  ipc::DdsCommandClient client(node, "test-gyrocompass");
+  const auto reply = client.wait_reply(client.send(ipc::CommandKind::kGyrocompass, 0.0, DDS_SECS(10)), DDS_SECS(10));
+  ASSERT_TRUE(reply && reply->accepted) << (reply ? reply->reason : "no reply");
+  ASSERT_TRUE(wait_snapshot(
+      reader, snap,
+      [](const ipc::Snapshot& s) {
+        return s.state == ROTAHRS_STATE_ALIGNING && (s.status_flags & ROTAHRS_FLAG_GYROCOMPASS) != 0;
+      },
+      5s))
+      << "state " << snap.state << " flags " << snap.status_flags;
+  ChildProcess get({ROTAHRS_CLI, "get", "--json", "--name", d.shm_name});
+  std::string text;
+  while (auto line = get.read_line(10s)) text += *line + "\n";
+  ASSERT_EQ(get.wait_exit(), 0) << text;
+  const nlohmann::json j = nlohmann::json::parse(text);
+  EXPECT_EQ(j["state"], "aligning");
+  EXPECT_NE(j["status_flags"].get<std::string>().find("gyrocompass"), std::string::npos) << text;
+
+  // Aligning: north so far, judged whenever it is marked known.
+  long known = 0, beyond = 0;
+  double worst_ratio = 0.0;
+  ASSERT_TRUE(wait_snapshot(
+      reader, snap,
+      [&](const ipc::Snapshot& s) {
+        if (s.state == ROTAHRS_STATE_ALIGNING && (s.status_flags & ROTAHRS_FLAG_HEADING_UNKNOWN) == 0) {
+          ++known;
+          const double ratio =
+              std::abs(wrap_deg(s.heading_rad * kRadToDeg - kTruthHeadingDeg)) / (s.sigma_heading_rad * kRadToDeg);
+          worst_ratio = std::max(worst_ratio, ratio);
+          beyond += ratio > 3.0 ? 1 : 0;
+        }
+        return is_running(s);
+      },
+      75s))
+      << "state " << snap.state;
+  EXPECT_GT(known, 0) << "north so far is published while aligning";
+  EXPECT_EQ(beyond, 0) << "of " << known << " reads; worst " << worst_ratio << " sigma";
+  // Navigating on the north found.
+  EXPECT_EQ(snap.status_flags & (ROTAHRS_FLAG_GYROCOMPASS | ROTAHRS_FLAG_HEADING_UNKNOWN), 0U);
+  const double sigma_deg = snap.sigma_heading_rad * kRadToDeg;
+  EXPECT_LT(sigma_deg, 10.0);
+  EXPECT_LT(std::abs(wrap_deg(snap.heading_rad * kRadToDeg - kTruthHeadingDeg)), 3.0 * sigma_deg)
+      << "heading " << snap.heading_rad * kRadToDeg << ", 1-sigma " << sigma_deg;
+  std::cout << "[ gyrocompass over DDS ] " << known << " aligning reads with north, worst " << worst_ratio
+            << " sigma; navigating " << wrap_deg(snap.heading_rad * kRadToDeg - kTruthHeadingDeg)
+            << " deg off at a 1-sigma of " << sigma_deg << " deg\n";
   d.stop();
 }
 
