@@ -68,6 +68,45 @@ void BM_SnapshotRead(benchmark::State& state) {
 }
 BENCHMARK(BM_SnapshotRead);
 
+// Issue 15: the core words only (time, attitude, rates, state, flags), beside the whole read.
+void BM_SnapshotReadCore(benchmark::State& state) {
+  ipc::SnapshotWriter writer({.name = kSegment, .mode = 0600, .group = {}});
+  writer.publish(ipc::test::make_pattern(1));
+  ipc::SnapshotReader reader({.name = kSegment, .stale_after_ns = 3'600'000'000'000});  // no heartbeat here
+  ipc::SnapshotCore c{};
+  for (auto _ : state) {
+    if (reader.read(c) != ipc::ReadResult::kOk) state.SkipWithError("read failed");
+    benchmark::DoNotOptimize(c);
+  }
+}
+BENCHMARK(BM_SnapshotReadCore);
+
+// ... with a writer at 2 kHz (the fastest IMU rate the daemon runs) on the other core.
+void BM_SnapshotReadCoreUnder2kHzWriter(benchmark::State& state) {
+  ipc::SnapshotWriter writer({.name = kSegment, .mode = 0600, .group = {}});
+  writer.publish(ipc::test::make_pattern(1));
+  std::atomic<bool> stop{false};
+  std::thread writer_thread([&] {
+    std::uint64_t i = 2;
+    for (auto next = std::chrono::steady_clock::now(); !stop.load(std::memory_order_relaxed);) {
+      next += 500us;
+      std::this_thread::sleep_until(next);
+      writer.publish(ipc::test::make_pattern(i++));
+    }
+  });
+  ipc::SnapshotReader reader({.name = kSegment});
+  ipc::SnapshotCore c{};
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(reader.read(c));
+    benchmark::DoNotOptimize(c);
+  }
+  stop = true;
+  writer_thread.join();
+  state.counters["retries_per_read"] =
+      benchmark::Counter(static_cast<double>(reader.retries()) / static_cast<double>(state.iterations()));
+}
+BENCHMARK(BM_SnapshotReadCoreUnder2kHzWriter);
+
 // A reader while another thread publishes flat out: the cost with retries.
 void BM_SnapshotReadUnderWriter(benchmark::State& state) {
   ipc::SnapshotWriter writer({.name = kSegment, .mode = 0600, .group = {}});

@@ -15,6 +15,7 @@
 #include <boost/interprocess/mapped_region.hpp>
 #include <boost/interprocess/shared_memory_object.hpp>
 #include <cerrno>
+#include <cstddef>
 #include <cstring>
 #include <iomanip>
 #include <sstream>
@@ -447,31 +448,56 @@ bool SnapshotReader::name_still_ours() const {
   return fstat(fd.fd, &st) == 0 && st.st_dev == mapping_->dev && st.st_ino == mapping_->ino;
 }
 
-ReadResult SnapshotReader::copy(Snapshot& out) {
+template <class Load>
+ReadResult SnapshotReader::seqlock_read(Load&& load) {
   const std::uint64_t* payload = mapping_->words + word(ROTAHRS_SHM_OFF_SNAPSHOT);
   const auto seq = at(mapping_->words, word(ROTAHRS_SHM_OFF_SEQ));
-  Words words{};
   for (unsigned attempt = 0; attempt < options_.max_retries; ++attempt) {
-    // Seqlock read (Boehm 2012): seq (acquire), relaxed loads, acquire fence, seq again.
+    // seq (acquire), relaxed loads, acquire fence, seq again.
     const std::uint64_t before = seq.load(std::memory_order_acquire);
     if (before & 1U) {
       ++retries_;
       cpu_relax();
       continue;
     }
-    for (std::size_t i = 0; i < kWords; ++i) words[i] = at(payload, i).load(std::memory_order_relaxed);
+    load(payload);
     std::atomic_thread_fence(std::memory_order_acquire);
-    if (seq.load(std::memory_order_relaxed) == before) {
-      out = std::bit_cast<Snapshot>(words);
+    if (seq.load(std::memory_order_relaxed) == before)
       return before == 0 ? ReadResult::kStale : ReadResult::kOk;  // 0: nothing published yet
-    }
     ++retries_;
     cpu_relax();
   }
   return ReadResult::kBusy;
 }
 
-ReadResult SnapshotReader::read(Snapshot& out, WriterInfo* info) {
+ReadResult SnapshotReader::copy(Snapshot& out) {
+  Words words{};
+  const ReadResult r = seqlock_read([&](const std::uint64_t* payload) {
+    for (std::size_t i = 0; i < kWords; ++i) words[i] = at(payload, i).load(std::memory_order_relaxed);
+  });
+  if (r != ReadResult::kBusy) out = std::bit_cast<Snapshot>(words);
+  return r;
+}
+
+// The core's words, where the snapshot has them.
+constexpr std::size_t kCoreLeadWords = offsetof(Snapshot, accel_d_m_s2) / 8;  // t_ns .. w_nd_d_rad_s
+static_assert(offsetof(SnapshotCore, state) == 8 * kCoreLeadWords && kCoreLeadWords == 12 &&
+                  offsetof(Snapshot, w_nd_d_rad_s) == 8 * (kCoreLeadWords - 3) && sizeof(SnapshotCore) == 8 * 14,
+              "SnapshotCore: the snapshot's leading words, then state and status_flags");
+
+ReadResult SnapshotReader::copy(SnapshotCore& out) {
+  std::array<std::uint64_t, kCoreLeadWords + 2> words{};
+  const ReadResult r = seqlock_read([&](const std::uint64_t* payload) {
+    for (std::size_t i = 0; i < kCoreLeadWords; ++i) words[i] = at(payload, i).load(std::memory_order_relaxed);
+    words[kCoreLeadWords] = at(payload, offsetof(Snapshot, state) / 8).load(std::memory_order_relaxed);
+    words[kCoreLeadWords + 1] = at(payload, offsetof(Snapshot, status_flags) / 8).load(std::memory_order_relaxed);
+  });
+  if (r != ReadResult::kBusy) out = std::bit_cast<SnapshotCore>(words);
+  return r;
+}
+
+template <class Out>
+ReadResult SnapshotReader::checked_read(Out& out, WriterInfo* info) {
   const std::int64_t now = now_ns(CLOCK_MONOTONIC);
   // 1. Attach, or re-attach if a new writer has replaced the segment or the
   //    writer's lock is free (attach then says "no writer").
@@ -541,5 +567,8 @@ ReadResult SnapshotReader::read(Snapshot& out, WriterInfo* info) {
   }
   return result;
 }
+
+ReadResult SnapshotReader::read(Snapshot& out, WriterInfo* info) { return checked_read(out, info); }
+ReadResult SnapshotReader::read(SnapshotCore& out, WriterInfo* info) { return checked_read(out, info); }
 
 }  // namespace rotahrs::ipc

@@ -18,6 +18,20 @@
 namespace rotahrs::ipc {
 
 using Snapshot = ::rotahrs_snapshot;
+
+// What a high-rate local consumer (a control loop) reads: time, attitude,
+// rates, state and flags, the snapshot's words 0-11, 20 and 23, under the
+// same seqlock and checks as the whole snapshot, in fewer cache lines
+// (docs/snapshot-layout.md, "Reading part of it").
+struct SnapshotCore {
+  std::int64_t t_ns;
+  std::uint64_t output_count;
+  double q_d_n[4];
+  double pitch_rad, roll_rad, heading_rad;
+  double w_nd_d_rad_s[3];
+  std::uint64_t state;
+  std::uint64_t status_flags;
+};
 using WriterInfo = ::rotahrs_writer_info;
 
 enum class ReadResult {
@@ -98,6 +112,8 @@ class SnapshotReader {
   // Not thread-safe: one reader per thread. Never blocks, not even on a
   // FIFO at the name (refused as not ours: kVersionMismatch).
   ReadResult read(Snapshot& out, WriterInfo* info = nullptr);
+  // The same for the core words only; the same results and reasons.
+  ReadResult read(SnapshotCore& out, WriterInfo* info = nullptr);
 
   // Why the last read was not kOk, naming the file; empty after kOk.
   const std::string& reason() const noexcept { return reason_; }
@@ -111,6 +127,12 @@ class SnapshotReader {
   bool writer_alive() const;
   bool name_still_ours() const;
   ReadResult copy(Snapshot& out);
+  ReadResult copy(SnapshotCore& out);
+  // Seqlock read (Boehm 2012) of what load() takes from the payload.
+  template <class Load>
+  ReadResult seqlock_read(Load&& load);
+  template <class Out>
+  ReadResult checked_read(Out& out, WriterInfo* info);
 
   ReaderOptions options_;
   std::string shm_path_;  // "/<name>" for shm_open

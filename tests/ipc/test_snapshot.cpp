@@ -10,10 +10,12 @@
 
 #include <gtest/gtest.h>
 #include <atomic>
+#include <bit>
 #include <boost/interprocess/mapped_region.hpp>
 #include <boost/interprocess/shared_memory_object.hpp>
 #include <chrono>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <thread>
 #include <vector>
@@ -137,6 +139,68 @@ TEST(Snapshot, ReaderGetsExactlyWhatWasPublished) {
   EXPECT_EQ(info.writer_pid, static_cast<std::uint64_t>(getpid()));
   EXPECT_EQ(info.generation, 1U);
   EXPECT_GE(info.heartbeat_age_ns, 0);
+}
+
+// The core read (issue 15) takes the snapshot's words 0-11, state and status_flags.
+static bool core_matches(const SnapshotCore& c, const Snapshot& s) {
+  return c.t_ns == s.t_ns && c.output_count == s.output_count && std::memcmp(c.q_d_n, s.q_d_n, sizeof c.q_d_n) == 0 &&
+         std::bit_cast<std::uint64_t>(c.pitch_rad) == std::bit_cast<std::uint64_t>(s.pitch_rad) &&
+         std::bit_cast<std::uint64_t>(c.roll_rad) == std::bit_cast<std::uint64_t>(s.roll_rad) &&
+         std::bit_cast<std::uint64_t>(c.heading_rad) == std::bit_cast<std::uint64_t>(s.heading_rad) &&
+         std::memcmp(c.w_nd_d_rad_s, s.w_nd_d_rad_s, sizeof c.w_nd_d_rad_s) == 0 && c.state == s.state &&
+         c.status_flags == s.status_flags;
+}
+
+TEST(Snapshot, TheCoreReadGetsThoseWordsOfWhatWasPublished) {
+  SegmentName name;
+  SnapshotWriter writer({.name = name, .mode = 0600, .group = {}});
+  SnapshotReader reader({.name = name});
+  SnapshotCore c{};
+  EXPECT_EQ(reader.read(c), ReadResult::kStale) << "nothing published yet";
+  for (const std::uint64_t i : {42ULL, 43ULL}) {
+    const Snapshot sent = make_pattern(i);
+    writer.publish(sent);
+    WriterInfo info{};
+    ASSERT_EQ(reader.read(c, &info), ReadResult::kOk);
+    EXPECT_TRUE(core_matches(c, sent)) << i;
+    EXPECT_EQ(info.writer_pid, static_cast<std::uint64_t>(getpid()));
+  }
+}
+
+// Torn core reads: the words it takes are from one write, with a writer flat out.
+TEST(Snapshot, NoTornCoreReadsUnderAFlatOutWriter) {
+  constexpr std::uint64_t kReads = 2'000'000;
+  constexpr auto kCap = 60s;
+  SegmentName name;
+  std::atomic<bool> stop{false};
+  SnapshotWriter writer({.name = name, .mode = 0600, .group = {}});
+  writer.publish(make_pattern(1));
+  std::thread writer_thread([&] {
+    std::uint64_t i = 2;
+    while (!stop.load(std::memory_order_relaxed))
+      for (int k = 0; k < 1024; ++k) writer.publish(make_pattern(i++));
+  });
+  SnapshotReader reader({.name = name});
+  SnapshotCore c{};
+  std::uint64_t reads = 0, torn = 0, changes = 0;
+  std::int64_t last = -1;
+  const auto end = Clock::now() + kCap;
+  while (reads < kReads && Clock::now() < end) {
+    if (reader.read(c) != ReadResult::kOk) continue;
+    ++reads;
+    if (!core_matches(c, make_pattern(static_cast<std::uint64_t>(c.t_ns)))) ++torn;
+    if (c.t_ns != last) ++changes;
+    last = c.t_ns;
+  }
+  stop = true;
+  writer_thread.join();
+  std::printf("[ core stress ] %llu reads, %llu torn, %llu retries, %llu changes seen\n",
+              static_cast<unsigned long long>(reads), static_cast<unsigned long long>(torn),
+              static_cast<unsigned long long>(reader.retries()), static_cast<unsigned long long>(changes));
+  EXPECT_GT(reader.retries(), 0U) << "writes overlapped copies, or the test proves nothing";
+  EXPECT_GT(changes, 2U);
+  EXPECT_EQ(torn, 0U);
+  EXPECT_GE(reads, 100'000U);
 }
 
 TEST(Snapshot, LayoutOnDiskMatchesTheDocumentedOffsets) {
