@@ -517,6 +517,9 @@ const KeyTable& table() {
              FIELD(sim.accel_noise_ug_rthz));
     k.number("sim.encoder_delay_s", "s", 0.0, 1.0, "simulated encoders report the angle this much late",
              FIELD(sim.encoder_delay_s));
+    k.number("sim.imu_clock_ppm", "ppm", -1000.0, 1000.0,
+             "simulated IMU clock against CLOCK_MONOTONIC: samples this much more often than imu.rate_hz",
+             FIELD(sim.imu_clock_ppm));
     k.integer("sim.seed", "-", 0, std::numeric_limits<std::int64_t>::max(), "random seed of the error models",
               FIELD(sim.seed));
     k.number("sim.install_pitch_deg", "deg", -10.0, 10.0, "true installation error C_b_r, 3-1-2 pitch",

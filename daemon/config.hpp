@@ -225,6 +225,10 @@ struct SimSettings {
   double accel_bias_mg = 5.0;                                   // constant accelerometer bias, mg (all axes)
   double accel_noise_ug_rthz = 0.0;                             // white noise, ug/sqrt(Hz)
   double encoder_delay_s = 0.0;                                 // the encoder reports the angle this much earlier, s
+  // The IMU's own crystal against CLOCK_MONOTONIC, ppm: its samples come
+  // 1 + ppm 1e-6 times as often as imu.rate_hz says, each stamped at data
+  // ready on CLOCK_MONOTONIC, as an IIO device's are (issue 15).
+  double imu_clock_ppm = 0.0;
   std::uint64_t seed = 1;
   // True installation error C_b_r of the simulated IMU, 3-1-2 angles (deg).
   double install_pitch_deg = 0.0, install_roll_deg = 0.0, install_yaw_deg = 0.0;

@@ -54,7 +54,8 @@ SimImu::SimImu(const DaemonConfig& cfg, const SimWorld& world)
       faults_(cfg.fault),
       gyro_range_rad_s_(cfg.imu.gyro_range_deg_s * kDegToRad),
       accel_range_m_s2_(cfg.imu.accel_range_g * 9.80665),
-      loop_(world.t0_ns(), std::llround(1e9 / cfg.imu.rate_hz), stats_, /*catch_up=*/true),
+      loop_(world.t0_ns(), std::llround(1e9 / (cfg.imu.rate_hz * (1.0 + cfg.sim.imu_clock_ppm * 1e-6))), stats_,
+            /*catch_up=*/true),
       gyro_(sim_gyro_errors(cfg.sim), sensors::derive_seed(cfg.sim.seed, 1)),
       accel_(sim_accel_errors(cfg.sim), sensors::derive_seed(cfg.sim.seed, 2)),
       bad_left_(cfg.fault.bad_samples_count) {}

@@ -18,6 +18,7 @@ rotahrs_test(test_record_replay SOURCES test_record_replay.cpp LIBS rotahrs_daem
 rotahrs_test(test_gpiod_backend SOURCES test_gpiod_backend.cpp LIBS rotahrs_daemon LABELS unit hardware)
 # imu.backend = "iio" through make_backends on a fake sysfs tree and FIFO.
 rotahrs_test(test_iio_backend SOURCES test_iio_backend.cpp LIBS rotahrs_daemon LABELS unit hardware)
+rotahrs_test(test_sim_backends SOURCES test_sim_backends.cpp LIBS rotahrs_daemon LABELS unit)
 rotahrs_test(test_daemon_outputs SOURCES test_daemon_outputs.cpp LIBS rotahrs_dds rotahrs_snapshot rotahrs_storage nlohmann_json::nlohmann_json LABELS integration)
 target_compile_definitions(test_daemon_outputs PRIVATE ROTAHRSD_PATH="$<TARGET_FILE:rotahrsd>" ROTAHRS_CLI="$<TARGET_FILE:rotahrs>")
 add_dependencies(test_daemon_outputs rotahrsd rotahrs)
