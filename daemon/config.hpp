@@ -206,9 +206,13 @@ struct EstimatorSettings {
   NavigatorSettings nav = [] {
     NavigatorSettings n;
     n.filter = FilterKind::kEkf;
-    // max_encoder_extrapolation_s stays 0: the extrapolation's error grows
-    // with the table's acceleration and is not in the 1-sigma (with 0.5 s
-    // steps and 7.5 ms, records 1.5 x beyond 3 sigma, test_record_replay).
+    // Two motor periods at 200 Hz: a sample need not wait for the encoder
+    // angle after it when the newest is this close, which an IMU on its own
+    // clock would otherwise do for up to a motor period (the phase walk,
+    // docs/performance.md). The navigator cuts it to what keeps the angle
+    // exact at the scheme's acceleration (41 ms for 8 s steps and 0.03 deg
+    // encoders, 2.6 ms for 0.5 s steps).
+    n.max_encoder_extrapolation_s = 0.01;
     return n;
   }();
   std::string calibration_file;  // installation calibration; "" = <state_dir>/calibration.toml if it exists

@@ -119,6 +119,12 @@ Navigator::Navigator(const NavigatorSettings& settings)
   const double hole_s = settings.gap_factor / settings.imu_rate_hz;
   table_tolerance_rad_ =
       std::max(settings.encoder_resolution_deg * kDegToRad, table_accel_max_rad_s2() * hole_s * hole_s / 8.0);
+  // Extrapolate only as far as the table's acceleration keeps the angle
+  // exact, a h (h + dt) / 2 <= that tolerance with pairs dt <= h apart;
+  // beyond, a sample waits for the encoder angle after it, as without.
+  if (const double a = table_accel_max_rad_s2(); a > 0.0)
+    max_extrapolation_ns_ =
+        std::min<std::int64_t>(max_extrapolation_ns_, std::llround(std::sqrt(table_tolerance_rad_ / a) * 1e9));
   flags_.heading_known = heading_.known;
   gyrocompass_next_check_s_ = s_.level_window_s;
 }
