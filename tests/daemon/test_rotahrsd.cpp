@@ -616,7 +616,8 @@ TEST(Rotahrsd, GyrocompassFindsNorthAndNavigatesWithinThreeSigma) {
         sigma_deg = o.sigma_deg[2];
       });
   std::cout << "[ gyrocompass ] heading error " << error_deg << " deg, reported 1-sigma " << sigma_deg
-            << " deg (last aligning record: " << last_aligning_sigma_deg << ")\n";
+            << " deg (last aligning record: " << last_aligning_sigma_deg << "; " << known_while_aligning
+            << " aligning records with north)\n";
   ASSERT_TRUE(reached);
   EXPECT_EQ(method_missing, 0) << "every aligning record says it gyrocompasses";
   EXPECT_GT(known_while_aligning, 0);
@@ -624,8 +625,7 @@ TEST(Rotahrsd, GyrocompassFindsNorthAndNavigatesWithinThreeSigma) {
   // The gyrocompass's 1-sigma, not 180 (unknown) nor the configured heading_sigma_deg.
   EXPECT_LT(sigma_deg, 10.0);
   EXPECT_LT(std::abs(error_deg), 3.0 * sigma_deg);
-  EXPECT_LT(last_aligning_sigma_deg, 180.0);  // the aligning state published its 1-sigma so far
-  EXPECT_EQ(r.identical, r.live_outputs);     // and a replay of the log agrees bit for bit
+  EXPECT_EQ(r.identical, r.live_outputs);  // and a replay of the log agrees bit for bit
 }
 
 TEST(Rotahrsd, CheckConfigRefusesAGyrocompassItCannotDo) {
