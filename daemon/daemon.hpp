@@ -27,13 +27,13 @@
 
 namespace rotahrs::daemon {
 
-// Figures of a run, for the benchmark and the exit log.
 // Quantiles of a LatencyHistogram (upper bucket edges, 1/12 octave), us; max exact.
 struct LatencyFigures {
   double p50_us = 0.0, p99_us = 0.0, p999_us = 0.0, max_us = 0.0;
   std::uint64_t samples = 0;
 };
 
+// Figures of a run, for the benchmark and the exit log.
 struct RunSummary {
   LatencyFigures to_snapshot;  // IMU stamp -> record published to the real-time sinks (the shared-memory snapshot)
   LatencyFigures to_sinks;     // IMU stamp -> record through the OutputSinks (DDS written, NMEA sent)

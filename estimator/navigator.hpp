@@ -67,7 +67,7 @@ struct NavigatorSettings {
   // error is the table's: a h (h + dt) / 2 with acceleration a, horizon h,
   // encoder interval dt (docs/design.md sec. 10.1); with
   // table_accel_max_rad_s2 known it is cut to the horizon at which that
-  // stays within table angle's tolerance (exact). 0: always hold, s.
+  // stays within the tolerance of an exact table angle. 0: always hold, s.
   double max_encoder_extrapolation_s = 0.0;
   // An interval above gap_factor / imu_rate_hz is a gap: 1.5 makes one lost
   // sample a gap, bridged with the encoders. A sample's rate is its own
