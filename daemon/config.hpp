@@ -206,13 +206,13 @@ struct EstimatorSettings {
   NavigatorSettings nav = [] {
     NavigatorSettings n;
     n.filter = FilterKind::kEkf;
-    // Two motor periods at 200 Hz: a sample need not wait for the encoder
-    // angle after it when the newest is this close, which an IMU on its own
-    // clock would otherwise do for up to a motor period (the phase walk,
-    // docs/performance.md). The navigator cuts it to what keeps the angle
-    // exact at the scheme's acceleration (41 ms for 8 s steps and 0.03 deg
-    // encoders, 2.6 ms for 0.5 s steps).
-    n.max_encoder_extrapolation_s = 0.01;
+    // max_encoder_extrapolation_s stays 0, though it would end the phase
+    // walk of an IMU on its own clock (docs/performance.md): extrapolated
+    // angles lag the table's acceleration, and the table gyro calibration
+    // and the filter's rate reference take the table's rate from them.
+    // With 10 ms, DaemonGyroCal (2 s steps) peaked at 0.29 deg, against
+    // 0.07 with it off.
+    n.max_encoder_extrapolation_s = 0.0;
     return n;
   }();
   std::string calibration_file;  // installation calibration; "" = <state_dir>/calibration.toml if it exists
