@@ -210,8 +210,8 @@ struct EstimatorSettings {
     // walk of an IMU on its own clock (docs/performance.md): extrapolated
     // angles lag the table's acceleration, and the table gyro calibration
     // and the filter's rate reference take the table's rate from them.
-    // With 10 ms, DaemonGyroCal (2 s steps) peaked at 0.29 deg, against
-    // 0.07 with it off.
+    // Unproven either way: DaemonGyroCal (2 s steps, under load) failed
+    // with 10 ms (0.29 deg) and once with 0 too (0.31; 0.07 in another run).
     n.max_encoder_extrapolation_s = 0.0;
     return n;
   }();
