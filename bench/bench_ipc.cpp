@@ -56,77 +56,55 @@ void BM_SnapshotPublish(benchmark::State& state) {
 }
 BENCHMARK(BM_SnapshotPublish);
 
-void BM_SnapshotRead(benchmark::State& state) {
+// One read of Out (the whole snapshot, or issue 15's core words: time,
+// attitude, rates, state, flags), no writer running.
+template <class Out>
+void snapshot_read(benchmark::State& state) {
   ipc::SnapshotWriter writer({.name = kSegment, .mode = 0600, .group = {}});
   writer.publish(ipc::test::make_pattern(1));
   ipc::SnapshotReader reader({.name = kSegment, .stale_after_ns = 3'600'000'000'000});  // no heartbeat here
-  ipc::Snapshot s{};
+  Out out{};
   for (auto _ : state) {
-    if (reader.read(s) != ipc::ReadResult::kOk) state.SkipWithError("read failed");
-    benchmark::DoNotOptimize(s);
+    if (reader.read(out) != ipc::ReadResult::kOk) state.SkipWithError("read failed");
+    benchmark::DoNotOptimize(out);
   }
 }
+void BM_SnapshotRead(benchmark::State& state) { snapshot_read<ipc::Snapshot>(state); }
 BENCHMARK(BM_SnapshotRead);
-
-// Issue 15: the core words only (time, attitude, rates, state, flags), beside the whole read.
-void BM_SnapshotReadCore(benchmark::State& state) {
-  ipc::SnapshotWriter writer({.name = kSegment, .mode = 0600, .group = {}});
-  writer.publish(ipc::test::make_pattern(1));
-  ipc::SnapshotReader reader({.name = kSegment, .stale_after_ns = 3'600'000'000'000});  // no heartbeat here
-  ipc::SnapshotCore c{};
-  for (auto _ : state) {
-    if (reader.read(c) != ipc::ReadResult::kOk) state.SkipWithError("read failed");
-    benchmark::DoNotOptimize(c);
-  }
-}
+void BM_SnapshotReadCore(benchmark::State& state) { snapshot_read<ipc::SnapshotCore>(state); }
 BENCHMARK(BM_SnapshotReadCore);
 
-// ... with a writer at 2 kHz (the fastest IMU rate the daemon runs) on the other core.
-void BM_SnapshotReadCoreUnder2kHzWriter(benchmark::State& state) {
+// A read of Out while another thread publishes every `period` (0: flat
+// out): the cost with retries.
+template <class Out>
+void snapshot_read_under_writer(benchmark::State& state, std::chrono::microseconds period) {
   ipc::SnapshotWriter writer({.name = kSegment, .mode = 0600, .group = {}});
   writer.publish(ipc::test::make_pattern(1));
   std::atomic<bool> stop{false};
   std::thread writer_thread([&] {
     std::uint64_t i = 2;
     for (auto next = std::chrono::steady_clock::now(); !stop.load(std::memory_order_relaxed);) {
-      next += 500us;
-      std::this_thread::sleep_until(next);
+      if (period.count() > 0) std::this_thread::sleep_until(next += period);
       writer.publish(ipc::test::make_pattern(i++));
     }
   });
   ipc::SnapshotReader reader({.name = kSegment});
-  ipc::SnapshotCore c{};
+  Out out{};
   for (auto _ : state) {
-    benchmark::DoNotOptimize(reader.read(c));
-    benchmark::DoNotOptimize(c);
+    benchmark::DoNotOptimize(reader.read(out));
+    benchmark::DoNotOptimize(out);
   }
   stop = true;
   writer_thread.join();
   state.counters["retries_per_read"] =
       benchmark::Counter(static_cast<double>(reader.retries()) / static_cast<double>(state.iterations()));
+}
+// The core words with a writer at 2 kHz (the fastest IMU rate the daemon runs) on the other core.
+void BM_SnapshotReadCoreUnder2kHzWriter(benchmark::State& state) {
+  snapshot_read_under_writer<ipc::SnapshotCore>(state, 500us);
 }
 BENCHMARK(BM_SnapshotReadCoreUnder2kHzWriter);
-
-// A reader while another thread publishes flat out: the cost with retries.
-void BM_SnapshotReadUnderWriter(benchmark::State& state) {
-  ipc::SnapshotWriter writer({.name = kSegment, .mode = 0600, .group = {}});
-  writer.publish(ipc::test::make_pattern(1));
-  std::atomic<bool> stop{false};
-  std::thread writer_thread([&] {
-    std::uint64_t i = 2;
-    while (!stop.load(std::memory_order_relaxed)) writer.publish(ipc::test::make_pattern(i++));
-  });
-  ipc::SnapshotReader reader({.name = kSegment});
-  ipc::Snapshot s{};
-  for (auto _ : state) {
-    benchmark::DoNotOptimize(reader.read(s));
-    benchmark::DoNotOptimize(s);
-  }
-  stop = true;
-  writer_thread.join();
-  state.counters["retries_per_read"] =
-      benchmark::Counter(static_cast<double>(reader.retries()) / static_cast<double>(state.iterations()));
-}
+void BM_SnapshotReadUnderWriter(benchmark::State& state) { snapshot_read_under_writer<ipc::Snapshot>(state, 0us); }
 BENCHMARK(BM_SnapshotReadUnderWriter);
 
 // Round trip, structured like ddsperf's ping-pong so the two compare like
