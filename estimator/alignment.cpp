@@ -2,23 +2,36 @@
 
 #include <cmath>
 
+#include <Eigen/Eigenvalues>
+
 #include "estimator/ahrs.hpp"
 
 namespace rotahrs {
 
 void Leveller::reset() {
   sum_f_d_dt_.setZero();
+  sum_f_b_dt_.setZero();
+  sum_C_d_b_dt_.setZero();
   averaged_s_ = 0.0;
 }
 
 void Leveller::add(const Vec3& accel_m_s2, const TableAngles& table, double dt_s) {
-  sum_f_d_dt_.noalias() += (C_r_d(table) * C_b_r_) * accel_m_s2 * dt_s;
+  const Mat3 C_b_d = C_r_d(table) * C_b_r_;
+  sum_f_d_dt_.noalias() += C_b_d * accel_m_s2 * dt_s;
+  sum_f_b_dt_ += accel_m_s2 * dt_s;
+  sum_C_d_b_dt_ += C_b_d.transpose() * dt_s;
   averaged_s_ += dt_s;
 }
 
 LevelEstimate Leveller::estimate() const {
   LevelEstimate e = level_vehicle(averaged_s_ > 0.0 ? Vec3(sum_f_d_dt_ / averaged_s_) : Vec3(0, 0, 1));
   e.averaged_s = averaged_s_;
+  if (averaged_s_ <= 0.0) return e;
+  // The bias from the means (alignment.hpp); solved only where separable.
+  const Mat3 M = sum_C_d_b_dt_ / averaged_s_;
+  const Mat3 A = Mat3::Identity() - M * M.transpose();
+  e.bias_separation = std::max(0.0, Eigen::SelfAdjointEigenSolver<Mat3>(A, Eigen::EigenvaluesOnly).eigenvalues()(0));
+  if (e.bias_separation > 1e-6) e.accel_bias_b_m_s2 = A.ldlt().solve(sum_f_b_dt_ / averaged_s_ - M * e.mean_f_d_m_s2);
   return e;
 }
 

@@ -6,6 +6,13 @@
 // while an accelerometer bias fixed in b is turned by the table: averaged over
 // whole rotation cycles (integral of C_r_d = 0) it cancels. A static window
 // keeps the bias: 5 mg tilts the answer by about 0.29 deg.
+//
+// The same window measures that bias: f_b = C_d_b g_d + b_b, so with
+// M = mean(C_d_b) the means obey mean f_b = M g_d + b_b and
+// mean f_d = g_d + M^T b_b, whence (I - M M^T) b_b = mean f_b - M mean f_d.
+// Over whole cycles M is near zero and b_b is all but mean f_b; with the
+// table held M is a rotation, I - M M^T is singular and the bias is not
+// separable from the tilt (docs/estimator.md sec. 4.5).
 #include "core/frames.hpp"
 
 namespace rotahrs {
@@ -13,8 +20,12 @@ namespace rotahrs {
 struct LevelEstimate {
   double pitch_rad = 0.0;
   double roll_rad = 0.0;
-  double averaged_s = 0.0;  // s of data in the mean
-  Vec3 mean_f_d_m_s2;       // mean specific force in d
+  double averaged_s = 0.0;                // s of data in the mean
+  Vec3 mean_f_d_m_s2;                     // mean specific force in d
+  Vec3 accel_bias_b_m_s2 = Vec3::Zero();  // the window's accelerometer bias, b frame, m/s^2
+  // Smallest eigenvalue of I - M M^T, -: 1 over whole cycles, 0 with the
+  // table held (bias unobservable); the bias's noise grows as 1/sqrt of it.
+  double bias_separation = 0.0;
 };
 
 class Leveller {
@@ -29,6 +40,8 @@ class Leveller {
  private:
   Mat3 C_b_r_;
   Vec3 sum_f_d_dt_ = Vec3::Zero();
+  Vec3 sum_f_b_dt_ = Vec3::Zero();
+  Mat3 sum_C_d_b_dt_ = Mat3::Zero();
   double averaged_s_ = 0.0;
 };
 

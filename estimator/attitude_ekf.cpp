@@ -54,6 +54,13 @@ void AttitudeEkf::start(double tilt_sigma_rad, double heading_sigma_rad) {
   clear_window();
 }
 
+void AttitudeEkf::seed_accel_bias(const Vec3& bias_m_s2, double sigma_m_s2) {
+  const double variance = sigma_m_s2 * sigma_m_s2;
+  if (!(variance < P_.diagonal().segment<3>(kAccelBias).minCoeff())) return;
+  accel_bias_m_s2_ = bias_m_s2;
+  isolate(P_, kAccelBias, variance);
+}
+
 void AttitudeEkf::clone_attitude(const Mat3& C_d_n) {
   if (!clone_valid_) {
     creep_rad_s_.setZero();

@@ -147,6 +147,11 @@ class AttitudeEkf {
   // attitude dropped. The first start sets the biases to zero with the
   // specification's 1-sigma.
   void start(double tilt_sigma_rad, double heading_sigma_rad);
+  // The levelling measured the accelerometer bias (b frame, m/s^2) to this
+  // 1-sigma: taken where it knows better than the filter does, with its
+  // correlations dropped. Without it the filter starts at zero and, until a
+  // turn separates bias from tilt, pulls the tilt by the bias's share.
+  void seed_accel_bias(const Vec3& bias_m_s2, double sigma_m_s2);
   // Adds variance to the attitude (what a bridged gap may have hidden), rad.
   void inflate_attitude(double sigma_rad);
   void set_heading_sigma(double sigma_rad);

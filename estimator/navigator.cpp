@@ -512,6 +512,7 @@ bool Navigator::process(const Pending& p, NavOutput& out) {
       // the accelerometers only (docs/estimator.md sec. 4.5).
       start_navigating(s.t_ns, acc.total_deg, heading_.sigma_deg,
                        std::max(acc.total_deg, s_.ekf.levelled_sigma_min_deg));
+      if (ekf_on()) seed_filter_accel_bias(level);
     }
   } else if (state_ == NavState::kNavigating) {
     if (p.after_gap) {
@@ -551,6 +552,20 @@ bool Navigator::alignment_done(double nominal_dt_s) {
   if (s_.gyrocompass_target_sigma_deg <= 0.0 || averaged_s < gyrocompass_next_check_s_ - half_sample_s) return false;
   gyrocompass_next_check_s_ += s_.level_window_s;
   return gyrocompass_estimate().sigma_deg <= s_.gyrocompass_target_sigma_deg;
+}
+
+void Navigator::seed_filter_accel_bias(const LevelEstimate& level) {
+  // Below this the window's turns hardly separate the bias from the tilt
+  // (alignment.hpp); the noise would grow by more than sqrt(2).
+  constexpr double kMinBiasSeparation = 0.5;
+  const bool bias_separable =
+      s_.level_whole_cycles && level_table_rotated_ && level.bias_separation >= kMinBiasSeparation;
+  if (!bias_separable) return;
+  // The white noise over the window, and no better than the tilt's floor
+  // (the same unmodelled encoder and timing errors reach both).
+  const double noise_m_s2 = s_.accel_noise_m_s2_rthz / std::sqrt(level.averaged_s * level.bias_separation);
+  const double floor_m_s2 = s_.ekf.levelled_sigma_min_deg * kDegToRad * level.mean_f_d_m_s2.norm();
+  ekf_.seed_accel_bias(level.accel_bias_b_m_s2, std::hypot(noise_m_s2, floor_m_s2));
 }
 
 LevelAccuracy Navigator::level_accuracy(const LevelEstimate& level) const {

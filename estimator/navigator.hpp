@@ -361,6 +361,8 @@ class Navigator {
   // level_sigma_deg feeds the paper's 1-sigma model, ekf_tilt_sigma_deg the filter's start.
   void restart_levelling();  // a new levelling window, the table's rotation through it not yet broken
   void start_navigating(std::int64_t t_ns, double level_sigma_deg, double heading_sigma_deg, double ekf_tilt_sigma_deg);
+  // ekf: the levelling window's accelerometer bias as the filter's start.
+  void seed_filter_accel_bias(const LevelEstimate& level);
   // The IMU attitude while levelling, from the levelling so far (the gyro
   // calibration needs it only to remove the Earth rate).
   Mat3 provisional_C_b_n(const TableAngles& table) const;

@@ -1,12 +1,13 @@
-// rotahrsd with online gyro calibration (estimator.gyro_cal) on the simulated
-// rig with the paper's constant gyro errors (15 deg/h bias, 0.2 % scale
-// factor, 0.6 deg misalignment in the paper's sign pattern; 5 mg
-// accelerometer bias): levelling takes the first rotation cycle, and from
-// the second cycle on (all of navigation) the error against the simulator's
-// truth stays at the calibrated level instead of the paper's 1.4-2.0 deg.
+// rotahrsd with online gyro calibration (estimator.gyro_cal) and its
+// default filter (ekf) on the simulated rig with the paper's constant gyro
+// errors (15 deg/h bias, 0.2 % scale factor, 0.6 deg misalignment in the
+// paper's sign pattern; 5 mg accelerometer bias): levelling takes the first
+// rotation cycle, and from the second cycle on (all of navigation) the error
+// against the simulator's truth stays at the calibrated level instead of the
+// paper's 1.4-2.0 deg, and every record within 3 sigma.
 // The run's record log then replays bit for bit over every NavOutput field.
 //
-// Built twice: the CI variant (2 s steps, two navigating cycles, ~100 s) and
+// Built twice: the short variant (2 s steps, two navigating cycles, ~100 s) and
 // the long one (ROTAHRS_GYRO_CAL_LONG: the paper's 8 s steps, 10 minutes;
 // ctest -L long).
 #include <gtest/gtest.h>
@@ -37,8 +38,10 @@ constexpr double kStepS = 2.0;  // 32 s cycles
 constexpr double kRunS = 3 * 16 * kStepS + 2.0;
 #endif
 
-// Runs the daemon with the paper's errors and returns its summary; the log files in `files`.
-daemon::RunSummary run_daemon(const TempTree& t, bool gyro_cal, std::vector<std::filesystem::path>& files) {
+// Runs the daemon with the paper's errors and returns its summary; the log
+// files in `files`. `filter` is estimator.filter ("" keeps the default).
+daemon::RunSummary run_daemon(const TempTree& t, bool gyro_cal, const std::string& filter,
+                              std::vector<std::filesystem::path>& files) {
   const std::string prefix = (t.root() / (gyro_cal ? "gcal" : "plain")).string();
   // [sim] keeps its defaults: the paper's constant errors.
   daemon::DaemonConfig cfg = daemon::parse_config(
@@ -49,10 +52,8 @@ daemon::RunSummary run_daemon(const TempTree& t, bool gyro_cal, std::vector<std:
           std::to_string(kStepS) +
           "\n"
           "[estimator]\npriority = 0\nlevel_mode = \"cycle\"\nheading_source = \"sim\"\ngyro_cal = " +
-          std::string(gyro_cal ? "true" : "false") +
-          "\n"
-          "[record]\nenabled = true\nprefix = \"" +
-          prefix + "\"\n[outputs]\nshm_name = \"\"\ndds_enabled = false\n",
+          std::string(gyro_cal ? "true" : "false") + "\n" + (filter.empty() ? "" : "filter = \"" + filter + "\"\n") +
+          "[record]\nenabled = true\nprefix = \"" + prefix + "\"\n[outputs]\nshm_name = \"\"\ndds_enabled = false\n",
       "gyro-cal test");
   EXPECT_EQ(cfg.estimator.nav.gyro_cal, gyro_cal);  // the daemon key reaches the navigator
   // A 2 s raised-cosine turn is below the calibrator's rest rate (0.5 deg/s)
@@ -83,7 +84,7 @@ constexpr const char* kAngle[3] = {"pitch", "roll", "heading"};
 TEST(DaemonGyroCal, FromTheSecondCycleTheErrorStaysAtTheCalibratedLevelAndReplaysBitForBit) {
   TempTree t;
   std::vector<std::filesystem::path> files;
-  const daemon::RunSummary on = run_daemon(t, true, files);
+  const daemon::RunSummary on = run_daemon(t, true, "", files);
   ASSERT_FALSE(files.empty());
 
   // Every record of the run, replayed from its log, against the simulator's
@@ -92,7 +93,7 @@ TEST(DaemonGyroCal, FromTheSecondCycleTheErrorStaysAtTheCalibratedLevelAndReplay
   record::LogReader reader(files);
   std::uint64_t gyro_cal_updates = 0, navigating = 0, extrapolated = 0;
   bool valid_at_end = false;
-  double peak[3] = {0, 0, 0};
+  double peak[3] = {0, 0, 0}, worst_ratio = 0.0;
   std::int64_t t0_ns = -1;
   const record::ReplayResult r = record::replay_log(reader, std::nullopt, [&](const NavOutput& o, const NavOutput*) {
     gyro_cal_updates = o.counters.gyro_cal_updates;
@@ -102,25 +103,31 @@ TEST(DaemonGyroCal, FromTheSecondCycleTheErrorStaysAtTheCalibratedLevelAndReplay
     // one way and leaves an uncancelled error by design.
     if (o.state != NavState::kNavigating || static_cast<double>(o.t_ns - t0_ns) * 1e-9 > kRunS - 0.5) return;
     // The estimator flags a record whose encoder angles it had to extrapolate
-    // (the motor thread was late on a loaded machine): counted, not judged here.
-    if (o.flags.encoder_extrapolated) {
+    // or did not have (the motor thread was late on a loaded machine):
+    // counted, and held to its 1-sigma only.
+    // A record without its table angles (the encoder samples came too late)
+    // says so with its flag and a 180 deg sigma: held to that alone.
+    const double e[3] = {o.pitch_deg - truth.pitch_deg, o.roll_deg - truth.roll_deg,
+                         wrap_deg_180(o.heading_deg - truth.heading_deg)};
+    for (int a = 0; a < 3; ++a) worst_ratio = std::max(worst_ratio, std::abs(e[a]) / o.sigma_deg[a]);
+    if (o.flags.encoder_extrapolated || o.flags.table_unknown) {
       ++extrapolated;
       return;
     }
     ++navigating;
-    const double e[3] = {o.pitch_deg - truth.pitch_deg, o.roll_deg - truth.roll_deg,
-                         wrap_deg_180(o.heading_deg - truth.heading_deg)};
     for (int a = 0; a < 3; ++a) peak[a] = std::max(peak[a], std::abs(e[a]));
   });
   std::cout << "[ gyro-cal ] " << kStepS << " s steps, " << kRunS << " s: peak |error| over " << navigating
             << " navigating records " << peak[0] << " / " << peak[1] << " / " << peak[2]
-            << " deg (pitch / roll / heading); " << extrapolated << " records flagged encoder-extrapolated; "
+            << " deg (pitch / roll / heading); " << extrapolated
+            << " records flagged extrapolated or unknown; worst |error| / sigma " << worst_ratio << "; "
             << "daemon summary " << on.max_error_deg[0] << " / " << on.max_error_deg[1] << " / " << on.max_error_deg[2]
             << "\n";
   // Navigation ran for the cycles after levelling (200 Hz).
   EXPECT_GT(navigating, static_cast<std::uint64_t>(150.0 * (kRunS - 16.0 * kStepS - 2.0)));
   // The issue's bound; the paper's scheme without calibration gives 1.4-2.0.
   for (int a = 0; a < 3; ++a) EXPECT_LE(peak[a], 0.15) << kAngle[a];
+  EXPECT_LE(worst_ratio, 3.0) << "every navigating record within 3 sigma";
 
   EXPECT_TRUE(r.settings_from_log);
   EXPECT_EQ(r.identical, r.live_outputs) << "every field of every estimate";
@@ -133,11 +140,13 @@ TEST(DaemonGyroCal, FromTheSecondCycleTheErrorStaysAtTheCalibratedLevelAndReplay
 }
 
 #ifdef ROTAHRS_GYRO_CAL_LONG
-// The same run without calibration: what the paper's scheme alone gives.
+// The same run with the paper's scheme alone: no calibration and no Kalman
+// filter, whose table rate reference (docs/estimator.md) would calibrate
+// scale factor and misalignment too.
 TEST(DaemonGyroCal, WithoutCalibrationThePaperErrorsRemain) {
   TempTree t;
   std::vector<std::filesystem::path> files;
-  const daemon::RunSummary off = run_daemon(t, false, files);
+  const daemon::RunSummary off = run_daemon(t, false, "paper", files);
   std::cout << "[ gyro-cal ] off: peak |error| while navigating " << off.max_error_deg[0] << " / "
             << off.max_error_deg[1] << " / " << off.max_error_deg[2] << " deg\n";
   EXPECT_GT(std::max({off.max_error_deg[0], off.max_error_deg[1], off.max_error_deg[2]}), 1.0);

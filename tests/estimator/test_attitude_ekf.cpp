@@ -9,6 +9,7 @@
 
 #include <cmath>
 #include <functional>
+#include <iostream>
 
 #include <Eigen/Eigenvalues>
 
@@ -337,4 +338,39 @@ TEST(AttitudeEkf, AnExtrapolatedTableAngleWidensTheOneSigma) {
     EXPECT_GT(worst_error_deg, 0.1) << "the extrapolation is off by tenths of a degree mid-turn";
     EXPECT_LT(worst_ratio, 3.0);
   }
+}
+
+TEST(AttitudeEkf, LevellingOverACycleHandsTheFilterTheAccelerometerBias) {
+  // Levelled over one whole cycle, the tilt is free of the bias, and the
+  // window has measured the bias too. A filter that started from zero bias
+  // pulled the tilt by the bias's share in the first turns: 0.3 deg at
+  // 5 mg in the daemon under load (docs/estimator.md sec. 4.5).
+  SimRun run;
+  run.accel.bias = Vec3(5e-3, -4e-3, 3e-3) * 9.80665;
+  run.accel.noise_density = 100e-6 * 9.80665;
+  run.gyro.noise_density = 0.009 * kDegToRad;
+  NavigatorSettings s = ekf_settings();
+  s.initial_attitude = InitialAttitude::kLevel;
+  s.level_window_s = 16.0;  // one cycle of paper16(1.0)
+  s.heading_deg = kTruth.heading_deg;
+  s.output_decimation = 1;
+  Navigator nav(s);
+  bool first = true;
+  double worst_tilt_deg = 0.0, worst_ratio = 0.0;
+  run.feed(nav, 48.0, [&](const NavOutput& o, const Attitude& t) {
+    if (o.state != NavState::kNavigating) return;
+    if (first) {
+      first = false;
+      for (int i = 0; i < 3; ++i)
+        EXPECT_NEAR(o.accel_bias_b_m_s2[i], run.accel.bias[i], 0.3e-3 * 9.80665) << "axis " << i;
+    }
+    worst_tilt_deg = std::max(worst_tilt_deg, tilt_error_deg(o, t));
+    worst_ratio = std::max(worst_ratio, tilt_error_deg(o, t) / std::min(o.sigma_deg[0], o.sigma_deg[1]));
+  });
+  EXPECT_FALSE(first) << "navigation started";
+  // From zero bias the peak was 0.28 deg; what is left is the gyro noise's
+  // (0.009 deg/s/sqrt(Hz) through 360 deg/s turns).
+  EXPECT_LT(worst_tilt_deg, 0.12);
+  EXPECT_LT(worst_ratio, 3.0);
+  std::cout << "[ ekf ] levelled start, 5 mg bias: peak tilt error " << worst_tilt_deg << " deg over two cycles\n";
 }

@@ -117,6 +117,32 @@ TEST(Levelling, VehicleFrameMeanGivesVehicleTilt) {
   EXPECT_NEAR(a.heading_deg, truth.heading_deg, 1e-9);
 }
 
+TEST(Levelling, TheWindowSeparatesTheBiasWhereverTheTableTurned) {
+  // Exact samples of a tilted vehicle with a bias fixed in b: where the
+  // table turned, the window gives the bias exactly, a whole cycle or not;
+  // held still, the bias cannot be told from the tilt and the window says so.
+  const Attitude truth{4.0, -7.0, 200.0};
+  const Mat3 C_b_r = dcm_from_euler({0.01, -0.02, 0.03});
+  const Vec3 bias(5e-3 * kG, -4e-3 * kG, 3e-3 * kG);
+  auto sample = [&](const TableAngles& t) {
+    return Vec3((dcm_from_attitude(truth) * C_r_d(t) * C_b_r).transpose() * Vec3(0, 0, kG) + bias);
+  };
+  for (const double turned : {1.0, 0.7, 0.3}) {  // of a cycle: outer once round, inner three times
+    SCOPED_TRACE(turned);
+    Leveller lv(C_b_r);
+    for (double u = 0.0; u < turned; u += 1e-3) {
+      const TableAngles t{2.0 * kPi * u, 6.0 * kPi * u};
+      lv.add(sample(t), t, 0.01);
+    }
+    const LevelEstimate e = lv.estimate();
+    EXPECT_GT(e.bias_separation, 0.1);
+    for (int i = 0; i < 3; ++i) EXPECT_NEAR(e.accel_bias_b_m_s2[i], bias[i], 1e-9) << "axis " << i;
+  }
+  Leveller held(C_b_r);
+  for (int k = 0; k < 100; ++k) held.add(sample({0.3, 0.2}), {0.3, 0.2}, 0.01);
+  EXPECT_LT(held.estimate().bias_separation, 1e-9);
+}
+
 TEST(Levelling, ExpectedAccuracyClosedForms) {
   const LevelAccuracy s = expected_level_accuracy(0.0, 5e-3 * kG, 100.0, false);
   EXPECT_NEAR(s.bias_deg, std::atan(5e-3) * kRadToDeg, 1e-12);  // 0.286 deg
