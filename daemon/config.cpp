@@ -459,8 +459,11 @@ const KeyTable& table() {
              "ekf: measurement noise grows by this x the distance of the specific force's norm from g",
              FIELD(estimator.nav.ekf.norm_noise_gain));
     k.number("estimator.ekf.turn_speed_m_s", "m/s", 0.0, 100.0,
-             "ekf: measurement noise grows by this x the vehicle rate (centripetal acceleration of a turn)",
+             "ekf: 1-sigma of the vehicle's forward speed, a state for the centripetal acceleration of its turns",
              FIELD(estimator.nav.ekf.turn_speed_m_s));
+    k.number("estimator.ekf.turn_speed_tau_s", "s", 1.0, 1e6,
+             "ekf: correlation time of the forward speed (Gauss-Markov): how long a speed learnt in a turn is kept",
+             FIELD(estimator.nav.ekf.turn_speed_tau_s));
     k.number("estimator.ekf.dynamics_tau_s", "s", 0.1, 3600.0,
              "ekf: decay time of the dynamics the innovations show (half a long wave period)",
              FIELD(estimator.nav.ekf.dynamics_tau_s));

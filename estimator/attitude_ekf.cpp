@@ -12,7 +12,7 @@ constexpr int kN = AttitudeEkf::kStates;
 using MatN3 = Eigen::Matrix<double, kN, 3>;
 
 // First index of each block of the error state.
-constexpr int kPhi = 0, kGyroBias = 3, kAccelBias = 6, kScale = 9, kClone = 18, kCreep = 21;
+constexpr int kPhi = 0, kGyroBias = 3, kAccelBias = 6, kScale = 9, kClone = 18, kCreep = 21, kSpeed = 24;
 // A state out of use (the clone and the creep between rests) keeps this
 // variance and no correlation, so P stays positive definite, rad^2, (rad/s)^2.
 constexpr double kUnusedVariance = 1.0;
@@ -33,7 +33,9 @@ void AttitudeEkf::reset_covariance() {
   accel_bias_m_s2_.setZero();
   K_.setZero();
   I_plus_K_inv_.setIdentity();
+  speed_m_s_ = 0.0;
   P_.setZero();
+  P_(kSpeed, kSpeed) = settings_.turn_speed_m_s * settings_.turn_speed_m_s;
   P_.diagonal().segment<3>(kGyroBias).setConstant(spec_.gyro_bias_rad_s * spec_.gyro_bias_rad_s);
   P_.diagonal().segment<3>(kAccelBias).setConstant(spec_.accel_bias_m_s2 * spec_.accel_bias_m_s2);
   set_scale_misalignment_prior(settings_.scale_factor_sigma, settings_.misalignment_sigma_rad);
@@ -147,7 +149,7 @@ void AttitudeEkf::accumulate(const Mat3& C_b_n, const Vec3& gyro_rad_s, const Ve
   window_s_ += dt_s;
 }
 
-EkfVerdict AttitudeEkf::update(double vehicle_rate_rad_s, bool table_rotating, const Mat3* rate_ref_C_d_n,
+EkfVerdict AttitudeEkf::update(const Vec3& turn_x_forward_n_rad_s, bool table_rotating, const Mat3* rate_ref_C_d_n,
                                Vec3& phi_n_rad) {
   phi_n_rad.setZero();
   EkfVerdict verdict;
@@ -156,8 +158,11 @@ EkfVerdict AttitudeEkf::update(double vehicle_rate_rad_s, bool table_rotating, c
 
   // Propagation over the window (docs/estimator.md sec. 3):
   //   phi' = -w_ie x phi - C_b_n (d_bg + dK w), biases random walks, K and
-  //   the clone constant.
+  //   the clone constant, the speed Gauss-Markov.
   MatN Phi = MatN::Identity();
+  const double speed_decay = std::exp(-T / settings_.turn_speed_tau_s);
+  Phi(kSpeed, kSpeed) = speed_decay;
+  speed_m_s_ *= speed_decay;
   Phi.block<3, 3>(kPhi, kPhi) -= skew(w_ie_n_rad_s_) * T;
   Phi.block<3, 3>(kPhi, kGyroBias) = -sum_C_b_n_dt_;
   Phi.block<3, 9>(kPhi, kScale) = -sum_C_b_n_W_dt_;
@@ -170,6 +175,7 @@ EkfVerdict AttitudeEkf::update(double vehicle_rate_rad_s, bool table_rotating, c
   P_.diagonal().segment<3>(kPhi).array() += q_phi;
   P_.diagonal().segment<3>(kGyroBias).array() += q_bg;
   P_.diagonal().segment<3>(kAccelBias).array() += q_ba;
+  P_(kSpeed, kSpeed) += settings_.turn_speed_m_s * settings_.turn_speed_m_s * (1.0 - speed_decay * speed_decay);
   if (clone_valid_) {
     clone_age_s_ += T;
     const double walk = settings_.rate_ref_creep_walk_deg_s_rts * kDegToRad;
@@ -180,7 +186,7 @@ EkfVerdict AttitudeEkf::update(double vehicle_rate_rad_s, bool table_rotating, c
   // of those before it.
   VecN dx = VecN::Zero();
   finite_ = true;
-  verdict.gravity = gravity_update(vehicle_rate_rad_s, table_rotating, T, dx);
+  verdict.gravity = gravity_update(turn_x_forward_n_rad_s, table_rotating, T, dx);
   if (finite_ && rate_ref_C_d_n != nullptr && clone_valid_) verdict.rate_ref = rate_ref_update(*rate_ref_C_d_n, dx);
   if (!finite_ || !dx.allFinite()) {
     reset_covariance();
@@ -190,6 +196,7 @@ EkfVerdict AttitudeEkf::update(double vehicle_rate_rad_s, bool table_rotating, c
   phi_n_rad = dx.segment<3>(kPhi);
   gyro_bias_rad_s_ += dx.segment<3>(kGyroBias);
   accel_bias_m_s2_ += dx.segment<3>(kAccelBias);
+  speed_m_s_ += dx[kSpeed];
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) K_(i, j) += dx[kScale + 3 * i + j];
   I_plus_K_inv_ = (Mat3::Identity() + K_).inverse();
@@ -202,19 +209,22 @@ EkfVerdict AttitudeEkf::update(double vehicle_rate_rad_s, bool table_rotating, c
   return verdict;
 }
 
-GravityVerdict AttitudeEkf::gravity_update(double vehicle_rate_rad_s, bool table_rotating, double T, VecN& dx) {
-  // Gravity (docs/estimator.md sec. 4): z = mean(f - b_a - C_n_b g)
-  //   = mean(C_n_b) [g x] phi + d_ba + noise.
-  const Vec3 z = sum_residual_dt_ / T;
+GravityVerdict AttitudeEkf::gravity_update(const Vec3& turn_x_forward_n_rad_s, bool table_rotating, double T,
+                                           VecN& dx) {
+  // Gravity (docs/estimator.md sec. 4): z = mean(f - b_a - C_n_b (g + (w x fwd) v))
+  //   = mean(C_n_b) [g x] phi + d_ba + mean(C_n_b) (w x fwd) d_v + noise.
+  const Mat3 mean_C_n_b = sum_C_n_b_dt_ / T;
+  const Vec3 centripetal_b = mean_C_n_b * turn_x_forward_n_rad_s;  // per m/s
+  const Vec3 z = sum_residual_dt_ / T - centripetal_b * speed_m_s_;
   const double norm_excess_m_s2 = std::abs(sum_norm_dt_ / T - spec_.gravity_m_s2);
   Mat3N H = Mat3N::Zero();
-  H.block<3, 3>(0, kPhi) = (sum_C_n_b_dt_ / T) * skew(Vec3(0.0, 0.0, spec_.gravity_m_s2));
+  H.block<3, 3>(0, kPhi) = mean_C_n_b * skew(Vec3(0.0, 0.0, spec_.gravity_m_s2));
   H.block<3, 3>(0, kAccelBias).setIdentity();
+  H.col(kSpeed) = centripetal_b;
   clear_window();
   if (norm_excess_m_s2 > settings_.norm_gate_m_s2) return GravityVerdict::kRejectedNorm;
 
-  const double dyn_m_s2 =
-      std::hypot(settings_.norm_noise_gain * norm_excess_m_s2, settings_.turn_speed_m_s * vehicle_rate_rad_s);
+  const double dyn_m_s2 = settings_.norm_noise_gain * norm_excess_m_s2;
   const double r0 = spec_.accel_noise_m_s2_rthz * spec_.accel_noise_m_s2_rthz / T +
                     settings_.accel_floor_m_s2 * settings_.accel_floor_m_s2 + dyn_m_s2 * dyn_m_s2;
   // Detected dynamics (docs/estimator.md sec. 4.3): what the innovation

@@ -8,7 +8,9 @@
 //   x = [phi (3, n frame, rad), d_bg (3, b frame, rad/s), d_ba (3, b frame, m/s^2),
 //        d_K (9, gyro scale factor and misalignment, row-major, -),
 //        phi_c (3, n frame, rad: phi cloned when the vehicle rested with the table still),
-//        w_c (3, n frame, rad/s: the vehicle's creep while it rests, a nuisance)]
+//        w_c (3, n frame, rad/s: the vehicle's creep while it rests, a nuisance),
+//        v (1, m/s: the vehicle's speed along its forward axis, for the
+//           centripetal acceleration of its turns)]
 // with C_b_n(true) = (I + [phi x]) C_b_n(estimate) and the gyro model
 // w_measured = (I + K) w + b_g + noise. Gravity is measured once
 // per window of update_interval_s: the accelerometer residuals are averaged
@@ -57,10 +59,14 @@ struct EkfSettings {
       0.01;  // 1-sigma of specific force that is not gravity at rest (vibration, lever arms), m/s^2
   // | mean |f| - g | beyond this: the vehicle accelerates, no update, m/s^2.
   double norm_gate_m_s2 = 0.2;
-  // Under dynamics the noise grows: R += (norm_noise_gain x | |f| - g |)^2 +
-  // (turn_speed_m_s x vehicle rate)^2 (centripetal acceleration of a turn), -, m/s.
+  // Under dynamics the noise grows: R += (norm_noise_gain x | |f| - g |)^2, -.
   double norm_noise_gain = 3.0;
+  // The vehicle's forward speed, a state: a turn at rate w accelerates it
+  // by w x v, which the accelerometers see as tilt. Its 1-sigma before any
+  // turn and its Gauss-Markov time constant (a speed learnt in one turn
+  // is kept for the next), m/s, s.
   double turn_speed_m_s = 1.5;
+  double turn_speed_tau_s = 300.0;
   // Acceleration the innovations show beyond what the covariance explains
   // is taken as vehicle dynamics and added to R; it rises at once and
   // decays with this time constant (half a long wave period), s.
@@ -96,8 +102,8 @@ template <FieldsOf<EkfSettings> T, typename F>
 void for_each_field(T& s, F&& f) {
   auto& [gyro_bias_drift_rad_s, gyro_bias_tau_s, accel_bias_walk_m_s2_rts, scale_factor_sigma, misalignment_sigma_rad,
          scale_misalignment_sigma_calibrated, update_interval_s, accel_floor_m_s2, norm_gate_m_s2, norm_noise_gain,
-         turn_speed_m_s, dynamics_tau_s, chi2_gate, given_sigma_deg, levelled_sigma_min_deg, rate_ref_min_dwell_s,
-         rate_ref_table_still_deg_s, rate_ref_rest_gate_deg_s, rate_ref_creep_sigma_deg_s,
+         turn_speed_m_s, turn_speed_tau_s, dynamics_tau_s, chi2_gate, given_sigma_deg, levelled_sigma_min_deg,
+         rate_ref_min_dwell_s, rate_ref_table_still_deg_s, rate_ref_rest_gate_deg_s, rate_ref_creep_sigma_deg_s,
          rate_ref_creep_walk_deg_s_rts] = s;
   f("gyro_bias_drift_rad_s", gyro_bias_drift_rad_s), f("gyro_bias_tau_s", gyro_bias_tau_s);
   f("accel_bias_walk_m_s2_rts", accel_bias_walk_m_s2_rts), f("scale_factor_sigma", scale_factor_sigma);
@@ -105,7 +111,8 @@ void for_each_field(T& s, F&& f) {
   f("scale_misalignment_sigma_calibrated", scale_misalignment_sigma_calibrated);
   f("update_interval_s", update_interval_s);
   f("accel_floor_m_s2", accel_floor_m_s2), f("norm_gate_m_s2", norm_gate_m_s2);
-  f("norm_noise_gain", norm_noise_gain), f("turn_speed_m_s", turn_speed_m_s), f("dynamics_tau_s", dynamics_tau_s);
+  f("norm_noise_gain", norm_noise_gain), f("turn_speed_m_s", turn_speed_m_s);
+  f("turn_speed_tau_s", turn_speed_tau_s), f("dynamics_tau_s", dynamics_tau_s);
   f("chi2_gate", chi2_gate);
   f("given_sigma_deg", given_sigma_deg), f("levelled_sigma_min_deg", levelled_sigma_min_deg);
   f("rate_ref_min_dwell_s", rate_ref_min_dwell_s), f("rate_ref_table_still_deg_s", rate_ref_table_still_deg_s);
@@ -136,7 +143,7 @@ struct EkfVerdict {
 
 class AttitudeEkf {
  public:
-  static constexpr int kStates = 24;
+  static constexpr int kStates = 25;
   using MatN = Eigen::Matrix<double, kStates, kStates>;
   using VecN = Eigen::Matrix<double, kStates, 1>;
 
@@ -169,14 +176,17 @@ class AttitudeEkf {
   // Propagates the covariance over the window and applies the gravity
   // measurement; phi_n_rad receives the attitude correction to apply to the
   // strapdown, C_b_n <- (I + [phi x]) C_b_n (zero when nothing was applied).
-  // vehicle_rate_rad_s: the vehicle's own mean rate over the window.
+  // turn_x_forward_n_rad_s: the vehicle's own mean rate over the window (n)
+  // times its forward axis (n), the centripetal acceleration per m/s of
+  // forward speed.
   // table_rotating: K is learnt only while the table turns the IMU through
   // its scheme; without, K is a consider state (its uncertainty still
   // counts, its estimate is not moved by the vehicle's own ambiguous motion).
   // rate_ref_C_d_n: the vehicle attitude now, at rest with the table still
   // after it turned since the clone; the vehicle did not turn in between
   // (docs/estimator.md sec. 4.6). Null: no such measurement this window.
-  EkfVerdict update(double vehicle_rate_rad_s, bool table_rotating, const Mat3* rate_ref_C_d_n, Vec3& phi_n_rad);
+  EkfVerdict update(const Vec3& turn_x_forward_n_rad_s, bool table_rotating, const Mat3* rate_ref_C_d_n,
+                    Vec3& phi_n_rad);
 
   // The vehicle rests with the table still: its attitude C_d_n now and the
   // error phi are cloned, the start of a rate-reference measurement. The
@@ -190,6 +200,7 @@ class AttitudeEkf {
   const Vec3& gyro_bias_rad_s() const { return gyro_bias_rad_s_; }
   const Vec3& accel_bias_m_s2() const { return accel_bias_m_s2_; }
   const Mat3& scale_misalignment() const { return K_; }
+  double forward_speed_m_s() const { return speed_m_s_; }
   const MatN& covariance() const { return P_; }
   // 1-sigma of (pitch, roll, heading) of a vehicle attitude C_d_n whose
   // error is the filter's phi (the table angles are measured), rad.
@@ -206,7 +217,7 @@ class AttitudeEkf {
   // of the corrections dx already made; K's gain rows zeroed unless
   // learn_K. Non-finite algebra sets finite_ false.
   using Mat3N = Eigen::Matrix<double, 3, kStates>;
-  GravityVerdict gravity_update(double vehicle_rate_rad_s, bool table_rotating, double T, VecN& dx);
+  GravityVerdict gravity_update(const Vec3& turn_x_forward_n_rad_s, bool table_rotating, double T, VecN& dx);
   RateRefVerdict rate_ref_update(const Mat3& C_d_n, VecN& dx);
   // z^T S^-1 z with S = H P H^T + r I; NaN when S is not positive definite.
   static double chi2(const Mat3& HPHt, double r, const Vec3& innovation);
@@ -219,6 +230,7 @@ class AttitudeEkf {
   Vec3 accel_bias_m_s2_ = Vec3::Zero();
   Mat3 K_ = Mat3::Zero();
   Mat3 I_plus_K_inv_ = Mat3::Identity();  // (I + K)^-1, renewed with K
+  double speed_m_s_ = 0.0;                // forward speed estimate, m/s
   MatN P_ = MatN::Zero();
   bool started_ = false;
   double dynamics_var_ = 0.0;  // detected vehicle acceleration variance, (m/s^2)^2

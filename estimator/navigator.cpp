@@ -585,9 +585,9 @@ void Navigator::ekf_step(const Vec3& gyro_rad_s, const Vec3& accel_m_s2, double 
   const Mat3 C_b_n = ahrs_.q_b_n().toRotationMatrix();
   ekf_.accumulate(C_b_n, gyro_rad_s, accel_m_s2, dt_s);
   // The vehicle's own rate over the window (its attitude change, table
-  // removed) sizes the centripetal term of the measurement noise, and tells
-  // whether the vehicle rests. Its attitude is needed at the window's two
-  // ends only, not every sample.
+  // removed) times its forward axis (d is right-forward-up) is the
+  // centripetal acceleration of a turn per m/s of forward speed. Its
+  // attitude is needed at the window's two ends only, not every sample.
   if (!ekf_window_open_) {
     ekf_window_open_ = true;
     ekf_window_C_d_n_ = vehicle_dcm(C_b_n, s_.ahrs.C_b_r, table);
@@ -598,8 +598,9 @@ void Navigator::ekf_step(const Vec3& gyro_rad_s, const Vec3& accel_m_s2, double 
   }
   if (!ekf_.window_full()) return;
   const Mat3 C_d_n = vehicle_dcm(C_b_n, s_.ahrs.C_b_r, table);
-  const double turned_rad = Eigen::AngleAxisd(ekf_window_C_d_n_.transpose() * C_d_n).angle();
-  const double vehicle_rate_rad_s = ekf_window_s_ > 0.0 ? turned_rad / ekf_window_s_ : 0.0;
+  const Eigen::AngleAxisd turn_n(C_d_n * ekf_window_C_d_n_.transpose());
+  const Vec3 w_nd_n_rad_s = ekf_window_s_ > 0.0 ? Vec3(turn_n.axis() * (turn_n.angle() / ekf_window_s_)) : Vec3::Zero();
+  const Vec3 turn_x_forward_n_rad_s = w_nd_n_rad_s.cross(C_d_n.col(1));
   ekf_window_open_ = false;
 
   // The table as a rate reference (docs/estimator.md sec. 4.6): a dwell at
@@ -629,7 +630,7 @@ void Navigator::ekf_step(const Vec3& gyro_rad_s, const Vec3& accel_m_s2, double 
 
   Vec3 phi_n_rad;
   const EkfVerdict verdict =
-      ekf_.update(vehicle_rate_rad_s, flags_.rotation_active, rate_ref_measured ? &C_d_n : nullptr, phi_n_rad);
+      ekf_.update(turn_x_forward_n_rad_s, flags_.rotation_active, rate_ref_measured ? &C_d_n : nullptr, phi_n_rad);
   switch (verdict.gravity) {
     case GravityVerdict::kUsed:
       ++counters_.gravity_updates;

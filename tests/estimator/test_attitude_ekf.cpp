@@ -374,3 +374,46 @@ TEST(AttitudeEkf, LevellingOverACycleHandsTheFilterTheAccelerometerBias) {
   EXPECT_LT(worst_ratio, 3.0);
   std::cout << "[ ekf ] levelled start, 5 mg bias: peak tilt error " << worst_tilt_deg << " deg over two cycles\n";
 }
+
+TEST(AttitudeEkf, TheForwardSpeedStateKeepsATurnsCentripetalAccelerationOutOfTheTilt) {
+  // An AUV at 2 m/s turns 90 deg in 20 s and back (9 deg/s at the peak):
+  // 0.31 m/s^2 towards the turn's centre for 20 s, 1.8 deg of apparent
+  // roll. Measurement noise white in time averages away over the turn's
+  // 200 windows; the speed as a state does not (docs/estimator.md sec. 4.2).
+  // Without it (turn_speed_m_s = 0) the worst error was 4.6 sigma, with it
+  // 2.6.
+  SimRun run;
+  run.accel.noise_density = 100e-6 * 9.80665;
+  run.gyro.noise_density = 0.009 * kDegToRad;
+  run.seq = motor::Sequencer{motor::RotaryScheme::paper16(8.0)};  // the paper's steps
+  run.motion.kind = sensors::VehicleMotionSettings::Kind::kScript;
+  const Attitude after_turn{kTruth.pitch_deg, kTruth.roll_deg, kTruth.heading_deg + 90.0};
+  run.motion.waypoints = {{0.0, kTruth}, {40.0, kTruth}, {60.0, after_turn}, {100.0, after_turn}, {120.0, kTruth}};
+  run.motion.velocity_waypoints = {{0.0, Vec3(0, 2.0, 0)}, {140.0, Vec3(0, 2.0, 0)}};
+  auto run_with = [&](double turn_speed_m_s, double& speed_m_s, double& speed_sigma_m_s) {
+    NavigatorSettings s = ekf_settings();
+    s.ekf.turn_speed_m_s = turn_speed_m_s;
+    s.output_decimation = 1;
+    Navigator nav(s);
+    double worst_ratio = 0.0;
+    run.feed(nav, 140.0, [&](const NavOutput& o, const Attitude& t) {
+      worst_ratio = std::max(worst_ratio, tilt_error_deg(o, t) / std::min(o.sigma_deg[0], o.sigma_deg[1]));
+      if (o.t_ns - kT0Ns == 60'000'000'000) {  // the first turn's end
+        speed_m_s = nav.ekf().forward_speed_m_s();
+        speed_sigma_m_s = std::sqrt(nav.ekf().covariance()(24, 24));
+      }
+    });
+    return worst_ratio;
+  };
+  double speed = 0.0, speed_sigma = 0.0;
+  const double with_state = run_with(1.5, speed, speed_sigma);
+  EXPECT_LT(with_state, 3.0);
+  // Learnt in the first turn, against the simulator's 2 m/s.
+  EXPECT_LE(std::abs(speed - 2.0), 3.0 * speed_sigma) << speed << " +- " << speed_sigma;
+  EXPECT_LT(speed_sigma, 0.3);
+  double unused = 0.0;
+  const double without = run_with(0.0, unused, unused);
+  EXPECT_GT(without, 3.0) << "without the state the turn puts the tilt beyond 3 sigma";
+  std::cout << "[ ekf ] 2 m/s turn: worst |tilt error| / sigma " << with_state << " with the speed state (" << speed
+            << " +- " << speed_sigma << " m/s learnt), " << without << " without\n";
+}
