@@ -558,13 +558,19 @@ void Navigator::seed_filter_accel_bias(const LevelEstimate& level) {
   // Below this the window's turns hardly separate the bias from the tilt
   // (alignment.hpp); the noise would grow by more than sqrt(2).
   constexpr double kMinBiasSeparation = 0.5;
+  // The bias's 1-sigma is no better than this many times the tilt's floor
+  // in acceleration (3.4 mg at 0.1 deg). With 1 the fault matrix's
+  // levelling faults put records 1.003 x 3 sigma off though the bias was
+  // right to 0.001 mg: a filter sure of its bias leaves the first turns'
+  // unmodelled accelerations to the tilt. 2 left them at 0.85 x 3 sigma.
+  constexpr double kFloorFactor = 2.0;
   const bool bias_separable =
       s_.level_whole_cycles && level_table_rotated_ && level.bias_separation >= kMinBiasSeparation;
   if (!bias_separable) return;
-  // The white noise over the window, and no better than the tilt's floor
-  // (the same unmodelled encoder and timing errors reach both).
+  // The white noise over the window, and the floor (the same unmodelled
+  // encoder and timing errors reach bias and tilt).
   const double noise_m_s2 = s_.accel_noise_m_s2_rthz / std::sqrt(level.averaged_s * level.bias_separation);
-  const double floor_m_s2 = s_.ekf.levelled_sigma_min_deg * kDegToRad * level.mean_f_d_m_s2.norm();
+  const double floor_m_s2 = kFloorFactor * s_.ekf.levelled_sigma_min_deg * kDegToRad * level.mean_f_d_m_s2.norm();
   ekf_.seed_accel_bias(level.accel_bias_b_m_s2, std::hypot(noise_m_s2, floor_m_s2));
 }
 
