@@ -207,11 +207,10 @@ struct EstimatorSettings {
     NavigatorSettings n;
     n.filter = FilterKind::kEkf;
     // max_encoder_extrapolation_s stays 0, though it would end the phase
-    // walk of an IMU on its own clock (docs/performance.md): extrapolated
-    // angles lag the table's acceleration, and the table gyro calibration
-    // and the filter's rate reference take the table's rate from them.
-    // Unproven either way: DaemonGyroCal (2 s steps, under load) failed
-    // with 10 ms (0.29 deg) and once with 0 too (0.31; 0.07 in another run).
+    // walk of an IMU on its own clock (docs/performance.md): replays of one
+    // recorded DaemonGyroCal run under load (8 s steps) with and without
+    // 10 ms put a record 6.2 sigma off (roll 0.21 deg, 1-sigma 0.034)
+    // against 0.59 sigma at most, and 2 s steps doubled the roll error.
     n.max_encoder_extrapolation_s = 0.0;
     return n;
   }();
