@@ -7,7 +7,8 @@
 // rate and a scheduling class, beside cyclictest (rt-tests) run right after
 // it at the same rate and priority: the kernel's own wake-up latency on this
 // machine, the floor under the daemon's. Each run lasts
-// ROTAHRS_BENCH_SECONDS (default 20) s.
+// ROTAHRS_BENCH_SECONDS (default 20) s; ROTAHRS_BENCH_IMU_PPM puts the IMU
+// on a crystal of its own (issue 15: no phase walk).
 // Run: build/release/bench/bench_daemon [--benchmark_filter=RealtimePath]
 #include <benchmark/benchmark.h>
 
@@ -39,6 +40,13 @@ double bench_seconds() {
   const char* v = std::getenv("ROTAHRS_BENCH_SECONDS");
   const double s = v != nullptr ? std::atof(v) : 0.0;
   return s > 0.0 ? s : 20.0;
+}
+
+// ROTAHRS_BENCH_IMU_PPM: the simulated IMU's crystal against CLOCK_MONOTONIC
+// (sim.imu_clock_ppm), as an IIO device's; default 0.
+double bench_imu_ppm() {
+  const char* v = std::getenv("ROTAHRS_BENCH_IMU_PPM");
+  return v != nullptr ? std::atof(v) : 0.0;
 }
 
 std::string bench_state_dir() { return (std::filesystem::temp_directory_path() / "rotahrsd-bench").string(); }
@@ -113,6 +121,7 @@ DaemonConfig realtime_path_config(double rate_hz, bool fifo, const std::string& 
   cfg.daemon.state_dir = bench_state_dir();
   cfg.daemon.status_interval_s = 3600.0;
   cfg.daemon.run_for_s = seconds;
+  cfg.sim.imu_clock_ppm = bench_imu_ppm();
   return cfg;
 }
 
@@ -190,6 +199,11 @@ static void BM_RealtimePath(benchmark::State& state) {
   state.counters["realtime"] = st.flags.realtime ? 1.0 : 0.0;  // 0: SCHED_FIFO or mlockall refused
   state.counters["miss_est"] = static_cast<double>(st.counters.estimator_deadline_misses);
   state.counters["cpu_pct"] = sum.cpu_percent;
+  state.counters["imu_ppm"] = bench_imu_ppm();
+  // Nothing lost: samples the estimator never saw, records no sink got.
+  state.counters["lost"] = static_cast<double>(st.counters.imu_ring_overflows + st.counters.encoder_ring_overflows +
+                                               st.counters.output_ring_overflows + st.counters.event_ring_overflows);
+  state.counters["gaps"] = static_cast<double>(st.last.counters.gaps);
   // -1: cyclictest missing or failed (scripts/deps.sh installs rt-tests).
   state.counters["ct_p50_us"] = ct.ok ? ct.p50_us : -1.0;
   state.counters["ct_p99_us"] = ct.ok ? ct.p99_us : -1.0;
