@@ -245,11 +245,15 @@ TEST(RecordReplay, TinyRingDropsAndCountsButNeverBlocksTheEstimator) {
 // replaying daemon's own motor and estimator loops decide which encoder
 // samples each estimator pass finds (ReplayTable hands them out at its ticks,
 // never early), and a late one changes the table angle used (extrapolated,
-// or a switch of rotation_active on another pass). Measured: 780 of 780
-// bit-identical in the ordinary build (every run here), first difference
-// between output 209 and 780 under ASan. So the test asserts the same IMU
-// samples throughout and bit-identity through the levelling (table still),
-// and reports the rest.
+// or a switch of rotation_active on another pass). Measured in the
+// ordinary build: 780 of 780 bit-identical in each of three runs beside a
+// long test (2026-12-23), but 393 of 780 in one loaded run; under ASan the
+// first difference came between output 209 and 780. What holds in every
+// run, and is asserted: the same IMU samples throughout, and bit-identity
+// through the levelling (table still). The rest is reported. Bit-identity
+// whatever the pacing needs the replay to hand each pass the encoder
+// samples its recorded pass had (EstimatorStepRecord), which `rotahrs
+// replay` does and the replay backends, paced in real time, do not.
 TEST(RecordReplay, ReplayBackendsReproduceTheRecordedEstimates) {
   TempTree t;
   constexpr double kLiveRunS = 4.0;
