@@ -103,10 +103,9 @@ TEST(DaemonGyroCal, FromTheSecondCycleTheErrorStaysAtTheCalibratedLevelAndReplay
     // one way and leaves an uncancelled error by design.
     if (o.state != NavState::kNavigating || static_cast<double>(o.t_ns - t0_ns) * 1e-9 > kRunS - 0.5) return;
     // The estimator flags a record whose encoder angles it had to extrapolate
-    // or did not have (the motor thread was late on a loaded machine):
-    // counted, and held to its 1-sigma only.
-    // A record without its table angles (the encoder samples came too late)
-    // says so with its flag and a 180 deg sigma: held to that alone.
+    // or did not have (the motor thread was late on a loaded machine; a
+    // missing angle gives a 180 deg sigma): counted, and held to its 1-sigma
+    // only.
     const double e[3] = {o.pitch_deg - truth.pitch_deg, o.roll_deg - truth.roll_deg,
                          wrap_deg_180(o.heading_deg - truth.heading_deg)};
     for (int a = 0; a < 3; ++a) worst_ratio = std::max(worst_ratio, std::abs(e[a]) / o.sigma_deg[a]);
