@@ -307,8 +307,12 @@ bool Navigator::next(NavOutput& out) {
     // A pair to extrapolate from, close enough for the table's acceleration
     // not to matter: near the lookup time and near each other (a pair across
     // a hole would make the angles unknown where waiting would give them).
-    const bool near = enc_count_ > 1 && t_query_ns - encoder(0).t_ns <= max_extrapolation_ns_ &&
-                      encoder(0).t_ns - encoder(1).t_ns <= max_extrapolation_ns_;
+    // And no closer to each other than the extrapolation is long: a count
+    // over the pair's spacing is the line's slope error (table_at).
+    const std::int64_t beyond_ns = t_query_ns - encoder(0).t_ns;
+    const std::int64_t spacing_ns = enc_count_ > 1 ? encoder(0).t_ns - encoder(1).t_ns : 0;
+    const bool near = enc_count_ > 1 && beyond_ns <= max_extrapolation_ns_ && spacing_ns <= max_extrapolation_ns_ &&
+                      spacing_ns >= beyond_ns;
     const bool waited_enough = static_cast<double>(newest_imu_t_ns_ - p.sample.t_ns) * kNsToS > s_.max_encoder_wait_s;
     if (!bracketed && !near && !waited_enough) return false;
     const bool wrote = process(p, out);
@@ -360,6 +364,12 @@ Navigator::Lookup Navigator::table_at(std::int64_t t_imu_ns) const {
   const double by_accel =
       r.beyond_s > 0.0 ? 0.5 * accel * r.beyond_s * (r.beyond_s + span_s) : 0.5 * accel * u_s * (span_s - u_s);
   r.error_rad = accel > 0.0 ? std::min(by_rate, by_accel) : (r.beyond_s > 0.0 ? by_rate : 0.0);
+  // Beyond the pair its counts tilt the line: up to a count over the span
+  // in slope, so a count times beyond / span in angle (two samples a few
+  // microseconds apart, a late motor tick caught up, quantised to one
+  // count, made a flat line 0.21 deg off mid-turn). Between them a count
+  // is in the output's 1-sigma already.
+  if (r.beyond_s > 0.0) r.error_rad += s_.encoder_resolution_deg * kDegToRad * r.beyond_s / std::max(span_s, 1e-9);
   r.inexact = r.error_rad > table_tolerance_rad_;
   const double dz = wrap_rad_pi(b.angles.outer_z_rad - a.angles.outer_z_rad);
   const double dy = wrap_rad_pi(b.angles.inner_y_rad - a.angles.inner_y_rad);

@@ -493,3 +493,29 @@ TEST(Navigator, APairAcrossAHoleInTheEncodersWaitsInsteadOfMakingTheTableUnknown
   EXPECT_EQ(out.table.outer_z_rad, still.outer_z_rad);
   EXPECT_EQ(out.table.inner_y_rad, still.inner_y_rad);
 }
+
+TEST(Navigator, ACloseQuantisedPairIsNotExtrapolatedFrom) {
+  // A late motor tick catching up puts two encoder samples microseconds
+  // apart; quantised to the same count they make a flat line. Extrapolated
+  // 5 ms past it while the table turns at 44 deg/s, the angle was 0.22 deg
+  // off with a bound that said exact (a recorded daemon run under load).
+  const double rate_hz = 200.0, dt = 1.0 / rate_hz;
+  NavigatorSettings s = extrapolation_settings(rate_hz, 1.5 * dt);
+  s.encoder_resolution_deg = 0.03;
+  Navigator nav(s);
+  const double rate_rad_s = 44.0 * kDegToRad, q = 0.03 * kDegToRad;
+  const auto at = [&](double t) {
+    return TableAngles{0.0, std::round((0.5 + rate_rad_s * t) / q) * q};  // quantised, off a count boundary
+  };
+  nav.add_encoder({Feed::ns(0.0), at(0.0)});
+  nav.add_encoder({Feed::ns(dt), at(dt)});
+  nav.add_encoder({Feed::ns(dt + 10e-6), at(dt + 10e-6)});
+  ASSERT_EQ(at(dt).inner_y_rad, at(dt + 10e-6).inner_y_rad) << "the close pair is one count";
+  nav.add_imu({Feed::ns(2.0 * dt), Vec3(0.0, rate_rad_s, 0.0), Vec3(0.0, 0.0, 9.80665)});
+  NavOutput out;
+  EXPECT_FALSE(nav.next(out)) << "it waits for the encoder sample after it";
+  nav.add_encoder({Feed::ns(2.0 * dt), at(2.0 * dt)});
+  ASSERT_TRUE(nav.next(out));
+  EXPECT_FALSE(out.flags.encoder_extrapolated);
+  EXPECT_NEAR(out.table.inner_y_rad, 0.5 + rate_rad_s * 2.0 * dt, q);
+}
