@@ -26,13 +26,19 @@ void Leveller::add(const Vec3& accel_m_s2, const TableAngles& table, double dt_s
 LevelEstimate Leveller::estimate() const {
   LevelEstimate e = level_vehicle(averaged_s_ > 0.0 ? Vec3(sum_f_d_dt_ / averaged_s_) : Vec3(0, 0, 1));
   e.averaged_s = averaged_s_;
-  if (averaged_s_ <= 0.0) return e;
+  return e;
+}
+
+LevelBias Leveller::accel_bias() const {
+  LevelBias b;
+  if (averaged_s_ <= 0.0) return b;
   // The bias from the means (alignment.hpp); solved only where separable.
   const Mat3 M = sum_C_d_b_dt_ / averaged_s_;
   const Mat3 A = Mat3::Identity() - M * M.transpose();
-  e.bias_separation = std::max(0.0, Eigen::SelfAdjointEigenSolver<Mat3>(A, Eigen::EigenvaluesOnly).eigenvalues()(0));
-  if (e.bias_separation > 1e-6) e.accel_bias_b_m_s2 = A.ldlt().solve(sum_f_b_dt_ / averaged_s_ - M * e.mean_f_d_m_s2);
-  return e;
+  b.bias_separation = std::max(0.0, Eigen::SelfAdjointEigenSolver<Mat3>(A, Eigen::EigenvaluesOnly).eigenvalues()(0));
+  if (b.bias_separation > 1e-6)
+    b.accel_bias_b_m_s2 = A.ldlt().solve(sum_f_b_dt_ / averaged_s_ - M * (sum_f_d_dt_ / averaged_s_));
+  return b;
 }
 
 LevelEstimate level_vehicle(const Vec3& mean_f_d) {

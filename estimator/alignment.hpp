@@ -20,9 +20,13 @@ namespace rotahrs {
 struct LevelEstimate {
   double pitch_rad = 0.0;
   double roll_rad = 0.0;
-  double averaged_s = 0.0;                // s of data in the mean
-  Vec3 mean_f_d_m_s2;                     // mean specific force in d
-  Vec3 accel_bias_b_m_s2 = Vec3::Zero();  // the window's accelerometer bias, b frame, m/s^2
+  double averaged_s = 0.0;  // s of data in the mean
+  Vec3 mean_f_d_m_s2;       // mean specific force in d
+};
+
+// The accelerometer bias the window separated from gravity.
+struct LevelBias {
+  Vec3 accel_bias_b_m_s2 = Vec3::Zero();  // b frame, m/s^2; zero where not separable
   // Smallest eigenvalue of I - M M^T, -: 1 over whole cycles, 0 with the
   // table held (bias unobservable); the bias's noise grows as 1/sqrt of it.
   double bias_separation = 0.0;
@@ -36,6 +40,8 @@ class Leveller {
   void add(const Vec3& accel_m_s2, const TableAngles& table, double dt_s);
   double averaged_s() const { return averaged_s_; }
   LevelEstimate estimate() const;
+  // An eigen-solve: once, at the end of the window, not per record.
+  LevelBias accel_bias() const;
 
  private:
   Mat3 C_b_r_;

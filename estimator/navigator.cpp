@@ -574,14 +574,15 @@ void Navigator::seed_filter_accel_bias(const LevelEstimate& level) {
   // right to 0.001 mg: a filter sure of its bias leaves the first turns'
   // unmodelled accelerations to the tilt. 2 left them at 0.85 x 3 sigma.
   constexpr double kFloorFactor = 2.0;
+  const LevelBias bias = leveller_.accel_bias();
   const bool bias_separable =
-      s_.level_whole_cycles && level_table_rotated_ && level.bias_separation >= kMinBiasSeparation;
+      s_.level_whole_cycles && level_table_rotated_ && bias.bias_separation >= kMinBiasSeparation;
   if (!bias_separable) return;
   // The white noise over the window, and the floor (the same unmodelled
   // encoder and timing errors reach bias and tilt).
-  const double noise_m_s2 = s_.accel_noise_m_s2_rthz / std::sqrt(level.averaged_s * level.bias_separation);
+  const double noise_m_s2 = s_.accel_noise_m_s2_rthz / std::sqrt(level.averaged_s * bias.bias_separation);
   const double floor_m_s2 = kFloorFactor * s_.ekf.levelled_sigma_min_deg * kDegToRad * level.mean_f_d_m_s2.norm();
-  ekf_.seed_accel_bias(level.accel_bias_b_m_s2, std::hypot(noise_m_s2, floor_m_s2));
+  ekf_.seed_accel_bias(bias.accel_bias_b_m_s2, std::hypot(noise_m_s2, floor_m_s2));
 }
 
 LevelAccuracy Navigator::level_accuracy(const LevelEstimate& level) const {

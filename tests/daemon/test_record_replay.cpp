@@ -177,9 +177,10 @@ TEST(RecordReplay, AGyrocompassCommandFindsNorthAndReplaysBitIdentically) {
   const std::vector<NavOutput> live = live_outputs(run.files);
   ASSERT_FALSE(live.empty());
   // It aligned again (records after the command not navigating) and ended navigating with the heading known.
-  const auto realigning = std::count_if(live.begin(), live.end(), [&](const NavOutput& o) {
+  const auto aligning_after_command = [&](const NavOutput& o) {
     return o.state == NavState::kAligning && o.t_ns > live.front().t_ns + 11'000'000'000;
-  });
+  };
+  const auto realigning = std::count_if(live.begin(), live.end(), aligning_after_command);
   EXPECT_GT(realigning, 200 * 10) << "records aligning after the command";
   EXPECT_EQ(live.back().state, NavState::kNavigating);
   EXPECT_TRUE(live.back().flags.heading_known);
@@ -192,9 +193,7 @@ TEST(RecordReplay, AGyrocompassCommandFindsNorthAndReplaysBitIdentically) {
   const NavOutput& end = live.back();
   const double north_error_deg = wrap_deg_180(end.heading_deg - truth.heading_deg);
   EXPECT_LE(std::abs(north_error_deg), 3.0 * end.sigma_deg[2]);
-  const auto realigned = std::find_if(live.begin(), live.end(), [&](const NavOutput& o) {
-    return o.state == NavState::kAligning && o.t_ns > live.front().t_ns + 11'000'000'000;
-  });
+  const auto realigned = std::find_if(live.begin(), live.end(), aligning_after_command);
   ASSERT_NE(realigned, live.end());
   const NavCounters& c0 = realigned->counters;
   const bool all_samples = end.counters.table_unknown == c0.table_unknown &&

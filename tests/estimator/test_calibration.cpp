@@ -134,13 +134,13 @@ TEST(Levelling, TheWindowSeparatesTheBiasWhereverTheTableTurned) {
       const TableAngles t{2.0 * kPi * u, 6.0 * kPi * u};
       lv.add(sample(t), t, 0.01);
     }
-    const LevelEstimate e = lv.estimate();
+    const LevelBias e = lv.accel_bias();
     EXPECT_GT(e.bias_separation, 0.1);
     for (int i = 0; i < 3; ++i) EXPECT_NEAR(e.accel_bias_b_m_s2[i], bias[i], 1e-9) << "axis " << i;
   }
   Leveller held(C_b_r);
   for (int k = 0; k < 100; ++k) held.add(sample({0.3, 0.2}), {0.3, 0.2}, 0.01);
-  EXPECT_LT(held.estimate().bias_separation, 1e-9);
+  EXPECT_LT(held.accel_bias().bias_separation, 1e-9);
 }
 
 TEST(Levelling, ExpectedAccuracyClosedForms) {
