@@ -21,6 +21,15 @@ constexpr std::array<double, 1> kGyro40{40.0 * k16};    // +-500 deg/s (-2)
 constexpr std::array<double, 1> kGyro10{10.0 * k16};    // +-2000 deg/s (-3, 16470)
 constexpr std::array<double, 1> kAccel8g{4000.0 * k16};
 constexpr std::array<double, 1> kAccel40g{800.0 * k16};
+// ADIS1650x (but ADIS16501) specify the accelerometer in m/s^2: the driver's
+// chip_info gives accel_max_val / accel_max_scale = 392 (ADIS16500, -16507)
+// or 78 (ADIS16505) m/s^2 over 32000 << 16 LSB. Written here per g for the
+// common formula. These come from the driver, not a datasheet table: the
+// ADIS16505 front page says 78.4 m/s^2, so the driver's integer 78 may be
+// rounded by 0.5 % (docs/hardware.md, what needs a board).
+constexpr double k32000 = 32000.0 * k16;
+constexpr std::array<double, 1> kAccel392{k32000 / 392.0 * kIioStandardGravity_m_s2};
+constexpr std::array<double, 1> kAccel78{k32000 / 78.0 * kIioStandardGravity_m_s2};
 
 // ICM-426xx: 16-bit FIFO data, selectable full scale (in_*_scale_available).
 // inv_icm42600_gyro.c:193-244, inv_icm42600_accel.c:297-328 list the same
@@ -32,7 +41,7 @@ constexpr std::array<double, 8> kIcm42686Gyro{32768.0 / 4000, 32768.0 / 2000, 32
 constexpr std::array<double, 4> kIcmAccel{32768.0 / 16, 32768.0 / 8, 32768.0 / 4, 32768.0 / 2};
 constexpr std::array<double, 5> kIcm42686Accel{32768.0 / 32, 32768.0 / 16, 32768.0 / 8, 32768.0 / 4, 32768.0 / 2};
 
-const std::array<IioPart, 20> kParts = {{
+const std::array<IioPart, 28> kParts = {{
     {"adis16470", "drivers/iio/imu/adis16475.c:899", true, true, kGyro10, kAccel40g},
     {"adis16475-1", "drivers/iio/imu/adis16475.c:918", true, true, kGyro160, kAccel8g},
     {"adis16475-2", "drivers/iio/imu/adis16475.c:937", true, true, kGyro40, kAccel8g},
@@ -46,6 +55,14 @@ const std::array<IioPart, 20> kParts = {{
     {"adis16467-1", "drivers/iio/imu/adis16475.c:1092", true, true, kGyro160, kAccel40g},
     {"adis16467-2", "drivers/iio/imu/adis16475.c:1111", true, true, kGyro40, kAccel40g},
     {"adis16467-3", "drivers/iio/imu/adis16475.c:1130", true, true, kGyro10, kAccel40g},
+    {"adis16500", "drivers/iio/imu/adis16475.c:1149", true, true, kGyro10, kAccel392},
+    {"adis16501", "drivers/iio/imu/adis16475.c:1170", true, true, kGyro40, kAccel40g},
+    {"adis16505-1", "drivers/iio/imu/adis16475.c:1191", true, true, kGyro160, kAccel78},
+    {"adis16505-2", "drivers/iio/imu/adis16475.c:1212", true, true, kGyro40, kAccel78},
+    {"adis16505-3", "drivers/iio/imu/adis16475.c:1233", true, true, kGyro10, kAccel78},
+    {"adis16507-1", "drivers/iio/imu/adis16475.c:1254", true, true, kGyro160, kAccel392},
+    {"adis16507-2", "drivers/iio/imu/adis16475.c:1275", true, true, kGyro40, kAccel392},
+    {"adis16507-3", "drivers/iio/imu/adis16475.c:1296", true, true, kGyro10, kAccel392},
     {"icm42600", "drivers/iio/imu/inv_icm42600/inv_icm42600_core.c:147", false, true, kIcmGyro, kIcmAccel},
     {"icm42602", "drivers/iio/imu/inv_icm42600/inv_icm42600_core.c:152", false, true, kIcmGyro, kIcmAccel},
     {"icm42605", "drivers/iio/imu/inv_icm42600/inv_icm42600_core.c:157", false, true, kIcmGyro, kIcmAccel},

@@ -49,8 +49,11 @@ inline std::string int_plus_nano(int val, int val2) {
 struct AdisVariant {
   const char* name;            // imu/adis16475.c chip_info .name
   std::uint32_t gyro_lsb_dps;  // gyro_max_scale = IIO_RAD_TO_DEGREE(<this> << 16)
-  std::uint32_t accel_lsb_g;   // accel_max_scale = IIO_M_S_2_TO_G(<this> << 16)
+  std::uint32_t accel_lsb_g;   // accel_max_scale = IIO_M_S_2_TO_G(<this> << 16), accel_max_val = 1
   bool delta_scan_elements;    // adis16477_channels (deltas buffered, timestamp 13)
+  // ADIS1650x but 16501: accel_max_val = <this> m/s^2, accel_max_scale =
+  // 32000 << 16 (:1153-1154); accel_lsb_g is then unused.
+  std::uint32_t accel_max_m_s2 = 0;
 };
 // imu/adis16475.c:899-909 (adis16470: 10, 800, adis16475_channels),
 // :937-947 (adis16475-2: 40, 4000, adis16475_channels),
@@ -58,13 +61,18 @@ struct AdisVariant {
 constexpr AdisVariant kAdis16470{"adis16470", 10, 800, false};
 constexpr AdisVariant kAdis16475_2{"adis16475-2", 40, 4000, false};
 constexpr AdisVariant kAdis16477_2{"adis16477-2", 40, 800, true};
+// :1212-1221 (adis16505-2: 40, accel_max_val 78, 32000 << 16,
+// adis16477_channels), :1149-1158 (adis16500: 10, 392).
+constexpr AdisVariant kAdis16505_2{"adis16505-2", 40, 0, true, 78};
+constexpr AdisVariant kAdis16500{"adis16500", 10, 0, true, 392};
 
 inline std::string adis_gyro_scale(const AdisVariant& v) {
   // imu/adis16475.c:590-593: val = gyro_max_val = 1, val2 = gyro_max_scale.
   return fractional(1, static_cast<std::int64_t>(rad_to_degree(static_cast<std::uint64_t>(v.gyro_lsb_dps) << 16)));
 }
 inline std::string adis_accel_scale(const AdisVariant& v) {
-  // imu/adis16475.c:594-597: val = accel_max_val = 1, val2 = accel_max_scale.
+  // imu/adis16475.c:594-597: val = accel_max_val, val2 = accel_max_scale.
+  if (v.accel_max_m_s2 != 0) return fractional(v.accel_max_m_s2, std::int64_t{32000} << 16);
   return fractional(1, static_cast<std::int64_t>(m_s_2_to_g(static_cast<std::uint64_t>(v.accel_lsb_g) << 16)));
 }
 

@@ -62,7 +62,10 @@ std::vector<ImuSample> read_n(IioImu& imu, std::size_t n) {
 // Datasheet truth: rad/s and m/s^2 per LSB of a 32-bit ADIS channel
 // (16-bit sensitivity << 16), per LSB of a 16-bit ICM channel.
 double adis_gyro_truth(const AdisVariant& v) { return std::numbers::pi / 180.0 / (v.gyro_lsb_dps * 65536.0); }
-double adis_accel_truth(const AdisVariant& v) { return 9.80665 / (v.accel_lsb_g * 65536.0); }
+double adis_accel_truth(const AdisVariant& v) {
+  if (v.accel_max_m_s2 != 0) return v.accel_max_m_s2 / (32000.0 * 65536.0);
+  return 9.80665 / (v.accel_lsb_g * 65536.0);
+}
 
 void expect_rel(double got, double truth, double rel, const std::string& what) {
   EXPECT_LE(std::abs(got - truth), rel * std::abs(truth)) << what << ": " << got << " vs " << truth;
@@ -136,19 +139,27 @@ TEST(IioParts, EveryTabledAdisVariantMatchesWhatItsDriverPrints) {
   // drivers/iio/imu/adis16475.c (6.12.118), as IIO_RAD_TO_DEGREE(x << 16)
   // and IIO_M_S_2_TO_G(y << 16): the line of .name, x, y.
   const AdisVariant all[] = {
-      {"adis16470", 10, 800, false},      // :899
-      {"adis16475-1", 160, 4000, false},  // :918
-      {"adis16475-2", 40, 4000, false},   // :937
-      {"adis16475-3", 10, 4000, false},   // :956
-      {"adis16477-1", 160, 800, true},    // :975
-      {"adis16477-2", 40, 800, true},     // :995
-      {"adis16477-3", 10, 800, true},     // :1015
-      {"adis16465-1", 160, 4000, false},  // :1035
-      {"adis16465-2", 40, 4000, false},   // :1054
-      {"adis16465-3", 10, 4000, false},   // :1073
-      {"adis16467-1", 160, 800, false},   // :1092
-      {"adis16467-2", 40, 800, false},    // :1111
-      {"adis16467-3", 10, 800, false},    // :1130
+      {"adis16470", 10, 800, false},       // :899
+      {"adis16475-1", 160, 4000, false},   // :918
+      {"adis16475-2", 40, 4000, false},    // :937
+      {"adis16475-3", 10, 4000, false},    // :956
+      {"adis16477-1", 160, 800, true},     // :975
+      {"adis16477-2", 40, 800, true},      // :995
+      {"adis16477-3", 10, 800, true},      // :1015
+      {"adis16465-1", 160, 4000, false},   // :1035
+      {"adis16465-2", 40, 4000, false},    // :1054
+      {"adis16465-3", 10, 4000, false},    // :1073
+      {"adis16467-1", 160, 800, false},    // :1092
+      {"adis16467-2", 40, 800, false},     // :1111
+      {"adis16467-3", 10, 800, false},     // :1130
+      {"adis16500", 10, 0, true, 392},     // :1149, accel_max_val 392 over 32000 << 16
+      {"adis16501", 40, 800, true},        // :1170
+      {"adis16505-1", 160, 0, true, 78},   // :1191
+      {"adis16505-2", 40, 0, true, 78},    // :1212
+      {"adis16505-3", 10, 0, true, 78},    // :1233
+      {"adis16507-1", 160, 0, true, 392},  // :1254
+      {"adis16507-2", 40, 0, true, 392},   // :1275
+      {"adis16507-3", 10, 0, true, 392},   // :1296
   };
   for (const AdisVariant& v : all) {
     const IioPart* p = find_iio_part(v.name);
@@ -219,8 +230,8 @@ TEST(IioImu, Adis16475_2StartsOnItsTriggerAndDecodesToTrueUnits) {
   EXPECT_DOUBLE_EQ(s[1].temperature_degC, -4.0);
 }
 
-TEST(IioImu, Adis16470And16477_2StartWithTheirOwnLayouts) {
-  for (const AdisVariant* v : {&kAdis16470, &kAdis16477_2}) {
+TEST(IioImu, Adis16470_16477_2And1650xStartWithTheirOwnLayouts) {
+  for (const AdisVariant* v : {&kAdis16470, &kAdis16477_2, &kAdis16505_2, &kAdis16500}) {
     TempTree t;
     // Device 2 and trigger 1: the trigger is named after the device's id.
     const FakeIioDevice d = make_adis(t, *v, 2, 1);
@@ -342,9 +353,10 @@ TEST(IioImu, PartsWithoutTimestampOrTableAreRefused) {
   }
   {
     TempTree t;
-    FakeIioDevice d(t, 0, "adis16505-2", adis_channels(kAdis16477_2));
-    const std::string e = error_of([&] { IioImu imu(settings_for(t, "adis16505-2")); });
-    EXPECT_NE(e.find("'adis16505-2': no full-precision scale is tabled"), std::string::npos) << e;
+    // An ADIS of the other driver (imu/adis16480.c:1746), untabled.
+    FakeIioDevice d(t, 0, "adis16495-1", adis_channels(kAdis16477_2));
+    const std::string e = error_of([&] { IioImu imu(settings_for(t, "adis16495-1")); });
+    EXPECT_NE(e.find("'adis16495-1': no full-precision scale is tabled"), std::string::npos) << e;
   }
   {
     // A driver rotahrs has not checked: its scale is used as printed, but
