@@ -25,6 +25,17 @@ class ImuSource {
   enum class Result { kSample, kNone, kStop };  // kNone: woke without a sample (timeout, dropped)
   virtual Result wait_sample(ImuSample& out) = 0;
   virtual LoopStats& loop_stats() = 0;  // deadline misses of the source's own timing
+
+  // What the source says of its device, for the status (any thread).
+  struct Health {
+    bool vanished = false;         // the device is gone (unbound, unplugged): no samples until it returns
+    std::uint64_t reconnects = 0;  // times a vanished device was set up again
+  };
+  virtual Health health() const { return {}; }
+  // The housekeeping thread's share, once a period: what must not run on
+  // the IMU thread (allocation, sysfs writes, logging), such as setting a
+  // device up again when it returns after vanishing.
+  virtual void maintain() {}
 };
 
 // Runs on the motor thread, once per motor period: the commanded gimbal state
@@ -60,8 +71,9 @@ struct DaemonFlags {
   bool parked = false;            // the table is at home and holds
   bool realtime = true;           // every requested real-time privilege took effect
   bool memory_locked = true;
-  bool stopping = false;     // a stop was requested: parking for shutdown, commands refused
-  bool heading_set = false;  // the heading came from a set-heading command
+  bool stopping = false;      // a stop was requested: parking for shutdown, commands refused
+  bool heading_set = false;   // the heading came from a set-heading command
+  bool imu_vanished = false;  // the IMU device is gone (driver unbound, unplugged); imu_stale follows
 };
 
 // The installation calibration against the running daemon (issue 3).
@@ -92,6 +104,7 @@ struct DaemonCounters {
   std::uint64_t imu_ring_overflows = 0, encoder_ring_overflows = 0, output_ring_overflows = 0, event_ring_overflows = 0;
   std::uint64_t imu_deadline_misses = 0, motor_deadline_misses = 0, estimator_deadline_misses = 0;
   std::uint64_t stalls = 0, imu_stale_episodes = 0;
+  std::uint64_t imu_reconnects = 0;  // a vanished IMU device set up again
   std::uint64_t imu_samples = 0, outputs = 0;
   std::uint64_t encoder_samples = 0;
   std::uint64_t commands_accepted = 0, commands_rejected = 0;

@@ -424,6 +424,8 @@ void Daemon::estimator_thread() {
 void Daemon::read_realtime_status(DaemonStatus& st) const {
   Impl& m = *impl_;
   st.flags.imu_stale = m.imu_stale.load();
+  const ImuSource::Health imu = m.imu_source().health();
+  st.flags.imu_vanished = imu.vanished;
   st.flags.rotation_stopped = m.motor.rotation_stopped();
   st.flags.stall = m.motor.stalled();
   st.flags.parked = m.motor.parked();
@@ -439,6 +441,7 @@ void Daemon::read_realtime_status(DaemonStatus& st) const {
   c.estimator_deadline_misses = m.estimator_loop.deadline_misses.load();
   c.stalls = m.motor.stalls();
   c.imu_stale_episodes = m.stale_episodes.load();
+  c.imu_reconnects = imu.reconnects;
   c.imu_samples = m.imu_samples.load();
   c.outputs = m.outputs.load();
   c.encoder_samples = m.encoder_samples.load();
@@ -481,6 +484,7 @@ void Daemon::housekeeping_thread() {
       spdlog::info("logs reopened{}", err.empty() ? "" : ": " + err);
     }
     for (Ring<Event>* r : {&m.imu_events, &m.motor_events, &m.estimator_events}) log_events(*r, m.t0_ns);
+    m.imu_source().maintain();  // a vanished IMU device set up again, off the IMU thread
 
     read_realtime_status(st);
     publisher.drain(st, lifecycle.state());

@@ -42,6 +42,9 @@ DiagnosticStatus imu_status(const DaemonStatus& st, const DiagnosticsBaseline& p
   Status s("IMU");
   const NavCounters& n = st.last.counters;
   if (st.counters.imu_samples == 0) s.raise(DiagnosticLevel::kStale, "no IMU sample yet");
+  // The cause before its symptom: a vanished device is also a stale IMU.
+  if (st.flags.imu_vanished)
+    s.raise(DiagnosticLevel::kError, "IMU device vanished (driver unbound or unplugged): set up again when it returns");
   if (st.flags.imu_stale) s.raise(DiagnosticLevel::kError, "no IMU sample within imu.stale_timeout_s");
   if (n.rejected() > prev.nav.rejected())
     s.raise(DiagnosticLevel::kWarn, "samples rejected (NaN, range, saturated, time)");
@@ -57,6 +60,7 @@ DiagnosticStatus imu_status(const DaemonStatus& st, const DiagnosticsBaseline& p
   s.value("gaps", n.gaps);
   s.value("clock_jumps", n.clock_jumps);
   s.value("stale_episodes", st.counters.imu_stale_episodes);
+  s.value("reconnects", st.counters.imu_reconnects);
   s.value("ring_overflows", st.counters.imu_ring_overflows);
   s.value("deadline_misses", st.counters.imu_deadline_misses);
   return s.done("samples arriving");
