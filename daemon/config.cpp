@@ -350,6 +350,9 @@ const KeyTable& table() {
            FIELD(motor.encoder.sysfs_root));
     k.string("motor.encoder.function", "written to countN/function (counter); \"\" = leave as is",
              FIELD(motor.encoder.function));
+    k.integer("motor.encoder.ceiling", "counts", 0, 4294967295LL,
+              "written to countN/ceiling when not 0 (counter): the highest count before it wraps to 0",
+              FIELD(motor.encoder.ceiling));
     k.string("motor.encoder.outer.counter", "outer axis counter device (counter0) or sysfs path (counter)",
              FIELD(motor.encoder.outer.counter));
     k.string("motor.encoder.outer.a", "outer axis encoder A line (quadrature)", FIELD(motor.encoder.outer.a));

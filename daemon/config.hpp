@@ -172,6 +172,7 @@ struct EncoderSettings {
   std::string chip;                           // quadrature lines' chip; "" = motor.gpiod.chip
   std::filesystem::path sysfs_root = "/sys";  // counters under <root>/bus/counter/devices
   std::string function = "quadrature x4";     // written to countN/function; "" = leave as is
+  std::int64_t ceiling = 0;                   // countN/ceiling, counts (wraps to 0 above it); 0 = leave as is
   EncoderAxisSettings outer, inner;
 };
 

@@ -83,6 +83,7 @@ class CounterTableEncoders final : public TableEncoders {
     s.sysfs_root = e.sysfs_root;
     s.counter = a.counter;
     s.function = e.function;
+    s.ceiling = static_cast<std::uint64_t>(e.ceiling);
     s.scale = encoder_scale(e, a, axis);
     return s;
   }

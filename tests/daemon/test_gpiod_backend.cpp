@@ -18,6 +18,7 @@
 #include "motor/stepper_fake.hpp"
 #include "tests/daemon/daemon_test_config.hpp"
 #include "tests/hardware/gpio_sim.hpp"
+#include "tests/hardware/kernel_counter.hpp"
 #include "tests/hardware/temp_tree.hpp"
 
 using namespace rotahrs;
@@ -200,12 +201,10 @@ TEST(GpiodBackend, PulseBudgetBeyondHalfThePeriodIsAStartUpErrorNamingTheKey) {
 
 TEST(GpiodBackend, CounterEncodersReadTheFakeSysfsCounts) {
   TempTree t;
-  for (const char* dev : {"counter0", "counter1"}) {
-    t.write(std::string("sys/bus/counter/devices/") + dev + "/count0/function", "increase\n");
-    t.write(std::string("sys/bus/counter/devices/") + dev + "/count0/enable", "0\n");
-  }
-  t.write("sys/bus/counter/devices/counter0/count0/count", "1024\n");  // a quarter of 4096
-  t.write("sys/bus/counter/devices/counter1/count0/count", "512\n");   // an eighth
+  // ti-eqep trees as the driver presents them after probe (function
+  // "increase", disabled): tests/hardware/kernel_counter.hpp.
+  rotahrs::testing::kernel::make_counter(t, rotahrs::testing::kernel::ti_eqep(), 1024, 0);  // a quarter of 4096
+  rotahrs::testing::kernel::make_counter(t, rotahrs::testing::kernel::ti_eqep(), 512, 1);   // an eighth
   const DaemonConfig cfg = parse_config("[motor.encoder]\nkind = \"counter\"\ncounts_per_rev = 4096\nsysfs_root = \"" +
                                             (t.root() / "sys").string() +
                                             "\"\n[motor.encoder.outer]\ncounter = \"counter0\"\noffset_deg = 10.0\n"

@@ -1,14 +1,19 @@
 // Encoders: x4 quadrature decoding from synthetic edge streams (clean,
-// bouncing, with dropped edges), the counter subsystem through a fake sysfs
-// tree, and counts to angle.
+// bouncing, with dropped edges), the counter subsystem through sysfs trees
+// built from the kernel drivers (tests/hardware/kernel_counter.hpp), and
+// counts to angle.
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
+#include <cerrno>
+#include <string>
 #include <vector>
 
 #include "sensors/encoder_counter.hpp"
 #include "sensors/encoder_quadrature.hpp"
 #include "sensors/encoder_scale.hpp"
 #include "sensors/iio_sysfs.hpp"
+#include "tests/hardware/kernel_counter.hpp"
 #include "tests/hardware/temp_tree.hpp"
 
 using namespace rotahrs::sensors;
@@ -156,90 +161,219 @@ TEST(EncoderScale, CountsToAngleWithOffsetAndDirection) {
   EXPECT_DOUBLE_EQ(open.angle_rad(4800), kPi);
 }
 
-namespace {
-// A ti-eqep count as Linux 6.12.118 presents it: count and ceiling "%llu\n"
-// (drivers/counter/counter-sysfs.c:326, :440), function "%s\n" (:204), and
-// function_available one per line (:479-490) from ti_eqep_position_functions
-// (drivers/counter/ti-eqep.c:389-394).
-void make_counter(const TempTree& t, const std::string& count, const char* ceiling) {
-  t.write("sys/bus/counter/devices/counter0/count0/count", count + "\n");
-  t.write("sys/bus/counter/devices/counter0/count0/function", "increase\n");
-  t.write("sys/bus/counter/devices/counter0/count0/function_available",
-          "quadrature x4\npulse-direction\nincrease\ndecrease\n");
-  t.write("sys/bus/counter/devices/counter0/count0/enable", "0\n");
-  if (ceiling != nullptr) t.write("sys/bus/counter/devices/counter0/count0/ceiling", std::string(ceiling) + "\n");
-}
-}  // namespace
+namespace kc = rotahrs::testing::kernel;
 
-TEST(CounterEncoder, ReadsAndUnwrapsTheSysfsCount) {
-  TempTree t;
-  make_counter(t, "10", "999");  // wraps 999 -> 0
+namespace {
+
+const std::string kCount0 = "sys/bus/counter/devices/counter0/count0/";
+
+CounterEncoderSettings counter_settings(const TempTree& t) {
   CounterEncoderSettings s;
   s.sysfs_root = t.root() / "sys";
+  return s;
+}
+
+std::string error_of(const CounterEncoderSettings& s) {
+  try {
+    CounterEncoder enc(s);
+  } catch (const HardwareError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+void set_count(const TempTree& t, const std::string& dir, std::uint64_t v) { t.write(dir + "count", kc::u64_attr(v)); }
+
+}  // namespace
+
+TEST(CounterEncoder, TiEqepIsSetToX4AndEnabledAndUnwrapsThroughQposmax) {
+  TempTree t;
+  kc::make_counter(t, kc::ti_eqep(999), 10);  // QPOSMAX 999: counts 0 ... 999
+  CounterEncoderSettings s = counter_settings(t);
   s.scale = {1000.0, 0, +1};
   CounterEncoder enc(s);
-  EXPECT_EQ(t.read("sys/bus/counter/devices/counter0/count0/function"), "quadrature x4");
-  EXPECT_EQ(t.read("sys/bus/counter/devices/counter0/count0/enable"), "1");
+  EXPECT_EQ(t.read(kCount0 + "function"), "quadrature x4");  // written over the probe's "increase"
+  EXPECT_EQ(t.read(kCount0 + "enable"), "1");                // PHEN was clear after probe
+  EXPECT_EQ(enc.ceiling(), 999u);
   CounterRead r = enc.read();
   ASSERT_TRUE(r.ok);
   EXPECT_EQ(r.count, 10);
-  const auto set = [&](const char* v) {
-    t.write("sys/bus/counter/devices/counter0/count0/count", std::string(v) + "\n");
-  };
-  set("990");  // 10 -> 990: backwards through zero by 20
+  set_count(t, kCount0, 990);  // 10 -> 990: backwards through zero by 20
   r = enc.read();
   ASSERT_TRUE(r.ok);
   EXPECT_EQ(r.count, -10);
-  set("5");  // forwards through zero by 15
+  set_count(t, kCount0, 5);  // forwards through zero by 15
   r = enc.read();
   EXPECT_EQ(r.count, 5);
   EXPECT_DOUBLE_EQ(enc.angle_rad(r.count), 5.0 * 2.0 * kPi / 1000.0);
-  set("12x");
+  set_count(t, kCount0, 999);  // the ceiling itself is a count (ti-eqep.c:147-149 refuses only above)
+  r = enc.read();
+  ASSERT_TRUE(r.ok);
+  EXPECT_EQ(r.count, -1);
+  t.write(kCount0 + "count", "12x\n");
   r = enc.read();
   EXPECT_FALSE(r.ok);
   EXPECT_NE(enc.describe(r).find("counter0/count0/count"), std::string::npos) << enc.describe(r);
-  set("1000");  // above the ceiling
+  set_count(t, kCount0, 1000);  // above the ceiling
   EXPECT_FALSE(enc.read().ok);
 }
 
-TEST(CounterEncoder, FirstValueAboveHalfTheRangeIsNegative) {
+TEST(CounterEncoder, Quad8WrapsAt24BitsBothWays) {
+  // 104-quad-8 in normal mode: ceiling LS7267_CNTR_MAX = 2^24 - 1, so the
+  // count wraps modulo 2^24.
   TempTree t;
-  make_counter(t, "18446744073709551606", nullptr);  // 2^64 - 10
-  CounterEncoderSettings s;
-  s.sysfs_root = t.root() / "sys";
+  const std::string d = kc::make_counter(t, kc::quad8(1), 0xFFFFFF, 0, 1);
+  CounterEncoderSettings s = counter_settings(t);
+  s.count_index = 1;
+  CounterEncoder enc(s);
+  EXPECT_EQ(enc.ceiling(), 16'777'215u);
+  EXPECT_EQ(enc.read().count, -1);  // the first value above half the range wrapped from 0
+  set_count(t, d, 9);               // forwards through zero: 2^24 - 1 -> 9 is +10
+  EXPECT_EQ(enc.read().count, 9);
+  set_count(t, d, 16'777'205);  // backwards through zero by 20
+  EXPECT_EQ(enc.read().count, -11);
+  set_count(t, d, 8'388'597);  // just under half a wrap forwards: +8 388 608
+  EXPECT_EQ(enc.read().count, 8'388'597);
+}
+
+TEST(CounterEncoder, FirstValueAboveHalfTheRangeIsNegativeWithoutACeiling) {
+  TempTree t;
+  kc::CounterCount c = kc::ti_eqep();
+  c.has_ceiling = false;                                  // then the count is a plain u64 ("%llu", counter-sysfs.c:326)
+  kc::make_counter(t, c, 18'446'744'073'709'551'606ULL);  // 2^64 - 10
+  CounterEncoderSettings s = counter_settings(t);
   s.function.clear();
   CounterEncoder enc(s);
-  EXPECT_EQ(t.read("sys/bus/counter/devices/counter0/count0/function"), "increase");  // left alone
+  EXPECT_EQ(t.read(kCount0 + "function"), "increase");  // left alone
   EXPECT_EQ(enc.read().count, -10);
 }
 
 TEST(CounterEncoder, AFunctionTheCounterDoesNotOfferIsRefusedListingThoseItDoes) {
   TempTree t;
-  make_counter(t, "0", nullptr);
-  CounterEncoderSettings s;
-  s.sysfs_root = t.root() / "sys";
+  kc::make_counter(t, kc::ti_eqep(), 0);
+  CounterEncoderSettings s = counter_settings(t);
   s.function = "quadrature x2 a";  // not in ti-eqep's list: the kernel says EINVAL
-  try {
-    CounterEncoder enc(s);
-    FAIL() << "no error";
-  } catch (const HardwareError& e) {
-    EXPECT_NE(std::string(e.what()).find("count0/function_available: function 'quadrature x2 a' is not offered "
-                                         "(offered: quadrature x4, pulse-direction, increase, decrease)"),
-              std::string::npos)
-        << e.what();
+  EXPECT_NE(error_of(s).find("count0/function_available: function 'quadrature x2 a' is not offered "
+                             "(offered: quadrature x4, pulse-direction, increase, decrease)"),
+            std::string::npos)
+      << error_of(s);
+  EXPECT_EQ(t.read(kCount0 + "function"), "increase");  // not written
+}
+
+TEST(CounterEncoder, IntelQepsReadOnlyFunctionIsNotWritten) {
+  // intel-qep has no function_write: the file is 0444 and the kernel refuses
+  // to open it for writing, root included. Run where permissions hold.
+  TempTree t;
+  kc::make_counter(t, kc::intel_qep(), 42);
+  ::chmod((t.root() / kCount0 / "enable").c_str(), 0666);  // 0644 in sysfs; writable here for the unprivileged child
+  const std::string out = rotahrs::testing::run_unprivileged([&] {
+    CounterEncoder enc(counter_settings(t));
+    return enc.describe(enc.read());
+  });
+  EXPECT_NE(out.find("count0/count: count 42"), std::string::npos) << out;
+  EXPECT_EQ(t.read(kCount0 + "enable"), "1");  // off after probe, enabled
+}
+
+TEST(CounterEncoder, X4WithASynapseNotOnBothEdgesIsRefused) {
+  TempTree t;
+  kc::CounterCount c = kc::quad8(0);
+  c.synapses[1].action = kc::kRisingEdge;  // B on rising edges only: not what the ABI says x4 is
+  kc::make_counter(t, c, 0);
+  const std::string e = error_of(counter_settings(t));
+  EXPECT_NE(e.find("count0/signal1_action: reads 'rising edge'"), std::string::npos) << e;
+  EXPECT_NE(e.find("'both edges'"), std::string::npos) << e;
+}
+
+TEST(CounterEncoder, Stm32TimersClockAndSpareChannelsAreNotTheQuadraturePair) {
+  // stm32-timer-cnt.c:578-604: five synapses, Channel 1, 2, Clock, 3, 4; in x4
+  // only channels 1 and 2 count both edges, the rest read none (:387-393).
+  TempTree t;
+  const std::vector<kc::SynapseAction> acts = {kc::kNone, kc::kBothEdges};
+  kc::CounterCount c = kc::ti_eqep(65535);
+  c.name = "STM32 Timer Counter";
+  c.functions = {kc::kIncrease, kc::kX2A, kc::kX2B, kc::kX4};  // :52-57
+  c.function = kc::kX4;
+  c.synapses = {{0, kc::kBothEdges, acts},
+                {1, kc::kBothEdges, acts},
+                {2, kc::kNone, {kc::kRisingEdge}},  // clock actions :344-346
+                {3, kc::kNone, acts},
+                {4, kc::kNone, acts}};
+  kc::make_counter(t, c, 7);
+  CounterEncoder enc(counter_settings(t));
+  EXPECT_EQ(enc.read().count, 7);
+}
+
+TEST(CounterEncoder, CountModesThatDoNotWrapAreRefused) {
+  for (const kc::CountMode m : {kc::kRangeLimit, kc::kNonRecycle}) {
+    TempTree t;
+    kc::make_counter(t, kc::quad8(0, m), 0);
+    const std::string e = error_of(counter_settings(t));
+    EXPECT_NE(e.find("count0/count_mode: count mode '" + std::string(kc::kCountModeStr[m]) + "'"), std::string::npos)
+        << e;
   }
-  EXPECT_EQ(t.read("sys/bus/counter/devices/counter0/count0/function"), "increase");  // not written
+  TempTree t;
+  kc::make_counter(t, kc::quad8(0, kc::kModuloN), 0);
+  EXPECT_EQ(error_of(counter_settings(t)), "no error");
+}
+
+TEST(CounterEncoder, AnUnsetQposmaxIsRefusedUnlessTheCeilingIsConfigured) {
+  TempTree t;
+  kc::make_counter(t, kc::ti_eqep(0), 0);  // the probe never writes QPOSMAX
+  CounterEncoderSettings s = counter_settings(t);
+  const std::string e = error_of(s);
+  EXPECT_NE(e.find("count0/ceiling: ceiling 0"), std::string::npos) << e;
+  s.ceiling = 4095;
+  CounterEncoder enc(s);
+  EXPECT_EQ(t.read(kCount0 + "ceiling"), "4095");
+  EXPECT_EQ(enc.ceiling(), 4095u);
+  EXPECT_EQ(t.read(kCount0 + "enable"), "1");
+}
+
+TEST(CounterEncoder, ACeilingIsSetOnAnEnabledIntelQepAndItIsEnabledAgain) {
+  TempTree t;
+  kc::CounterCount c = kc::intel_qep();
+  c.enabled = true;  // intel-qep.c:197-200: EBUSY for a ceiling write now
+  kc::make_counter(t, c, 3);
+  CounterEncoderSettings s = counter_settings(t);
+  s.ceiling = 8191;
+  CounterEncoder enc(s);
+  EXPECT_EQ(t.read(kCount0 + "ceiling"), "8191");
+  EXPECT_EQ(t.read(kCount0 + "enable"), "1");
+  EXPECT_EQ(enc.read().count, 3);
+}
+
+namespace {
+bool g_unbound = false;
+// The kernel after an unbind: the open attribute reads ENODEV
+// (fs/kernfs/file.c:179-180).
+ssize_t unbindable_pread(int fd, void* buf, std::size_t n, off_t off) {
+  if (g_unbound) {
+    errno = ENODEV;
+    return -1;
+  }
+  return ::pread(fd, buf, n, off);
+}
+}  // namespace
+
+TEST(CounterEncoder, UnbindReadsEnodevAndNamesTheFile) {
+  TempTree t;
+  kc::make_counter(t, kc::ti_eqep(), 5);
+  CounterEncoderSettings s = counter_settings(t);
+  s.syscalls.pread = unbindable_pread;
+  g_unbound = false;
+  CounterEncoder enc(s);
+  EXPECT_TRUE(enc.read().ok);
+  g_unbound = true;
+  const CounterRead r = enc.read();
+  g_unbound = false;
+  EXPECT_FALSE(r.ok);
+  EXPECT_EQ(r.error_number, ENODEV);
+  EXPECT_NE(enc.describe(r).find("counter0/count0/count: counter vanished"), std::string::npos) << enc.describe(r);
 }
 
 TEST(CounterEncoder, MissingCounterNamesThePath) {
   TempTree t;
-  CounterEncoderSettings s;
-  s.sysfs_root = t.root() / "sys";
+  CounterEncoderSettings s = counter_settings(t);
   s.counter = "counter3";
-  try {
-    CounterEncoder enc(s);
-    FAIL() << "no error";
-  } catch (const HardwareError& e) {
-    EXPECT_NE(std::string(e.what()).find("bus/counter/devices/counter3/count0"), std::string::npos) << e.what();
-  }
+  EXPECT_NE(error_of(s).find("bus/counter/devices/counter3/count0"), std::string::npos) << error_of(s);
 }
