@@ -310,6 +310,8 @@ const KeyTable& table() {
               FIELD(motor.gpiod.active_low));
     k.boolean("motor.gpiod.home_active_low", "home switches asserted = electrically low",
               FIELD(motor.gpiod.home_active_low));
+    k.choice("motor.gpiod.home_bias", "home switches' pull, set with the line request (a switch to ground: pull-up)",
+             FIELD(motor.gpiod.home_bias));
     k.number("motor.gpiod.steps_per_rev", "steps", 1.0, 100000.0, "motor full steps per motor revolution",
              FIELD(motor.gpiod.steps_per_rev));
     k.integer("motor.gpiod.microstepping", "-", 1, 256, "driver microsteps per full step",
@@ -350,6 +352,8 @@ const KeyTable& table() {
            FIELD(motor.encoder.sysfs_root));
     k.string("motor.encoder.function", "written to countN/function (counter); \"\" = leave as is",
              FIELD(motor.encoder.function));
+    k.choice("motor.encoder.bias", "A and B lines' pull, set with the line request (quadrature)",
+             FIELD(motor.encoder.bias));
     k.integer("motor.encoder.ceiling", "counts", 0, 4294967295LL,
               "written to countN/ceiling when not 0 (counter): the highest count before it wraps to 0",
               FIELD(motor.encoder.ceiling));

@@ -31,6 +31,8 @@ enum class ImuBackend : std::uint8_t { kSim, kIio, kReplay };
 enum class MotorBackend : std::uint8_t { kSim, kGpiod, kReplay };
 enum class EncoderKind : std::uint8_t { kOpenLoop, kCounter, kQuadrature };
 enum class LevelMode : std::uint8_t { kCycle, kStatic };
+// A GPIO input's pull, set with the line request (motor::GpioBias).
+enum class LineBias : std::uint8_t { kAsIs, kDisable, kPullUp, kPullDown };
 // kNone: no heading reference yet; the navigator flags the heading unknown
 // (1-sigma 180 deg) until a set-heading command. kGyrocompass: north from
 // the Earth rate while aligning (docs/estimator.md sec. 8).
@@ -73,6 +75,13 @@ template <>
 struct ModeTokens<FilterKind> {
   static constexpr std::array<ModeToken<FilterKind>, 2> list{
       {{FilterKind::kPaper, to_string(FilterKind::kPaper)}, {FilterKind::kEkf, to_string(FilterKind::kEkf)}}};
+};
+template <>
+struct ModeTokens<LineBias> {
+  static constexpr std::array<ModeToken<LineBias>, 4> list{{{LineBias::kAsIs, "as-is"},
+                                                            {LineBias::kDisable, "disable"},
+                                                            {LineBias::kPullUp, "pull-up"},
+                                                            {LineBias::kPullDown, "pull-down"}}};
 };
 template <>
 struct ModeTokens<LevelMode> {
@@ -148,15 +157,16 @@ struct GpiodAxisSettings {
   bool invert_direction = false;  // dir asserted turns the table negatively
 };
 struct GpiodTableSettings {
-  std::string chip = "gpiochip0";  // chip name, /dev path, number or label
-  bool active_low = false;         // step, dir and enable asserted = electrically low
-  bool home_active_low = true;     // home switches asserted = low (switch to ground, pull-up)
-  double steps_per_rev = 200.0;    // motor full steps per revolution
-  int microstepping = 16;          // driver microsteps per full step
-  double pulse_width_us = 5.0;     // step high time, and the minimum low time after it, us
-  double dir_setup_us = 20.0;      // dir stable before a step edge, us
-  double max_rate_deg_s = 90.0;    // fastest table rate followed; sizes the pulse budget per motor period, deg/s
-  GpiodAxisSettings outer, inner;  // outer = z gimbal, inner = y gimbal
+  std::string chip = "gpiochip0";        // chip name, /dev path, number or label
+  bool active_low = false;               // step, dir and enable asserted = electrically low
+  bool home_active_low = true;           // home switches asserted = low (switch to ground, pull-up)
+  LineBias home_bias = LineBias::kAsIs;  // home switches' pull; as-is = what the pin controller has
+  double steps_per_rev = 200.0;          // motor full steps per revolution
+  int microstepping = 16;                // driver microsteps per full step
+  double pulse_width_us = 5.0;           // step high time, and the minimum low time after it, us
+  double dir_setup_us = 20.0;            // dir stable before a step edge, us
+  double max_rate_deg_s = 90.0;          // fastest table rate followed; sizes the pulse budget per motor period, deg/s
+  GpiodAxisSettings outer, inner;        // outer = z gimbal, inner = y gimbal
 };
 
 // Table angle measurement of the gpiod backend.
@@ -173,6 +183,7 @@ struct EncoderSettings {
   std::filesystem::path sysfs_root = "/sys";  // counters under <root>/bus/counter/devices
   std::string function = "quadrature x4";     // written to countN/function; "" = leave as is
   std::int64_t ceiling = 0;                   // countN/ceiling, counts (wraps to 0 above it); 0 = leave as is
+  LineBias bias = LineBias::kAsIs;            // A and B lines' pull (quadrature)
   EncoderAxisSettings outer, inner;
 };
 

@@ -19,9 +19,12 @@ namespace {
 }
 
 // "17" = offset 17 on the chip; anything else a line name; "" = not wired.
-motor::GpioLineSettings line_setting(const std::string& text, bool active_low) {
+motor::GpioLineSettings line_setting(const std::string& text, bool active_low, LineBias bias = LineBias::kAsIs) {
   motor::GpioLineSettings l;
   l.active_low = active_low;
+  constexpr motor::GpioBias kBias[] = {motor::GpioBias::kAsIs, motor::GpioBias::kDisable, motor::GpioBias::kPullUp,
+                                       motor::GpioBias::kPullDown};
+  l.bias = kBias[static_cast<std::size_t>(bias)];
   const bool digits =
       !text.empty() && std::all_of(text.begin(), text.end(), [](unsigned char c) { return std::isdigit(c) != 0; });
   if (digits)
@@ -50,7 +53,7 @@ std::unique_ptr<motor::StepLines> gpiod_lines(const GpiodTableSettings& g, const
   s.step = line_setting(a.step, g.active_low);
   s.direction = line_setting(a.dir, g.active_low);
   s.enable = line_setting(a.enable, g.active_low);
-  s.home_switch = line_setting(a.home, g.home_active_low);
+  s.home_switch = line_setting(a.home, g.home_active_low, g.home_bias);
   return std::make_unique<motor::GpiodStepLines>(s);
 }
 
@@ -138,8 +141,8 @@ class QuadratureTableEncoders final : public TableEncoders {
       if (a.b.empty()) bad_key(key + "b", "must name the B line for kind \"quadrature\"");
       motor::GpiodQuadratureSettings s;
       s.chip = e.chip.empty() ? default_chip : e.chip;
-      s.a = line_setting(a.a, false);
-      s.b = line_setting(a.b, false);
+      s.a = line_setting(a.a, false, e.bias);
+      s.b = line_setting(a.b, false, e.bias);
       return s;
     }
   };
@@ -233,6 +236,9 @@ void StepperTable::command(const motor::GimbalState& cmd, std::int64_t) {
 bool StepperTable::read_encoders(EncoderSample& out) {
   out.t_ns = parts_.clock->now_ns();
   if (parts_.encoders) return parts_.encoders->read(out.angles);
+  // Open loop the step count is the angle only while the pulses reach the
+  // driver: after a failed set (a removed chip: ENODEV) there is no angle.
+  if (parts_.outer_lines->line_error() != 0 || parts_.inner_lines->line_error() != 0) return false;
   out.angles = {sensors::open_loop_scale(outer_.settings().mechanics.microsteps_per_table_rev())
                     .angle_rad(outer_.position_microsteps()),
                 sensors::open_loop_scale(inner_.settings().mechanics.microsteps_per_table_rev())

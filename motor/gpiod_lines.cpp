@@ -1,13 +1,30 @@
 #include "motor/gpiod_lines.hpp"
 
-#include <poll.h>
-
 #include <algorithm>
 #include <cerrno>
 #include <stdexcept>
 #include <system_error>
 
 namespace rotahrs::motor {
+
+std::bitset<32> request_flags(const GpioLineSettings& s) {
+  std::bitset<32> f = s.active_low ? gpiod::line_request::FLAG_ACTIVE_LOW : std::bitset<32>{};
+  switch (s.bias) {
+    case GpioBias::kAsIs:
+      break;
+    case GpioBias::kDisable:
+      f |= gpiod::line_request::FLAG_BIAS_DISABLE;
+      break;
+    case GpioBias::kPullUp:
+      f |= gpiod::line_request::FLAG_BIAS_PULL_UP;
+      break;
+    case GpioBias::kPullDown:
+      f |= gpiod::line_request::FLAG_BIAS_PULL_DOWN;
+      break;
+  }
+  return f;
+}
+
 namespace {
 
 gpiod::chip open_chip(const std::string& chip) {
@@ -22,6 +39,10 @@ std::string line_label(const std::string& chip, const GpioLineSettings& s, const
   return std::string(role) + " line " + (s.offset >= 0 ? std::to_string(s.offset) : "'" + s.name + "'") + " on " + chip;
 }
 
+// By offset, or by name: the first line of this chip whose name matches
+// exactly (lib/helpers.c:139-160); a name on no line is an empty line object,
+// not an error (bindings/cxx/chip.cpp:125-134), an offset past the last line
+// std::out_of_range (:112-116).
 gpiod::line find(const gpiod::chip& chip, const std::string& chip_name, const GpioLineSettings& s, const char* role) {
   gpiod::line line;
   try {
@@ -33,10 +54,14 @@ gpiod::line find(const gpiod::chip& chip, const std::string& chip_name, const Gp
   return line;
 }
 
+// Outputs start at logical 0 = de-asserted: v1 default values are logical
+// (linehandle_create, :360-362, through gpiod_direction_output, which
+// inverts active-low lines, gpiolib.c:2862), so an active-low ENABLE starts
+// high, the driver disabled.
 void request_line(const gpiod::line& line, const std::string& chip_name, const GpioLineSettings& s, const char* role,
                   const std::string& consumer, int type) {
   try {
-    line.request({consumer, type, s.active_low ? gpiod::line_request::FLAG_ACTIVE_LOW : std::bitset<32>{}}, 0);
+    line.request({consumer, type, request_flags(s)}, 0);
   } catch (const std::exception& e) {
     // EBUSY is the usual cause: another process (or a kernel driver) holds it.
     throw std::runtime_error(line_label(chip_name, s, role) + ": request failed: " + e.what());
@@ -76,20 +101,31 @@ GpiodStepLines::GpiodStepLines(const GpiodStepLinesSettings& settings)
   if (settings_.home_switch.wired()) request(home_, settings_.home_switch, "home switch", false);
 }
 
+// What a released line does is the chip's: gpiolib calls the chip's free()
+// and clears the request's flags, active-low and bias included, but leaves
+// the direction (gpiolib.c:2425-2459). A real output keeps driving its last
+// (de-asserted) level; a gpio-sim line returns to its pull (gpio-sim.c:219-228).
 GpiodStepLines::~GpiodStepLines() {
+  set_step(false);
+  set_enable(false);
+}
+
+void GpiodStepLines::set(Owned& o, bool asserted) noexcept {
+  if (line_errno_.load(std::memory_order_relaxed) != 0) return;
   try {
-    set_step(false);
-    set_enable(false);
+    o.bulk.set_values(asserted ? high_ : low_);
+  } catch (const std::system_error& e) {
+    line_errno_.store(e.code().value() != 0 ? e.code().value() : EIO, std::memory_order_relaxed);
   } catch (...) {
-    // The lines are released below either way.
+    line_errno_.store(EIO, std::memory_order_relaxed);
   }
 }
 
-void GpiodStepLines::set_enable(bool asserted) {
-  if (enable_) enable_.bulk.set_values(asserted ? high_ : low_);
+void GpiodStepLines::set_enable(bool asserted) noexcept {
+  if (enable_) set(enable_, asserted);
 }
-void GpiodStepLines::set_direction(bool asserted) { direction_.bulk.set_values(asserted ? high_ : low_); }
-void GpiodStepLines::set_step(bool asserted) { step_.bulk.set_values(asserted ? high_ : low_); }
+void GpiodStepLines::set_direction(bool asserted) noexcept { set(direction_, asserted); }
+void GpiodStepLines::set_step(bool asserted) noexcept { set(step_, asserted); }
 bool GpiodStepLines::home_switch_active() { return home_ && home_.line.get_value() != 0; }
 
 GpiodQuadratureEdges::GpiodQuadratureEdges(const GpiodQuadratureSettings& s) : chip_(open_chip(s.chip)) {
@@ -120,22 +156,12 @@ bool GpiodQuadratureEdges::b_level() const { return b_.get_value() != 0; }
 std::size_t GpiodQuadratureEdges::read(std::span<EdgeEvent> out, int timeout_ms) {
   // poll() on the two event descriptors directly: line_bulk::event_wait
   // allocates a bulk per call.
-  pollfd pfd[2] = {{a_.event_get_fd(), POLLIN, 0}, {b_.event_get_fd(), POLLIN, 0}};
-  std::size_t n = 0;
-  int wait_ms = timeout_ms;
-  while (n < out.size()) {
-    const int rc = ::poll(pfd, 2, wait_ms);
-    if (rc < 0 && errno == EINTR) continue;
-    if (rc < 0) throw std::system_error(errno, std::generic_category(), "encoder edge poll");
-    if (rc == 0) break;
-    wait_ms = 0;  // after the first batch, take only what is already queued
-    for (int i = 0; i < 2 && n < out.size(); ++i) {
-      if ((pfd[i].revents & POLLIN) == 0) continue;
-      const gpiod::line_event ev = (i == 0 ? a_ : b_).event_read();
-      out[n++] = {static_cast<std::int64_t>(ev.timestamp.count()), i == 0 ? QuadLine::kA : QuadLine::kB,
-                  ev.event_type == gpiod::line_event::RISING_EDGE};
-    }
-  }
+  const int fds[2] = {a_.event_get_fd(), b_.event_get_fd()};
+  const std::size_t n = drain_edge_fds(fds, out, timeout_ms, [this](int i) {
+    const gpiod::line_event ev = (i == 0 ? a_ : b_).event_read();
+    return EdgeEvent{static_cast<std::int64_t>(ev.timestamp.count()), i == 0 ? QuadLine::kA : QuadLine::kB,
+                     ev.event_type == gpiod::line_event::RISING_EDGE};
+  });
   // The two lines queue separately; the decoder needs one time order.
   std::sort(out.begin(), out.begin() + static_cast<std::ptrdiff_t>(n),
             [](const EdgeEvent& x, const EdgeEvent& y) { return x.t_ns < y.t_ns; });

@@ -41,10 +41,13 @@ class FakeStepLines final : public StepLines {
   void set_step(bool asserted) override;
   bool has_home_switch() const override { return static_cast<bool>(home_active_at); }
   bool home_switch_active() override { return home_active_at && home_active_at(position_); }
+  int line_error() const override { return line_error_errno; }
 
   // Home switch as a function of the motor position (microsteps, dir
   // asserted = +1); empty = no switch.
   std::function<bool(std::int64_t position)> home_active_at;
+  // What line_error() reports: a removed chip's ENODEV, for instance.
+  int line_error_errno = 0;
 
   const std::vector<LineEdge>& edges() const { return edges_; }
   std::int64_t position() const { return position_; }

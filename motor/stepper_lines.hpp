@@ -16,6 +16,9 @@ class StepLines {
   virtual void set_step(bool asserted) = 0;
   virtual bool has_home_switch() const = 0;
   virtual bool home_switch_active() = 0;
+  // errno of the first set that failed (0: none): the lines no longer
+  // follow, so the step count is no longer the position.
+  virtual int line_error() const { return 0; }
 };
 
 class StepClock {

@@ -5,6 +5,7 @@
 // = 3200 microsteps per table revolution), hand-written counts.
 #include <gtest/gtest.h>
 
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <thread>
@@ -217,6 +218,16 @@ TEST(GpiodBackend, CounterEncodersReadTheFakeSysfsCounts) {
   ASSERT_TRUE(r.table->read_encoders(e));
   EXPECT_NEAR(e.angles.outer_z_rad, (90.0 + 10.0) * kDegToRad, 1e-12);
   EXPECT_NEAR(e.angles.inner_y_rad, -45.0 * kDegToRad, 1e-12);
+}
+
+TEST(GpiodBackend, OpenLoopHasNoAngleOnceALineFailed) {
+  // A removed chip fails every later set with ENODEV (gpiolib-cdev.c:211-214
+  // in 6.12.122): the step count stops being the table angle.
+  FakeRig r = fake_rig(parse_config("", "test").motor);
+  EncoderSample e;
+  EXPECT_TRUE(r.table->read_encoders(e));
+  r.inner->line_error_errno = ENODEV;
+  EXPECT_FALSE(r.table->read_encoders(e));
 }
 
 TEST(GpiodBackend, MissingLinesAndDevicesAreStartUpErrorsNamingThem) {

@@ -19,3 +19,5 @@ fuzz_corpus_test(test_fuzz_corpus_command fuzz_command command 8 LIBS rotahrs_da
 fuzz_corpus_test(test_fuzz_corpus_snapshot fuzz_snapshot snapshot 10 LIBS rotahrs_snapshot LABELS unit)
 # Runs only where a gpio-sim chip exists; skipped with a message otherwise.
 rotahrs_test(test_hw_gpiosim SOURCES test_gpiosim.cpp LIBS rotahrs_gpiod LABELS integration hardware)
+# The libgpiod adapter without a chip: request flags, no-throw sets, the edge drain.
+rotahrs_test(test_hw_gpiod_lines SOURCES test_gpiod_lines.cpp LIBS rotahrs_gpiod LABELS unit hardware)
