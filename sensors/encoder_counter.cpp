@@ -56,7 +56,7 @@ void CounterEncoder::set_function(const fs::path& count_dir) const {
   const fs::path function = count_dir / "function";
   // A driver without function_write (intel-qep.c:146-150) gets a 0444 file
   // (counter-sysfs.c:609-616) that even root cannot open for writing
-  // (fs/kernfs/file.c:623, :636-638): write only when it differs.
+  // (fs/kernfs/file.c:623, :636-638; sysfs sets the check, fs/sysfs/mount.c:101): write only when it differs.
   if (read_attr(function) == settings_.function) return;
   // A function not in function_available (counter-sysfs.c:514-517, named
   // at :553) is a bare EINVAL from the write (:250-253).
