@@ -5,6 +5,7 @@
 // = 3200 microsteps per table revolution), hand-written counts.
 #include <gtest/gtest.h>
 
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <thread>
@@ -18,6 +19,7 @@
 #include "motor/stepper_fake.hpp"
 #include "tests/daemon/daemon_test_config.hpp"
 #include "tests/hardware/gpio_sim.hpp"
+#include "tests/hardware/kernel_counter.hpp"
 #include "tests/hardware/temp_tree.hpp"
 
 using namespace rotahrs;
@@ -200,12 +202,10 @@ TEST(GpiodBackend, PulseBudgetBeyondHalfThePeriodIsAStartUpErrorNamingTheKey) {
 
 TEST(GpiodBackend, CounterEncodersReadTheFakeSysfsCounts) {
   TempTree t;
-  for (const char* dev : {"counter0", "counter1"}) {
-    t.write(std::string("sys/bus/counter/devices/") + dev + "/count0/function", "increase\n");
-    t.write(std::string("sys/bus/counter/devices/") + dev + "/count0/enable", "0\n");
-  }
-  t.write("sys/bus/counter/devices/counter0/count0/count", "1024\n");  // a quarter of 4096
-  t.write("sys/bus/counter/devices/counter1/count0/count", "512\n");   // an eighth
+  // ti-eqep trees as the driver presents them after probe (function
+  // "increase", disabled): tests/hardware/kernel_counter.hpp.
+  rotahrs::testing::kernel::make_counter(t, rotahrs::testing::kernel::ti_eqep(), 1024, 0);  // a quarter of 4096
+  rotahrs::testing::kernel::make_counter(t, rotahrs::testing::kernel::ti_eqep(), 512, 1);   // an eighth
   const DaemonConfig cfg = parse_config("[motor.encoder]\nkind = \"counter\"\ncounts_per_rev = 4096\nsysfs_root = \"" +
                                             (t.root() / "sys").string() +
                                             "\"\n[motor.encoder.outer]\ncounter = \"counter0\"\noffset_deg = 10.0\n"
@@ -218,6 +218,16 @@ TEST(GpiodBackend, CounterEncodersReadTheFakeSysfsCounts) {
   ASSERT_TRUE(r.table->read_encoders(e));
   EXPECT_NEAR(e.angles.outer_z_rad, (90.0 + 10.0) * kDegToRad, 1e-12);
   EXPECT_NEAR(e.angles.inner_y_rad, -45.0 * kDegToRad, 1e-12);
+}
+
+TEST(GpiodBackend, OpenLoopHasNoAngleOnceALineFailed) {
+  // A removed chip fails every later set with ENODEV (gpiolib-cdev.c:211-214
+  // in 6.12.122): the step count stops being the table angle.
+  FakeRig r = fake_rig(parse_config("", "test").motor);
+  EncoderSample e;
+  EXPECT_TRUE(r.table->read_encoders(e));
+  r.inner->line_error_errno = ENODEV;
+  EXPECT_FALSE(r.table->read_encoders(e));
 }
 
 TEST(GpiodBackend, MissingLinesAndDevicesAreStartUpErrorsNamingThem) {
