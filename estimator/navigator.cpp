@@ -99,6 +99,11 @@ const NavigatorSettings& checked(const NavigatorSettings& s) {
 }
 }  // namespace
 
+TableAngles Navigator::Interval::mid() const {
+  return {start.outer_z_rad + 0.5 * wrap_rad_pi(end.outer_z_rad - start.outer_z_rad),
+          start.inner_y_rad + 0.5 * wrap_rad_pi(end.inner_y_rad - start.inner_y_rad)};
+}
+
 Navigator::Navigator(const NavigatorSettings& settings)
     : s_(checked(settings)),
       heading_{s_.heading_source, s_.heading_deg, s_.heading_sigma_deg, s_.heading_known},
@@ -491,11 +496,7 @@ bool Navigator::process(const Pending& p, NavOutput& out) {
     // mid-interval. At the end angle it lags half a sample of the table's
     // turn (0.9 deg at 180 deg/s and 200 Hz), which cancels over whole
     // cycles only; a window that lost samples mid-turn kept 0.4 deg of roll.
-    if (table_exact) {
-      const TableAngles mid{iv.start.outer_z_rad + 0.5 * wrap_rad_pi(iv.end.outer_z_rad - iv.start.outer_z_rad),
-                            iv.start.inner_y_rad + 0.5 * wrap_rad_pi(iv.end.inner_y_rad - iv.start.inner_y_rad)};
-      leveller_.add(s.accel_m_s2, mid, nominal_dt_s);
-    }
+    if (table_exact) leveller_.add(s.accel_m_s2, iv.mid(), nominal_dt_s);
     level_table_rotated_ = level_table_rotated_ && flags_.rotation_active;
     if (gyrocompassing()) {
       if (p.after_gap || p.after_jump || table.unknown || before.unknown) gyrocompass_.interrupt();
@@ -728,20 +729,27 @@ void Navigator::fill_output(const ImuSample& s, const Vec3& gyro_rad_s, const In
   out.heading_deg = att.heading_deg;
 
   // Vehicle rate: gyro (calibrated) minus the table's own rate over the
-  // interval (docs/design.md sec. 4.2), in d, minus Earth rate. The outer
-  // axis seen from the platform uses the inner angle at mid-interval.
+  // interval (docs/design.md sec. 4.2), in d, minus Earth rate; specific
+  // force in d. Both are the interval's means, so they go into d with the
+  // table at mid-interval: the end's angles lag half a sample of the turn,
+  // which turned them by up to 12 mrad (0.15 m/s^2 of a 1 g specific force,
+  // 2.3e-3 rad/s of a swinging vehicle's rate at 4.9 rad/s and 200 Hz).
   const double rate_z = wrap_rad_pi(iv.end.outer_z_rad - iv.start.outer_z_rad) / iv.length_s;
   const double d_inner = wrap_rad_pi(iv.end.inner_y_rad - iv.start.inner_y_rad);
+  Mat3 C_r_d_mid = C_r_d, C_b_d_mid = C_b_d;
   double c_mid = cy, s_mid = sy;
-  if (rate_z != 0.0 && d_inner != 0.0) {
-    const double mid = iv.start.inner_y_rad + 0.5 * d_inner;
-    c_mid = std::cos(mid);
-    s_mid = std::sin(mid);
+  if (rate_z != 0.0 || d_inner != 0.0) {
+    const TableAngles mid = iv.mid();
+    const double cz_mid = std::cos(mid.outer_z_rad), sz_mid = std::sin(mid.outer_z_rad);
+    c_mid = std::cos(mid.inner_y_rad);
+    s_mid = std::sin(mid.inner_y_rad);
+    C_r_d_mid = C_r_d_from(cz_mid, sz_mid, c_mid, s_mid);
+    C_b_d_mid = C_r_d_mid * s_.ahrs.C_b_r;
   }
   const Vec3 w_dr_r(-s_mid * rate_z, d_inner / iv.length_s, c_mid * rate_z);  // Ry(mid)^T [0 0 rate_z] + [0 rate_y 0]
-  const Vec3 w_id_d = C_b_d * gyro_rad_s - C_r_d * w_dr_r;
+  const Vec3 w_id_d = C_b_d_mid * gyro_rad_s - C_r_d_mid * w_dr_r;
   const Vec3 w_nd_d = w_id_d - C_d_n.transpose() * w_ie_n_rad_s_;
-  const Vec3 f_d = C_b_d * s.accel_m_s2;
+  const Vec3 f_d = C_b_d_mid * s.accel_m_s2;
   for (std::size_t i = 0; i < 3; ++i) {
     const auto k = static_cast<Eigen::Index>(i);
     out.w_nd_d_rad_s[i] = w_nd_d[k];

@@ -352,6 +352,9 @@ class Navigator {
   struct Interval {
     TableAngles start, end;
     double length_s = 0.0;
+    // Where the table was at mid-interval: an IMU sample is the mean over
+    // its interval, so it belongs in d with these angles, not the end's.
+    TableAngles mid() const;
   };
   // Encoder angles true at IMU time t_ns (delay applied).
   Lookup table_at(std::int64_t t_ns) const;

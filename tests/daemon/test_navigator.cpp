@@ -10,6 +10,7 @@
 #include <functional>
 #include <iostream>
 #include <limits>
+#include <map>
 
 #include "estimator/navigator.hpp"
 #include "sensors/sim_rig.hpp"
@@ -33,6 +34,7 @@ constexpr double kVehicleRateMeanBound = 1e-6;
 struct Feed {
   motor::Sequencer seq{motor::RotaryScheme::paper16(1.0)};  // 16 s cycle keeps the test short
   sensors::SimRig rig;
+  double encoder_rate_hz = kEncoderRateHz;
   double encoder_late_s = 0.0;  // encoder stamps are this late
   // Encoder samples reach the navigator this much ahead of the IMU samples
   // (as when the estimator drains its rings in batches).
@@ -41,20 +43,21 @@ struct Feed {
   std::function<bool(ImuSample&)> imu_hook = [](ImuSample&) { return true; };
   // Sees every record with its time (s from the start).
   std::function<void(const NavOutput&, double)> on_output = [](const NavOutput&, double) {};
-  Feed()
-      : rig(sensors::RigSettings{}, sensors::VehicleMotion([] {
-              sensors::VehicleMotionSettings m;
-              m.initial = kTruth;
-              return m;
-            }()),
-            sensors::table_following(seq)) {}
+  Feed() : Feed(static_vehicle()) {}
+  explicit Feed(const sensors::VehicleMotionSettings& m)
+      : rig(sensors::RigSettings{}, sensors::VehicleMotion(m), sensors::table_following(seq)) {}
+  static sensors::VehicleMotionSettings static_vehicle() {
+    sensors::VehicleMotionSettings m;
+    m.initial = kTruth;
+    return m;
+  }
 
   static std::int64_t ns(double t_s) { return kT0Ns + std::llround(t_s * 1e9); }
 
   // Runs [0, duration_s] through nav in time order; returns the worst
   // attitude error (deg) over records after check_from_s.
   double run(Navigator& nav, double duration_s, double check_from_s, NavOutput& last) {
-    const double dt = 1.0 / kImuRateHz, de = 1.0 / kEncoderRateHz;
+    const double dt = 1.0 / kImuRateHz, de = 1.0 / encoder_rate_hz;
     double worst = 0.0;
     long k = 1, e = 0;
     while (static_cast<double>(k) * dt <= duration_s) {
@@ -165,6 +168,91 @@ TEST(Navigator, TableAnglesAtEachImuSampleAreTheEncodersInterpolatedWithinTheClo
               bound_rad);
   ASSERT_GT(records, 3000u);
   EXPECT_LE(worst, bound_rad * (1.0 + 1e-6));
+}
+
+// Every field of every navigating record against the simulator's truth, for
+// a vehicle that swings its heading (+-15 deg at 0.1 Hz, up to 0.16 rad/s)
+// and surges (0.5 m/s^2 after the levelling). An IMU sample is the mean over
+// its interval, so the rate and specific force it gives are the truth at
+// mid-interval (to (rate dt)^2 / 24), turned into d with the table where it
+// was then: the table turns up to 4.9 rad/s, so the end-of-interval angles
+// turned them by up to 12 mrad (measured: 2.3e-3 rad/s, 0.154 m/s^2). The
+// encoders run at 5 kHz here so that their interpolation, which the rate
+// divides by dt (2 x 9.9e-8 rad / 5 ms at 5 kHz; 2.0e-3 rad/s at 500 Hz, the
+// static test), does not hide that. Bounds: about 3 x the measured 5.6e-6
+// rad/s and 4.2e-4 m/s^2 (the interval mean's second-order term).
+TEST(Navigator, EveryOutputFieldOfASwingingSurgingVehicleMatchesTheTruth) {
+  sensors::VehicleMotionSettings m = Feed::static_vehicle();
+  m.kind = sensors::VehicleMotionSettings::Kind::kSwing;
+  // 5/64 Hz puts the levelling's end (16 s) at the swing's turning point,
+  // heading 45 deg at rest, so the heading source (45) is right whatever
+  // sample the alignment lands on; the rate peaks at 0.13 rad/s.
+  m.swing_frequency_hz = 5.0 / 64.0;
+  m.accel_waypoints = {{0.0, Vec3::Zero()},
+                       {20.0, Vec3::Zero()},
+                       {22.0, Vec3(0.0, 0.5, 0.0)},
+                       {26.0, Vec3(0.0, 0.5, 0.0)},
+                       {28.0, Vec3::Zero()}};
+  const sensors::VehicleMotion truth(m);
+  Feed f(m);
+  f.encoder_rate_hz = 5000.0;
+  NavigatorSettings ns = settings_for(f);
+  ns.heading_deg = kTruth.heading_deg + m.swing_amplitude_deg;
+  Navigator nav(ns);
+  std::map<std::int64_t, ImuSample> fed;
+  f.imu_hook = [&](ImuSample& s) {
+    fed[s.t_ns] = s;
+    return true;
+  };
+  const double dt = 1.0 / kImuRateHz;
+  double worst_w = 0.0, worst_f = 0.0, worst_q = 0.0, worst_euler_q = 0.0, worst_over_sigma = 0.0;
+  std::size_t records = 0, surging = 0, flagged = 0, raw_differs = 0;
+  f.on_output = [&](const NavOutput& out, double t_s) {
+    if (out.state != NavState::kNavigating) return;
+    ++records;
+    const double mid_s = t_s - 0.5 * dt;
+    const sensors::RigState mid = f.rig.at(mid_s);
+    const Vec3 w_truth = truth.at(mid_s).w_nd_d_rad_s;
+    const Vec3 f_truth = mid.C_d_n.transpose() * (mid.a_imu_n_m_s2 + Vec3(0.0, 0.0, f.rig.gravity_m_s2()));
+    if (mid.a_imu_n_m_s2.norm() > 0.1) ++surging;
+    worst_w = std::max(worst_w, (Vec3(out.w_nd_d_rad_s[0], out.w_nd_d_rad_s[1], out.w_nd_d_rad_s[2]) - w_truth).norm());
+    worst_f = std::max(worst_f, (Vec3(out.f_d_m_s2[0], out.f_d_m_s2[1], out.f_d_m_s2[2]) - f_truth).norm());
+    // The quaternion: against the truth at the record's time, and the same
+    // attitude as the published angles.
+    const Quat q(out.q_d_n[0], out.q_d_n[1], out.q_d_n[2], out.q_d_n[3]);
+    const Mat3 C_truth = f.rig.at(t_s).C_d_n;
+    worst_q = std::max(worst_q, Eigen::AngleAxisd(C_truth.transpose() * q.toRotationMatrix()).angle() * kRadToDeg);
+    const Attitude from_q = attitude_from_dcm(q.toRotationMatrix()), att = attitude_from_dcm(C_truth);
+    worst_euler_q =
+        std::max({worst_euler_q, std::abs(from_q.pitch_deg - out.pitch_deg), std::abs(from_q.roll_deg - out.roll_deg),
+                  std::abs(wrap_deg_180(from_q.heading_deg - out.heading_deg))});
+    const double err[3] = {out.pitch_deg - att.pitch_deg, out.roll_deg - att.roll_deg,
+                           wrap_deg_180(out.heading_deg - att.heading_deg)};
+    for (int i = 0; i < 3; ++i) worst_over_sigma = std::max(worst_over_sigma, std::abs(err[i]) / out.sigma_deg[i]);
+    // The raw sample as fed (ideal, so the interval means), bit for bit.
+    const ImuSample& in = fed.at(out.t_ns);
+    for (int i = 0; i < 3; ++i)
+      if (out.gyro_b_rad_s[i] != in.gyro_rad_s[i] || out.accel_b_m_s2[i] != in.accel_m_s2[i]) ++raw_differs;
+    const NavFlags& g = out.flags;
+    if (!g.aligned || !g.heading_known || g.imu_gap || g.clock_jump || g.encoder_extrapolated || g.sample_rejected ||
+        g.table_unknown)
+      ++flagged;
+  };
+  NavOutput last;
+  f.run(nav, 2 * f.seq.cycle_s(), 0.0, last);
+  std::printf(
+      "over %zu records (%zu surging): |w_nd_d - truth| %.3g rad/s, |f_d - truth| %.3g m/s^2, attitude %.3g deg "
+      "(q vs angles %.3g deg), worst |error| / sigma %.3g\n",
+      records, surging, worst_w, worst_f, worst_q, worst_euler_q, worst_over_sigma);
+  ASSERT_GT(records, 3000u);
+  ASSERT_GT(surging, 500u);
+  EXPECT_LT(worst_w, 2e-5);
+  EXPECT_LT(worst_f, 1.5e-3);
+  EXPECT_LT(worst_q, 1e-4);  // measured 1.1e-5 deg
+  EXPECT_LT(worst_euler_q, 1e-9);
+  EXPECT_LE(worst_over_sigma, 3.0);
+  EXPECT_EQ(raw_differs, 0u);
+  EXPECT_EQ(flagged, 0u);
 }
 
 TEST(Navigator, LevellingOverACycleGivesPitchAndRollFromGravity) {
