@@ -247,9 +247,15 @@ TEST(RecordReplay, TinyRingDropsAndCountsButNeverBlocksTheEstimator) {
 // or a switch of rotation_active on another pass). Measured in the
 // ordinary build: 780 of 780 bit-identical in each of three runs beside a
 // long test (2026-12-23), but 393 of 780 in one loaded run; under ASan the
-// first difference came between output 209 and 780. What holds in every
-// run, and is asserted: the same IMU samples throughout, and bit-identity
-// through the levelling (table still). The rest is reported. Bit-identity
+// first difference came between output 209 and 780. Even the levelling,
+// with the table still, differed under load (2026-12-24, beside a build:
+// first difference at 98, 31 samples extrapolated in the replay, 1 live):
+// a sample processed without its encoder sample is left out of the
+// levelling. What holds in every run, and is asserted: the same IMU samples
+// throughout, and no estimate differs before the table angles, their
+// extrapolation flags or rotation_active do, i.e. the estimates differ only
+// where the timing of the encoder samples or of the motor's status did. The
+// counts are reported. Bit-identity
 // whatever the pacing needs the replay to hand each pass the encoder
 // samples its recorded pass had (EstimatorStepRecord), which `rotahrs
 // replay` does and the replay backends, paced in real time, do not.
@@ -282,7 +288,8 @@ TEST(RecordReplay, ReplayBackendsReproduceTheRecordedEstimates) {
   ASSERT_GT(before_stop, 700u);  // 200 Hz for 3.9 s
 
   const std::int64_t shift_ns = replayed.front().t_ns - recorded.front().t_ns;
-  std::size_t identical = 0, first_difference = before_stop, extrapolated_live = 0, extrapolated_replay = 0;
+  std::size_t identical = 0, first_difference = before_stop, first_table_difference = before_stop;
+  std::size_t extrapolated_live = 0, extrapolated_replay = 0;
   for (std::size_t k = 0; k < before_stop; ++k) {
     const NavOutput &a = recorded[k], &b = replayed[k];
     ASSERT_EQ(b.t_ns - a.t_ns, shift_ns) << "output " << k << " comes from another IMU sample";
@@ -294,12 +301,16 @@ TEST(RecordReplay, ReplayBackendsReproduceTheRecordedEstimates) {
     extrapolated_live += a.flags.encoder_extrapolated ? 1 : 0;
     extrapolated_replay += b.flags.encoder_extrapolated ? 1 : 0;
     if ((!same || d_deg > 1e-12) && first_difference == before_stop) first_difference = k;
+    const bool same_table = std::memcmp(&a.table, &b.table, sizeof a.table) == 0 &&
+                            a.flags.encoder_extrapolated == b.flags.encoder_extrapolated &&
+                            a.flags.table_unknown == b.flags.table_unknown &&
+                            a.flags.rotation_active == b.flags.rotation_active;
+    if (!same_table && first_table_difference == before_stop) first_table_difference = k;
   }
   std::cout << "[ replay backends ] " << before_stop << " estimates before the live stop: " << identical
             << " bit-identical, first difference at " << first_difference << "; table angles extrapolated (no encoder"
-            << " sample in time) live " << extrapolated_live << ", replay " << extrapolated_replay << "\n";
-  // Levelling (estimator.static_level_s = 1 s, the table still): the table
-  // angle does not depend on which encoder samples had arrived.
-  const auto levelling = static_cast<std::size_t>(1.0 * 200.0);
-  EXPECT_GE(first_difference, levelling) << "the levelling estimates must replay exactly";
+            << " sample in time) live " << extrapolated_live << ", replay " << extrapolated_replay
+            << "; first table difference at " << first_table_difference << "\n";
+  EXPECT_EQ(first_difference, first_table_difference)
+      << "an estimate differs where the encoder samples of both runs were the same";
 }
