@@ -48,6 +48,9 @@ class TableDriver {
   // The whole trajectory, whenever it changes: a simulator makes it its
   // truth; a stepper driver, which follows command(), may ignore it.
   virtual void plan_changed(const PlanPair& plan) { (void)plan; }
+  // errno of the first output to the motor lines that failed (0: none; any
+  // thread): the table no longer follows its commands (a removed chip).
+  virtual int line_error() const { return 0; }
 };
 
 // What the daemon is doing, for the outputs (issue 5) and the status line.
@@ -74,6 +77,7 @@ struct DaemonFlags {
   bool stopping = false;      // a stop was requested: parking for shutdown, commands refused
   bool heading_set = false;   // the heading came from a set-heading command
   bool imu_vanished = false;  // the IMU device is gone (driver unbound, unplugged); imu_stale follows
+  int motor_line_error = 0;   // errno of the first failed output to the motor lines; 0 = none
 };
 
 // The installation calibration against the running daemon (issue 3).

@@ -426,6 +426,7 @@ void Daemon::read_realtime_status(DaemonStatus& st) const {
   st.flags.imu_stale = m.imu_stale.load();
   const ImuSource::Health imu = m.imu_source().health();
   st.flags.imu_vanished = imu.vanished;
+  st.flags.motor_line_error = m.backends.table->line_error();
   st.flags.rotation_stopped = m.motor.rotation_stopped();
   st.flags.stall = m.motor.stalled();
   st.flags.parked = m.motor.parked();
@@ -463,6 +464,7 @@ void Daemon::housekeeping_thread() {
   CommandJob commands(commands_, m.motor, m.estimator_requests, calibration);
   DaemonStatus st;
   st.source = data_source(cfg_);
+  bool motor_line_error_logged = false;
   systemd.ready(lifecycle.state());
   spdlog::info("state: {} (config {}, state dir {})", to_string(lifecycle.state()), cfg_.source, state_dir_);
 
@@ -487,6 +489,12 @@ void Daemon::housekeeping_thread() {
     m.imu_source().maintain();  // a vanished IMU device set up again, off the IMU thread
 
     read_realtime_status(st);
+    if (st.flags.motor_line_error != 0 && !motor_line_error_logged) {
+      // The motor thread keeps the errno and stops switching; this says so once.
+      spdlog::error("motor lines: a step/dir/enable output failed ({}): the table no longer follows its commands",
+                    std::strerror(st.flags.motor_line_error));
+      motor_line_error_logged = true;
+    }
     publisher.drain(st, lifecycle.state());
 
     // Lifecycle: a stop parks the table; static levelling starts the scheme once levelled.

@@ -69,6 +69,9 @@ DiagnosticStatus imu_status(const DaemonStatus& st, const DiagnosticsBaseline& p
 DiagnosticStatus table_status(const DaemonStatus& st, const DiagnosticsBaseline& prev) {
   Status s("table");
   const NavCounters& n = st.last.counters;
+  // The cause before its symptom: lines that no longer switch also stall the table.
+  if (st.flags.motor_line_error != 0)
+    s.raise(DiagnosticLevel::kError, "motor lines failed (chip removed?): the table no longer follows its commands");
   if (st.flags.stall) s.raise(DiagnosticLevel::kError, "stall: the encoders do not follow the command");
   if (st.flags.rotation_stopped)
     s.raise(DiagnosticLevel::kWarn, "not running the rotary scheme: heading drift is not cancelled");

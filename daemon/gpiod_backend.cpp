@@ -233,12 +233,17 @@ void StepperTable::command(const motor::GimbalState& cmd, std::int64_t) {
   }
 }
 
+int StepperTable::line_error() const {
+  const int outer = parts_.outer_lines->line_error();
+  return outer != 0 ? outer : parts_.inner_lines->line_error();
+}
+
 bool StepperTable::read_encoders(EncoderSample& out) {
   out.t_ns = parts_.clock->now_ns();
   if (parts_.encoders) return parts_.encoders->read(out.angles);
   // Open loop the step count is the angle only while the pulses reach the
   // driver: after a failed set (a removed chip: ENODEV) there is no angle.
-  if (parts_.outer_lines->line_error() != 0 || parts_.inner_lines->line_error() != 0) return false;
+  if (line_error() != 0) return false;
   out.angles = {sensors::open_loop_scale(outer_.settings().mechanics.microsteps_per_table_rev())
                     .angle_rad(outer_.position_microsteps()),
                 sensors::open_loop_scale(inner_.settings().mechanics.microsteps_per_table_rev())

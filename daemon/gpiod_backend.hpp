@@ -46,6 +46,7 @@ class StepperTable : public TableDriver {
 
   void command(const motor::GimbalState& cmd, std::int64_t t_ns) override;
   bool read_encoders(EncoderSample& out) override;
+  int line_error() const override;
 
   const motor::StepperAxis& outer() const { return outer_; }
   const motor::StepperAxis& inner() const { return inner_; }

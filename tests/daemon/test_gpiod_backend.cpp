@@ -226,8 +226,10 @@ TEST(GpiodBackend, OpenLoopHasNoAngleOnceALineFailed) {
   FakeRig r = fake_rig(parse_config("", "test").motor);
   EncoderSample e;
   EXPECT_TRUE(r.table->read_encoders(e));
+  EXPECT_EQ(r.table->line_error(), 0);
   r.inner->line_error_errno = ENODEV;
   EXPECT_FALSE(r.table->read_encoders(e));
+  EXPECT_EQ(r.table->line_error(), ENODEV);  // what housekeeping logs and the diagnostics raise
 }
 
 TEST(GpiodBackend, MissingLinesAndDevicesAreStartUpErrorsNamingThem) {

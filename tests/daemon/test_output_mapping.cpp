@@ -3,8 +3,10 @@
 // activity words, and the saturation flag's hold. Pure functions, no threads.
 #include <gtest/gtest.h>
 
+#include <cerrno>
 #include <cmath>
 
+#include "daemon/diagnostics.hpp"
 #include "daemon/snapshot_sink.hpp"
 #include "ipc/dds.hpp"
 
@@ -176,6 +178,30 @@ TEST(OutputMapping, OneSaturatedSampleHoldsTheFlagForOneSecondOfSampleTime) {
   EXPECT_FALSE(latch.update(record_at(1015 * kMs, 1))) << "past the hold";
   EXPECT_TRUE(latch.update(record_at(2000 * kMs, 4))) << "more saturated samples: set again";
   EXPECT_FALSE(latch.update(record_at(3001 * kMs, 4)));
+}
+
+// A hardware failure is named in the diagnostics before the symptom it
+// causes (a stale IMU, a stalled table), so an operator reads the cause.
+TEST(OutputMapping, AVanishedImuAndFailedMotorLinesAreNamedBeforeTheirSymptoms) {
+  DaemonStatus st;
+  st.counters.imu_samples = 1000;
+  st.flags.imu_stale = true;
+  st.flags.stall = true;
+  DiagnosticsBaseline none = diagnostics_baseline(st, 0);
+  std::vector<ipc::DiagnosticStatus> d = make_diagnostics(st, none, 0);
+  EXPECT_EQ(d[0].message, "no IMU sample within imu.stale_timeout_s");
+  EXPECT_EQ(d[1].message, "stall: the encoders do not follow the command");
+  st.flags.imu_vanished = true;
+  st.flags.motor_line_error = ENODEV;
+  st.counters.imu_reconnects = 2;
+  d = make_diagnostics(st, none, 0);
+  EXPECT_EQ(d[0].level, ipc::DiagnosticLevel::kError);
+  EXPECT_EQ(d[0].message, "IMU device vanished (driver unbound or unplugged): set up again when it returns");
+  EXPECT_EQ(d[1].level, ipc::DiagnosticLevel::kError);
+  EXPECT_EQ(d[1].message, "motor lines failed (chip removed?): the table no longer follows its commands");
+  bool reconnects = false;
+  for (const auto& [k, v] : d[0].values) reconnects = reconnects || (k == "reconnects" && v == "2");
+  EXPECT_TRUE(reconnects);
 }
 
 }  // namespace
