@@ -311,6 +311,7 @@ TEST(RecordReplay, ReplayBackendsReproduceTheRecordedEstimates) {
             << " bit-identical, first difference at " << first_difference << "; table angles extrapolated (no encoder"
             << " sample in time) live " << extrapolated_live << ", replay " << extrapolated_replay
             << "; first table difference at " << first_table_difference << "\n";
-  EXPECT_EQ(first_difference, first_table_difference)
+  // A flag alone may differ first (a still table extrapolates to the same angle).
+  EXPECT_GE(first_difference, first_table_difference)
       << "an estimate differs where the encoder samples of both runs were the same";
 }
