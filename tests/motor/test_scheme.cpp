@@ -3,7 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <vector>
 
 #include "motor/kinematics.hpp"
 #include "motor/moves.hpp"
@@ -178,6 +180,122 @@ TEST(SchemeAnalysis, CycleIntegralVanishesAndErrorTermsCancel) {
   // step (180 deg) tilts nothing but turns heading by dK * pi, so dK[z][z]
   // = 1e-3 peaks at 1e-3 * 180 deg in U.
   EXPECT_NEAR(a.dK[8].peak_abs.z(), 0.18, 1e-9);
+}
+
+namespace {
+
+// docs/design.md sec. 4.1 written out, C_r_d = Rz(az) Ry(ay), without core/frames.
+Mat3 c_r_d_written_out(double az, double ay) {
+  const double cz = std::cos(az), sz = std::sin(az), cy = std::cos(ay), sy = std::sin(ay);
+  Mat3 m;
+  m << cz * cy, -sz, cz * sy, sz * cy, cz, sz * sy, -sy, 0.0, cy;
+  return m;
+}
+
+// The first-order error of sec. 5.5, phi(t) = -int C_r_d (b + dK w_b) dt,
+// computed apart from motor/scheme_analysis and motor/kinematics: C_r_d
+// written out, w_b = vee(C^T dC/dt) by central differences, the trapezoid
+// rule on 16 sub-steps between the analysis's nodes (`t_s`, only the
+// times). phi is linear in b and dK, so the integrals of C and of C e_i w_j
+// are kept per node and any source is a combination of them.
+struct IndependentBudget {
+  std::vector<Mat3> int_C;                   // int C dt at each node
+  std::vector<std::array<Mat3, 3>> int_C_w;  // [j]: column i is int C e_i w_j dt
+  IndependentBudget(const RotaryScheme& scheme, const std::vector<double>& t_s) {
+    const Sequencer seq(scheme);
+    const double h = 1e-5;
+    auto C = [&](double t) {
+      const TableAngles a = seq.at(t).angles;
+      return c_r_d_written_out(a.outer_z_rad, a.inner_y_rad);
+    };
+    auto integrands = [&](double t, Mat3& c, std::array<Mat3, 3>& cw) {
+      c = C(t);
+      const Mat3 W = c.transpose() * (C(t + h) - C(t - h)) / (2 * h);
+      const Vec3 w(W(2, 1), W(0, 2), W(1, 0));
+      for (int j = 0; j < 3; ++j) cw[j] = c * w[j];
+    };
+    Mat3 sum_C = Mat3::Zero(), c0, c1;
+    std::array<Mat3, 3> sum_Cw{Mat3::Zero(), Mat3::Zero(), Mat3::Zero()}, cw0, cw1;
+    int_C.push_back(sum_C);
+    int_C_w.push_back(sum_Cw);
+    integrands(t_s[0], c0, cw0);
+    for (std::size_t k = 1; k < t_s.size(); ++k) {
+      const int sub = 16;
+      const double dt = (t_s[k] - t_s[k - 1]) / sub;
+      for (int i = 1; i <= sub; ++i) {
+        integrands(t_s[k - 1] + i * dt, c1, cw1);
+        sum_C += 0.5 * dt * (c0 + c1);
+        for (int j = 0; j < 3; ++j) sum_Cw[j] += 0.5 * dt * (cw0[j] + cw1[j]);
+        c0 = c1;
+        cw0 = cw1;
+      }
+      int_C.push_back(sum_C);
+      int_C_w.push_back(sum_Cw);
+    }
+  }
+  Vec3 phi(std::size_t node, const Vec3& b, const Mat3& dK) const {
+    Vec3 p = -int_C[node] * b;
+    for (int j = 0; j < 3; ++j) p -= int_C_w[node][j] * dK.col(j);
+    return p;
+  }
+};
+
+// The paper's gyro errors (docs/design.md sec. 6.2 and 6.5): 15 deg/h, 0.2 %, 0.6 deg.
+Mat3 paper_dK() {
+  const double m = 0.6 * kDegToRad;
+  Mat3 dK;
+  dK << 2e-3, -m, -m, -m, 2e-3, -m, -m, m, 2e-3;
+  return dK;
+}
+
+}  // namespace
+
+// The budget that `scheme-check` prints and the studies are held to
+// (tests/sim/test_paper_studies.cpp), against the independent computation
+// above: every unit response of analyse_scheme and the whole trajectory of
+// propagate_first_order for the paper's errors. Both integrate smooth
+// integrands (Simpson with 4 ms intervals, the trapezoid with 0.5 ms), so
+// they agree to about 1e-8 of the response (measured: 5e-9 at worst, in a
+// unit response's peak). The bound, 1e-6 of the response, leaves room for
+// that; a transposed C_r_d (here or in core/frames) or the table rate's
+// term with the wrong sign fails it by far (scripts/mutants.list).
+TEST(SchemeAnalysis, BudgetMatchesAnIndependentComputation) {
+  const RotaryScheme scheme = RotaryScheme::paper16();
+  const ErrorTrajectory paper =
+      propagate_first_order(scheme, Vec3::Constant(15.0 * kDegPerHourToRadPerSec), paper_dK());
+  const IndependentBudget ind(scheme, paper.t_s);
+  ASSERT_EQ(ind.int_C.size(), paper.phi_n_rad.size());
+
+  double worst = 0.0, largest = 0.0;
+  for (std::size_t k = 0; k < paper.t_s.size(); ++k) {
+    const Vec3 p = ind.phi(k, Vec3::Constant(15.0 * kDegPerHourToRadPerSec), paper_dK());
+    worst = std::max(worst, (paper.phi_n_rad[k] - p).cwiseAbs().maxCoeff());
+    largest = std::max(largest, p.cwiseAbs().maxCoeff());
+  }
+  EXPECT_GT(largest * kRadToDeg, 1.0) << "the paper's errors give peaks of 1.4-1.8 deg (sec. 5.5)";
+  EXPECT_LT(worst, 1e-6 * largest) << "largest |phi| " << largest * kRadToDeg << " deg";
+
+  const SchemeAnalysis a = analyse_scheme(scheme);
+  EXPECT_LT((a.integral_C_r_d_s - ind.int_C.back()).cwiseAbs().maxCoeff(), 1e-6);
+  auto check = [&](const ErrorResponse& r, const Vec3& b, const Mat3& dK) {
+    Vec3 peak = Vec3::Zero();
+    for (std::size_t k = 0; k < ind.int_C.size(); ++k) peak = peak.cwiseMax(ind.phi(k, b, dK).cwiseAbs() * kRadToDeg);
+    const Vec3 end = ind.phi(ind.int_C.size() - 1, b, dK) * kRadToDeg;
+    const double tol = 1e-6 * peak.maxCoeff();
+    for (int n = 0; n < 3; ++n) {
+      EXPECT_NEAR(r.peak_abs[n], peak[n], tol) << r.source << " axis " << n;
+      EXPECT_NEAR(r.end_of_cycle[n], end[n], tol) << r.source << " axis " << n;
+    }
+  };
+  ASSERT_EQ(a.bias.size(), 3u);
+  ASSERT_EQ(a.dK.size(), 9u);
+  for (int j = 0; j < 3; ++j) check(a.bias[j], Vec3::Unit(j) * kDegPerHourToRadPerSec, Mat3::Zero());
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      Mat3 dK = Mat3::Zero();
+      dK(i, j) = 1e-3;
+      check(a.dK[3 * i + j], Vec3::Zero(), dK);
+    }
 }
 
 TEST(SchemeAnalysis, AOneWaySchemeDoesNotCancel) {
