@@ -5,7 +5,7 @@ rotahrs_test(test_navigator SOURCES test_navigator.cpp LIBS rotahrs_estimator ro
 rotahrs_test(test_fault_matrix SOURCES test_fault_matrix.cpp LIBS rotahrs_daemon LABELS unit)
 rotahrs_test(test_fault_matrix_long SOURCES test_fault_matrix.cpp LIBS rotahrs_daemon LABELS long)
 target_compile_definitions(test_fault_matrix_long PRIVATE ROTAHRS_FAULT_MATRIX_LONG=1)
-rotahrs_test(test_daemon_faults SOURCES test_daemon_faults.cpp LIBS rotahrs_daemon LABELS integration)
+rotahrs_test(test_daemon_faults SOURCES test_daemon_faults.cpp LIBS rotahrs_daemon rotahrs_record LABELS integration)
 # The pure-Python example reader runs in test_rotahrsd (scripts/deps.sh installs python3).
 find_program(ROTAHRS_PYTHON3 python3 REQUIRED)
 rotahrs_test(test_rotahrsd SOURCES test_rotahrsd.cpp LIBS rotahrs_daemon rotahrs_record LABELS integration)

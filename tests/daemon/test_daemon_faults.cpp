@@ -5,14 +5,19 @@
 // (heading_source = "none") and a rotary scheme from motor.scheme.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <filesystem>
+#include <iostream>
 #include <optional>
 #include <string>
 #include <thread>
 
 #include "daemon/config.hpp"
 #include "daemon/daemon.hpp"
+#include "record/log_writer.hpp"
+#include "record/replay.hpp"
 #include "tests/daemon/daemon_test_config.hpp"
 
 using namespace rotahrs;
@@ -63,17 +68,70 @@ std::string with_keys(std::string config, const std::string& section, const std:
   return config;
 }
 
-void expect_attitude_near_truth(const DaemonStatus& st, double tol_deg) {
-  EXPECT_NEAR(st.last.pitch_deg, kTruthPitch, tol_deg);
-  EXPECT_NEAR(st.last.roll_deg, kTruthRoll, tol_deg);
-  EXPECT_NEAR(wrap_deg_180(st.last.heading_deg - kTruthHeading), 0.0, tol_deg);
+// The daemon's record log under `dir` (record_keys), so that a test judges
+// every estimate of the run, not only the last one.
+std::string record_keys(const std::string& dir) { return "[record]\nenabled = true\nprefix = \"" + dir + "/run\"\n"; }
+
+// The largest error against the simulator's truth over every record the
+// daemon logged while navigating (heading only where it is known), from its
+// record log. A record whose table angles the estimator extrapolated or did
+// not have (the motor thread ran late on a loaded machine) says so and is
+// held to its 3-sigma instead.
+struct RunErrors {
+  std::uint64_t judged = 0, flagged = 0, heading_judged = 0;
+  double peak_deg[3] = {0.0, 0.0, 0.0};  // pitch, roll, heading
+  double worst_flagged_ratio = 0.0;      // |error| / sigma
+};
+
+RunErrors errors_over_every_record(const std::string& dir) {
+  std::vector<std::filesystem::path> files;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) {
+    const std::string p = e.path().string();
+    const std::string first = ".000000.rlog";
+    if (p.starts_with(dir + "/run-") && p.ends_with(first))
+      files = record::log_files(p.substr(0, p.size() - first.size()));
+  }
+  RunErrors r;
+  EXPECT_FALSE(files.empty()) << "no record log under " << dir;
+  if (files.empty()) return r;
+  record::LogReader reader(files);
+  record::replay_log(reader, std::nullopt, [&](const NavOutput& replayed, const NavOutput* live) {
+    const NavOutput& o = live ? *live : replayed;
+    if (o.state != NavState::kNavigating) return;
+    const double e[3] = {o.pitch_deg - kTruthPitch, o.roll_deg - kTruthRoll,
+                         o.flags.heading_known ? wrap_deg_180(o.heading_deg - kTruthHeading) : 0.0};
+    if (o.flags.encoder_extrapolated || o.flags.table_unknown) {
+      ++r.flagged;
+      for (int a = 0; a < 3; ++a)
+        r.worst_flagged_ratio = std::max(r.worst_flagged_ratio, std::abs(e[a]) / o.sigma_deg[a]);
+      return;
+    }
+    ++r.judged;
+    if (o.flags.heading_known) ++r.heading_judged;
+    for (int a = 0; a < 3; ++a) r.peak_deg[a] = std::max(r.peak_deg[a], std::abs(e[a]));
+  });
+  return r;
+}
+
+// Every navigating record within tol_deg of the truth (heading where known);
+// prints the run's peaks, the figure the bound was set from.
+void expect_every_record_near_truth(const std::string& dir, double tol_deg) {
+  const RunErrors r = errors_over_every_record(dir);
+  std::cout << "[ truth ] " << r.judged << " navigating records (" << r.heading_judged
+            << " with heading): peak |error| " << r.peak_deg[0] << " / " << r.peak_deg[1] << " / " << r.peak_deg[2]
+            << " deg (pitch / roll / heading); " << r.flagged << " flagged, worst |error| / sigma "
+            << r.worst_flagged_ratio << "\n";
+  EXPECT_GT(r.judged, 200u) << "at least a second of navigation at 200 Hz";
+  for (int a = 0; a < 3; ++a) EXPECT_LE(r.peak_deg[a], tol_deg) << "angle " << a << " (pitch, roll, heading)";
+  EXPECT_LE(r.worst_flagged_ratio, 3.0);
 }
 
 }  // namespace
 
 TEST(DaemonFaults, StallStopsRotationThenRecoversThroughHome) {
-  Daemon d(
-      parse_config(short_daemon_config(temp_dir("stall"), "[fault]\nstall_at_s = 3.5\nstall_for_s = 2.0\n"), "stall"));
+  const std::string dir = temp_dir("stall");
+  Daemon d(parse_config(short_daemon_config(dir, "[fault]\nstall_at_s = 3.5\nstall_for_s = 2.0\n" + record_keys(dir)),
+                        "stall"));
   const int code = run_until(d, [](const DaemonStatus& st, const std::vector<Transition>& ts) {
     return saw(ts, DaemonState::kDegradedRotationStopped, DaemonState::kNavigating) && st.counters.outputs > 0 &&
            !st.flags.rotation_stopped && st.uptime_s > 12.0;
@@ -85,12 +143,21 @@ TEST(DaemonFaults, StallStopsRotationThenRecoversThroughHome) {
   EXPECT_GE(st.counters.stalls, 1u);
   EXPECT_TRUE(st.flags.parked);
   EXPECT_EQ(code, 0);
-  expect_attitude_near_truth(st, 0.1);
+  // The injected stall stops the simulated table within one IMU sample, a
+  // rate step no real table makes: the simulator's 3-point Gauss rule for
+  // that sample's gyro integral (sensors/sim_rig.cpp) is then off by up to
+  // 0.22 of the sample's turn, 0.09 deg at the 80 deg/s the inner axis has
+  // there, and the estimator keeps that error (the paper filter holds it
+  // as a constant roll error; the ekf spreads it). Measured 0.016 / 0.032-
+  // 0.052 / 0.021-0.023 deg idle and under a -j2 build (7 runs); the bound is that
+  // worst case, 0.1 deg.
+  expect_every_record_near_truth(dir, 0.1);
 }
 
 TEST(DaemonFaults, ImuGapMakesTheImuStaleThenRecovers) {
-  Daemon d(
-      parse_config(short_daemon_config(temp_dir("gap"), "[fault]\nimu_gap_at_s = 4.0\nimu_gap_for_s = 1.5\n"), "gap"));
+  const std::string dir = temp_dir("gap");
+  Daemon d(parse_config(
+      short_daemon_config(dir, "[fault]\nimu_gap_at_s = 4.0\nimu_gap_for_s = 1.5\n" + record_keys(dir)), "gap"));
   const int code = run_until(d, [](const DaemonStatus& st, const std::vector<Transition>& ts) {
     return saw(ts, DaemonState::kDegradedImuStale, DaemonState::kNavigating) && st.uptime_s > 7.0;
   });
@@ -100,13 +167,17 @@ TEST(DaemonFaults, ImuGapMakesTheImuStaleThenRecovers) {
   EXPECT_EQ(st.last.counters.gaps, 1u);
   EXPECT_GE(st.counters.imu_stale_episodes, 1u);  // a loaded machine may add a hiccup of its own
   EXPECT_EQ(code, 0);
-  expect_attitude_near_truth(st, 0.1);  // the gap is bridged with the encoders
+  // The gap is bridged with the encoders. Measured 0.0013 / 0.0027-0.0038 /
+  // 0.0043-0.0052 deg idle and under a -j2 build (6 runs); bound 3 times that.
+  expect_every_record_near_truth(dir, 0.015);
 }
 
 TEST(DaemonFaults, BadSampleBurstIsRejectedCountedAndRecovered) {
   // 300 bad samples at 200 Hz: 1.5 s without a usable one, beyond the 0.5 s stale timeout.
+  const std::string dir = temp_dir("bad");
   Daemon d(parse_config(
-      short_daemon_config(temp_dir("bad"), "[fault]\nbad_samples_at_s = 4.0\nbad_samples_count = 300\n"), "bad"));
+      short_daemon_config(dir, "[fault]\nbad_samples_at_s = 4.0\nbad_samples_count = 300\n" + record_keys(dir)),
+      "bad"));
   const int code = run_until(d, [](const DaemonStatus& st, const std::vector<Transition>& ts) {
     return saw(ts, DaemonState::kDegradedImuStale, DaemonState::kNavigating) && st.uptime_s > 7.0;
   });
@@ -116,12 +187,15 @@ TEST(DaemonFaults, BadSampleBurstIsRejectedCountedAndRecovered) {
   EXPECT_EQ(st.last.counters.rejected_out_of_range, 100u);
   EXPECT_EQ(st.last.counters.rejected_saturated, 100u);
   EXPECT_EQ(code, 0);
-  expect_attitude_near_truth(st, 0.1);
+  // Measured 0.0013 / 0.0017-0.0041 / 0.0044 deg idle and under a -j2 build
+  // (6 runs); bound 3 times that.
+  expect_every_record_near_truth(dir, 0.015);
 }
 
 TEST(DaemonFaults, ClockJumpIsAbsorbedWithoutLeavingNavigation) {
-  Daemon d(parse_config(short_daemon_config(temp_dir("jump"), "[fault]\nclock_jump_at_s = 4.0\nclock_jump_s = 5.0\n"),
-                        "jump"));
+  const std::string dir = temp_dir("jump");
+  Daemon d(parse_config(
+      short_daemon_config(dir, "[fault]\nclock_jump_at_s = 4.0\nclock_jump_s = 5.0\n" + record_keys(dir)), "jump"));
   const int code =
       run_until(d, [](const DaemonStatus& st, const std::vector<Transition>&) { return st.uptime_s > 7.0; });
   const DaemonStatus st = d.status();
@@ -129,7 +203,9 @@ TEST(DaemonFaults, ClockJumpIsAbsorbedWithoutLeavingNavigation) {
   EXPECT_EQ(st.last.counters.gaps, 0u);
   EXPECT_FALSE(saw(d.transitions(), DaemonState::kNavigating, DaemonState::kDegradedRotationStopped));
   EXPECT_EQ(code, 0);
-  expect_attitude_near_truth(st, 0.1);
+  // Measured 0.0008 / 0.0023-0.0035 / 0.0006-0.0029 deg idle and under a
+  // -j2 build (6 runs); bound 3 times that, the issue's 0.01 deg.
+  expect_every_record_near_truth(dir, 0.01);
 }
 
 TEST(Lifecycle, StatesFollowTheDocumentedPrecedence) {
@@ -170,8 +246,9 @@ TEST(Lifecycle, AStopParksThenStopsOnceParkedOrAtTheParkingBound) {
 }
 
 TEST(DaemonHeading, WithoutAReferenceTheHeadingIsUnknownUntilSetHeading) {
+  const std::string dir = temp_dir("no-heading");
   Daemon d(
-      parse_config(with_keys(short_daemon_config(temp_dir("no-heading")), "[estimator]", "heading_source = \"none\"\n"),
+      parse_config(with_keys(short_daemon_config(dir, record_keys(dir)), "[estimator]", "heading_source = \"none\"\n"),
                    "no-heading"));
   ASSERT_EQ(d.start(), "");
   DaemonStatus st = wait_for(d, [](const DaemonStatus& s) {
@@ -192,12 +269,15 @@ TEST(DaemonHeading, WithoutAReferenceTheHeadingIsUnknownUntilSetHeading) {
   EXPECT_TRUE(st.last.flags.heading_known);
   EXPECT_LT(st.last.sigma_deg[2], 180.0);
   EXPECT_TRUE(st.flags.heading_set);
-  expect_attitude_near_truth(st, 0.1);
+  // Measured 0.0017 / 0.0037-0.0040 / 0.0039 deg (heading once set) idle and under
+  // a -j2 build (6 runs); bound 2.5 times that, the issue's 0.01 deg.
+  expect_every_record_near_truth(dir, 0.01);
 }
 
 TEST(DaemonScheme, TheConfiguredSchemeRunsAndSetsTheLevellingCycle) {
   // Two 2 s steps: a 4 s cycle to level over (the paper's 16 would take 32 s).
-  std::string cfg = with_keys(short_daemon_config(temp_dir("scheme")), "[motor]", "scheme = [\"z+\", \"z-\"]\n");
+  const std::string dir = temp_dir("scheme");
+  std::string cfg = with_keys(short_daemon_config(dir, record_keys(dir)), "[motor]", "scheme = [\"z+\", \"z-\"]\n");
   cfg.replace(cfg.find("level_mode = \"static\""), 21, "level_mode = \"cycle\"");
   Daemon d(parse_config(cfg, "scheme"));
   const int code = run_until(d, [](const DaemonStatus& st, const std::vector<Transition>& ts) {
@@ -209,7 +289,9 @@ TEST(DaemonScheme, TheConfiguredSchemeRunsAndSetsTheLevellingCycle) {
   EXPECT_GT(aligned_s, 4.0);
   EXPECT_LT(aligned_s, 10.0) << "the paper16 cycle would be 32 s";
   EXPECT_EQ(code, 0);
-  expect_attitude_near_truth(d.status(), 0.1);
+  // Measured 0.0001 / 0.0001 / 0.0002-0.0033 deg idle and under a -j2 build
+  // (6 runs); bound 3 times that, the issue's 0.01 deg.
+  expect_every_record_near_truth(dir, 0.01);
 }
 
 // Issue 12, defect 5: calibrate while the table homed after a park failed

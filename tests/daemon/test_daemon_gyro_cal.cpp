@@ -125,6 +125,12 @@ TEST(DaemonGyroCal, FromTheSecondCycleTheErrorStaysAtTheCalibratedLevelAndReplay
   // Navigation ran for the cycles after levelling (200 Hz).
   EXPECT_GT(navigating, static_cast<std::uint64_t>(150.0 * (kRunS - 16.0 * kStepS - 2.0)));
   // The bound; the paper's scheme without calibration gives 1.4-2.0.
+  // Measured (short variant, 3 runs beside a -j2 build, load 4-6 on 2
+  // cores): 0.007-0.010 / 0.022-0.119 / 0.041-0.048 deg; the 0.119 was one
+  // unflagged record of one run, the others' roll stayed at 0.023. The long
+  // run gave 0.061 / 0.077 / 0.087 (README.md). So the bound stays 0.15: the
+  // calibrated level itself (0.02-0.05 deg) would allow 0.1, but not the
+  // late encoder samples of a loaded machine.
   for (int a = 0; a < 3; ++a) EXPECT_LE(peak[a], 0.15) << kAngle[a];
   EXPECT_LE(worst_ratio, 3.0) << "every navigating record within 3 sigma";
 
