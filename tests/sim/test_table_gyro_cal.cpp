@@ -39,6 +39,7 @@ TEST(TableGyroCal, RecoversTheTurnedColumnsOfDk) {
   EXPECT_EQ(cal.state().steps_used, 32u);
   EXPECT_EQ(cal.state().steps_rejected, 0u);
   // Columns y and z (the turned axes) to 2e-4 (0.01 deg); column x unobserved.
+  // Measured: at most 1.1e-4 (dK[z][z]), so the bound is 1.75 times that.
   for (int i = 0; i < 3; ++i) {
     for (int j = 1; j < 3; ++j) EXPECT_NEAR(cal.dK()(i, j), gyro.dK(i, j), 2e-4) << i << "," << j;
     EXPECT_DOUBLE_EQ(cal.dK()(i, 0), 0.0);
@@ -56,7 +57,10 @@ TEST(TableGyroCal, RemovingDkBeatsThePaperByAnOrderOfMagnitude) {
     const ModeResult& on = r.modes[0].gyro_cal ? r.modes[0] : r.modes[1];
     for (int a = 0; a < 3; ++a) {
       SCOPED_TRACE(kAngleNames[a]);
-      // From the second cycle on, against the simulator's truth.
+      // From the second cycle on, against the simulator's truth. Measured
+      // 0.063 / 0.060 / 0.095 deg (paper-constant) and 0.068 / 0.057 / 0.077
+      // (paper-constant-worst), deterministic: the bound 0.2 is about twice
+      // that; without the calibration 1.2-4.7 deg, 13-69 times more.
       EXPECT_LE(on.summary[a].last_cycle_peak, 0.2);
       EXPECT_LE(on.summary[a].last_cycle_peak, off.summary[a].last_cycle_peak / 5.0);
     }
