@@ -30,12 +30,17 @@ using rotahrs::testing::TempTree;
 
 namespace {
 
+// Each build its own suite name: ctest names tests by it, and one name in
+// both binaries gave the short run the long one's label, so that the
+// ordinary suite (-LE long) never ran it.
 #ifdef ROTAHRS_GYRO_CAL_LONG
 constexpr double kStepS = 8.0;   // the paper's scheme: 128 s cycles
 constexpr double kRunS = 600.0;  // levelling cycle + 3.7 navigating cycles
+#define ROTAHRS_GYRO_CAL_SUITE DaemonGyroCal8sSteps
 #else
 constexpr double kStepS = 2.0;  // 32 s cycles
 constexpr double kRunS = 3 * 16 * kStepS + 2.0;
+#define ROTAHRS_GYRO_CAL_SUITE DaemonGyroCal
 #endif
 
 // Runs the daemon with the paper's errors and returns its summary; the log
@@ -81,7 +86,7 @@ constexpr const char* kAngle[3] = {"pitch", "roll", "heading"};
 
 }  // namespace
 
-TEST(DaemonGyroCal, FromTheSecondCycleTheErrorStaysAtTheCalibratedLevelAndReplaysBitForBit) {
+TEST(ROTAHRS_GYRO_CAL_SUITE, FromTheSecondCycleTheErrorStaysAtTheCalibratedLevelAndReplaysBitForBit) {
   TempTree t;
   std::vector<std::filesystem::path> files;
   const daemon::RunSummary on = run_daemon(t, true, "", files);
@@ -148,7 +153,7 @@ TEST(DaemonGyroCal, FromTheSecondCycleTheErrorStaysAtTheCalibratedLevelAndReplay
 // The same run with the paper's scheme alone: no calibration and no Kalman
 // filter, whose table rate reference (docs/estimator.md) would calibrate
 // scale factor and misalignment too.
-TEST(DaemonGyroCal, WithoutCalibrationThePaperErrorsRemain) {
+TEST(ROTAHRS_GYRO_CAL_SUITE, WithoutCalibrationThePaperErrorsRemain) {
   TempTree t;
   std::vector<std::filesystem::path> files;
   const daemon::RunSummary off = run_daemon(t, false, "paper", files);
