@@ -14,6 +14,7 @@
 
 #include "daemon/config.hpp"
 #include "motor/scheme.hpp"
+#include "tests/support/scratch_dir.hpp"
 
 using namespace rotahrs;
 using namespace rotahrs::daemon;
@@ -238,10 +239,7 @@ std::string load_error(const std::string& path) {
 }
 
 std::filesystem::path temp_dir(const char* name) {
-  const auto d = std::filesystem::temp_directory_path() /
-                 (std::string("rotahrs-config-") + name + "-" + std::to_string(::getpid()));
-  std::filesystem::create_directories(d);
-  return d;
+  return rotahrs::testing::scratch_dir(std::string("config-") + name);
 }
 
 }  // namespace

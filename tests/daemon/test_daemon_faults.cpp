@@ -19,6 +19,7 @@
 #include "record/log_writer.hpp"
 #include "record/replay.hpp"
 #include "tests/daemon/daemon_test_config.hpp"
+#include "tests/support/scratch_dir.hpp"
 
 using namespace rotahrs;
 using namespace rotahrs::daemon;
@@ -29,10 +30,7 @@ constexpr double kTruthPitch = 2.0, kTruthRoll = -1.0, kTruthHeading = 30.0;  //
 constexpr auto kMaxWait = std::chrono::seconds(40);                           // bounds each test's run time
 
 std::string temp_dir(const char* name) {
-  const auto d = std::filesystem::temp_directory_path() /
-                 (std::string("rotahrsd-test-") + name + "-" + std::to_string(::getpid()));
-  std::filesystem::create_directories(d);
-  return d.string();
+  return rotahrs::testing::scratch_dir(std::string("rotahrsd-test-") + name).string();
 }
 
 bool saw(const std::vector<Transition>& ts, DaemonState from, DaemonState to) {

@@ -36,6 +36,7 @@
 #include "tests/daemon/loopback_port.hpp"
 #include "tests/ipc/child_process.hpp"
 #include "tests/support/isolation.hpp"
+#include "tests/support/scratch_dir.hpp"
 
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
@@ -60,10 +61,8 @@ struct RunningDaemon {
                          const std::string& outputs_extra = "",
                          const std::string& estimator = "level_mode = \"static\"\nstatic_level_s = 1.0\n",
                          const std::string& step_s = "2.0")
-      : dir(fs::temp_directory_path() / (std::string("rotahrsd-out-") + name + "-" + std::to_string(::getpid()))),
+      : dir(rotahrs::testing::scratch_dir(std::string("rotahrsd-out-") + name)),
         shm_name(std::string("rotahrs-test-") + name + "-" + std::to_string(::getpid())) {
-    fs::remove_all(dir);
-    fs::create_directories(dir);
     const std::string outputs = "shm_name = \"" + shm_name.name() + "\"\ndds_domain = " + domain.str() +
                                 "\nattitude_rate_hz = 20.0\nstatus_rate_hz = 2.0\n" + outputs_extra;
     std::ofstream(dir / "rotahrsd.toml") << short_daemon_config((dir / "state").string(), sim_extra + sections, outputs,

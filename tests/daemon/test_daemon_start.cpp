@@ -19,19 +19,14 @@
 #include "daemon/state_file.hpp"
 #include "tests/daemon/daemon_test_config.hpp"
 #include "tests/support/isolation.hpp"
+#include "tests/support/scratch_dir.hpp"
 
 using namespace rotahrs::daemon;
 namespace fs = std::filesystem;
 
 namespace {
 
-fs::path temp_dir(const char* name) {
-  const fs::path d =
-      fs::temp_directory_path() / (std::string("rotahrsd-start-") + name + "-" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+fs::path temp_dir(const char* name) { return rotahrs::testing::scratch_dir(std::string("rotahrsd-start-") + name); }
 
 // The default logger into a string while it lives, with the daemon's pattern; the previous one back after.
 class CapturedLog {

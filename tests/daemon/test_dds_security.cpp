@@ -26,6 +26,7 @@
 #include "ipc/dds.hpp"
 #include "ipc/security.hpp"
 #include "tests/support/isolation.hpp"
+#include "tests/support/scratch_dir.hpp"
 
 using namespace rotahrs;
 using namespace rotahrs::daemon;
@@ -51,11 +52,7 @@ std::string read(const fs::path& p) {
 }
 void write(const fs::path& p, const std::string& text) { std::ofstream(p, std::ios::binary) << text; }
 
-fs::path make_dir(const char* tag) {
-  std::string templ = (fs::temp_directory_path() / (std::string("rotahrs-sec-") + tag + "-XXXXXX")).string();
-  if (::mkdtemp(templ.data()) == nullptr) throw std::runtime_error("mkdtemp");
-  return templ;
-}
+fs::path make_dir(const char* tag) { return rotahrs::testing::scratch_dir(std::string("sec-") + tag); }
 
 fs::path init_dir(const char* tag) {
   const fs::path dir = make_dir(tag);

@@ -31,6 +31,7 @@
 #include "record/replay.hpp"
 #include "tests/daemon/daemon_test_config.hpp"
 #include "tests/support/isolation.hpp"
+#include "tests/support/scratch_dir.hpp"
 
 extern char** environ;
 
@@ -48,12 +49,7 @@ using namespace rotahrs::daemon;
 
 namespace {
 
-fs::path temp_dir(const char* name) {
-  const fs::path d =
-      fs::temp_directory_path() / (std::string("rotahrsd-bin-") + name + "-" + std::to_string(::getpid()));
-  fs::create_directories(d);
-  return d;
-}
+fs::path temp_dir(const char* name) { return rotahrs::testing::scratch_dir(std::string("rotahrsd-bin-") + name); }
 
 std::string read_text(const fs::path& p) {
   std::ifstream in(p);

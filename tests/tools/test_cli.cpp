@@ -23,6 +23,7 @@
 #include "storage/atomic_file.hpp"
 #include "storage/calibration_file.hpp"
 #include "tests/support/isolation.hpp"
+#include "tests/support/scratch_dir.hpp"
 
 namespace fs = std::filesystem;
 
@@ -53,11 +54,7 @@ std::string as_other_user() {
   return geteuid() == 0 ? "/usr/bin/setpriv --reuid=65534 --regid=65534 --clear-groups " : "";
 }
 
-std::string temp_dir(const char* tag) {
-  const fs::path d = fs::temp_directory_path() / ("rotahrs-cli-" + std::string(tag) + "-" + std::to_string(::getpid()));
-  fs::create_directories(d);
-  return d.string();
-}
+std::string temp_dir(const char* tag) { return rotahrs::testing::scratch_dir(std::string("cli-") + tag).string(); }
 
 }  // namespace
 
