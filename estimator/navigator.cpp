@@ -691,15 +691,10 @@ void Navigator::fill_output(const ImuSample& s, const Vec3& gyro_rad_s, const In
   out.counters = counters_;
   out.table = iv.end;
 
-  // One sine and cosine of each half gimbal angle serve every rotation
-  // below: the quaternion q_r_d directly, and C_r_d through the
-  // double-angle identities.
+  // The attitude is that of the sample's end: the quaternion q_r_d from the
+  // half gimbal angles there.
   const double chz = std::cos(0.5 * iv.end.outer_z_rad), shz = std::sin(0.5 * iv.end.outer_z_rad);
   const double chy = std::cos(0.5 * iv.end.inner_y_rad), shy = std::sin(0.5 * iv.end.inner_y_rad);
-  const double cz = chz * chz - shz * shz, sz = 2.0 * shz * chz;
-  const double cy = chy * chy - shy * shy, sy = 2.0 * shy * chy;
-  const Mat3 C_r_d = C_r_d_from(cz, sz, cy, sy);
-  const Mat3 C_b_d = C_r_d * s_.ahrs.C_b_r;
   Quat q_d_n;
   Mat3 C_d_n;
   // Gyrocompassing: the heading so far and its 1-sigma, published while
@@ -736,16 +731,10 @@ void Navigator::fill_output(const ImuSample& s, const Vec3& gyro_rad_s, const In
   // 2.3e-3 rad/s of a swinging vehicle's rate at 4.9 rad/s and 200 Hz).
   const double rate_z = wrap_rad_pi(iv.end.outer_z_rad - iv.start.outer_z_rad) / iv.length_s;
   const double d_inner = wrap_rad_pi(iv.end.inner_y_rad - iv.start.inner_y_rad);
-  Mat3 C_r_d_mid = C_r_d, C_b_d_mid = C_b_d;
-  double c_mid = cy, s_mid = sy;
-  if (rate_z != 0.0 || d_inner != 0.0) {
-    const TableAngles mid = iv.mid();
-    const double cz_mid = std::cos(mid.outer_z_rad), sz_mid = std::sin(mid.outer_z_rad);
-    c_mid = std::cos(mid.inner_y_rad);
-    s_mid = std::sin(mid.inner_y_rad);
-    C_r_d_mid = C_r_d_from(cz_mid, sz_mid, c_mid, s_mid);
-    C_b_d_mid = C_r_d_mid * s_.ahrs.C_b_r;
-  }
+  const TableAngles mid = iv.mid();
+  const double c_mid = std::cos(mid.inner_y_rad), s_mid = std::sin(mid.inner_y_rad);
+  const Mat3 C_r_d_mid = C_r_d_from(std::cos(mid.outer_z_rad), std::sin(mid.outer_z_rad), c_mid, s_mid);
+  const Mat3 C_b_d_mid = C_r_d_mid * s_.ahrs.C_b_r;
   const Vec3 w_dr_r(-s_mid * rate_z, d_inner / iv.length_s, c_mid * rate_z);  // Ry(mid)^T [0 0 rate_z] + [0 rate_y 0]
   const Vec3 w_id_d = C_b_d_mid * gyro_rad_s - C_r_d_mid * w_dr_r;
   const Vec3 w_nd_d = w_id_d - C_d_n.transpose() * w_ie_n_rad_s_;
