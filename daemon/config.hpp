@@ -20,6 +20,7 @@
 #include "daemon/rt.hpp"
 #include "estimator/navigator.hpp"
 #include "motor/scheme.hpp"
+#include "motor/stepper_lines.hpp"
 #include "sensors/iio_imu.hpp"
 
 namespace rotahrs::daemon {
@@ -31,8 +32,6 @@ enum class ImuBackend : std::uint8_t { kSim, kIio, kReplay };
 enum class MotorBackend : std::uint8_t { kSim, kGpiod, kReplay };
 enum class EncoderKind : std::uint8_t { kOpenLoop, kCounter, kQuadrature };
 enum class LevelMode : std::uint8_t { kCycle, kStatic };
-// A GPIO input's pull, set with the line request (motor::GpioBias).
-enum class LineBias : std::uint8_t { kAsIs, kDisable, kPullUp, kPullDown };
 // kNone: no heading reference yet; the navigator flags the heading unknown
 // (1-sigma 180 deg) until a set-heading command. kGyrocompass: north from
 // the Earth rate while aligning (docs/estimator.md sec. 8).
@@ -77,11 +76,11 @@ struct ModeTokens<FilterKind> {
       {{FilterKind::kPaper, to_string(FilterKind::kPaper)}, {FilterKind::kEkf, to_string(FilterKind::kEkf)}}};
 };
 template <>
-struct ModeTokens<LineBias> {
-  static constexpr std::array<ModeToken<LineBias>, 4> list{{{LineBias::kAsIs, "as-is"},
-                                                            {LineBias::kDisable, "disable"},
-                                                            {LineBias::kPullUp, "pull-up"},
-                                                            {LineBias::kPullDown, "pull-down"}}};
+struct ModeTokens<motor::GpioBias> {
+  static constexpr std::array<ModeToken<motor::GpioBias>, 4> list{{{motor::GpioBias::kAsIs, "as-is"},
+                                                                   {motor::GpioBias::kDisable, "disable"},
+                                                                   {motor::GpioBias::kPullUp, "pull-up"},
+                                                                   {motor::GpioBias::kPullDown, "pull-down"}}};
 };
 template <>
 struct ModeTokens<LevelMode> {
@@ -157,16 +156,16 @@ struct GpiodAxisSettings {
   bool invert_direction = false;  // dir asserted turns the table negatively
 };
 struct GpiodTableSettings {
-  std::string chip = "gpiochip0";        // chip name, /dev path, number or label
-  bool active_low = false;               // step, dir and enable asserted = electrically low
-  bool home_active_low = true;           // home switches asserted = low (switch to ground, pull-up)
-  LineBias home_bias = LineBias::kAsIs;  // home switches' pull; as-is = what the pin controller has
-  double steps_per_rev = 200.0;          // motor full steps per revolution
-  int microstepping = 16;                // driver microsteps per full step
-  double pulse_width_us = 5.0;           // step high time, and the minimum low time after it, us
-  double dir_setup_us = 20.0;            // dir stable before a step edge, us
-  double max_rate_deg_s = 90.0;          // fastest table rate followed; sizes the pulse budget per motor period, deg/s
-  GpiodAxisSettings outer, inner;        // outer = z gimbal, inner = y gimbal
+  std::string chip = "gpiochip0";                      // chip name, /dev path, number or label
+  bool active_low = false;                             // step, dir and enable asserted = electrically low
+  bool home_active_low = true;                         // home switches asserted = low (switch to ground, pull-up)
+  motor::GpioBias home_bias = motor::GpioBias::kAsIs;  // home switches' pull; as-is = what the pin controller has
+  double steps_per_rev = 200.0;                        // motor full steps per revolution
+  int microstepping = 16;                              // driver microsteps per full step
+  double pulse_width_us = 5.0;                         // step high time, and the minimum low time after it, us
+  double dir_setup_us = 20.0;                          // dir stable before a step edge, us
+  double max_rate_deg_s = 90.0;    // fastest table rate followed; sizes the pulse budget per motor period, deg/s
+  GpiodAxisSettings outer, inner;  // outer = z gimbal, inner = y gimbal
 };
 
 // Table angle measurement of the gpiod backend.
@@ -177,13 +176,13 @@ struct EncoderAxisSettings {
   int direction = 1;        // +1: counts grow with the right-handed table angle; -1: reversed
 };
 struct EncoderSettings {
-  EncoderKind kind = EncoderKind::kOpenLoop;  // the step count, a Linux counter device, GPIO quadrature edges
-  double counts_per_rev = 4096.0;             // counts per table revolution after x4 decoding and gearing
-  std::string chip;                           // quadrature lines' chip; "" = motor.gpiod.chip
-  std::filesystem::path sysfs_root = "/sys";  // counters under <root>/bus/counter/devices
-  std::string function = "quadrature x4";     // written to countN/function; "" = leave as is
-  std::int64_t ceiling = 0;                   // countN/ceiling, counts (wraps to 0 above it); 0 = leave as is
-  LineBias bias = LineBias::kAsIs;            // A and B lines' pull (quadrature)
+  EncoderKind kind = EncoderKind::kOpenLoop;      // the step count, a Linux counter device, GPIO quadrature edges
+  double counts_per_rev = 4096.0;                 // counts per table revolution after x4 decoding and gearing
+  std::string chip;                               // quadrature lines' chip; "" = motor.gpiod.chip
+  std::filesystem::path sysfs_root = "/sys";      // counters under <root>/bus/counter/devices
+  std::string function = "quadrature x4";         // written to countN/function; "" = leave as is
+  std::int64_t ceiling = 0;                       // countN/ceiling, counts (wraps to 0 above it); 0 = leave as is
+  motor::GpioBias bias = motor::GpioBias::kAsIs;  // A and B lines' pull (quadrature)
   EncoderAxisSettings outer, inner;
 };
 

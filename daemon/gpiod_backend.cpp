@@ -19,12 +19,11 @@ namespace {
 }
 
 // "17" = offset 17 on the chip; anything else a line name; "" = not wired.
-motor::GpioLineSettings line_setting(const std::string& text, bool active_low, LineBias bias = LineBias::kAsIs) {
+motor::GpioLineSettings line_setting(const std::string& text, bool active_low,
+                                     motor::GpioBias bias = motor::GpioBias::kAsIs) {
   motor::GpioLineSettings l;
   l.active_low = active_low;
-  constexpr motor::GpioBias kBias[] = {motor::GpioBias::kAsIs, motor::GpioBias::kDisable, motor::GpioBias::kPullUp,
-                                       motor::GpioBias::kPullDown};
-  l.bias = kBias[static_cast<std::size_t>(bias)];
+  l.bias = bias;
   const bool digits =
       !text.empty() && std::all_of(text.begin(), text.end(), [](unsigned char c) { return std::isdigit(c) != 0; });
   if (digits)

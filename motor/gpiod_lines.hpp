@@ -24,13 +24,6 @@
 
 namespace rotahrs::motor {
 
-// The line's pull, set with the request. kAsIs leaves whatever the pin
-// controller has (no bias flag is passed: gpiolib's gpio_set_bias does
-// nothing, gpiolib.c:2649-2658); a chip without the setting ignores the
-// request (ENOTSUPP is optional, gpiolib.c:2615-2625), as gpio-sim does for
-// kDisable (gpio-sim.c:185-199).
-enum class GpioBias { kAsIs, kDisable, kPullUp, kPullDown };
-
 struct GpioLineSettings {
   int offset = -1;          // line offset on the chip, or
   std::string name;         // line name (from the device tree); used when offset < 0

@@ -7,6 +7,14 @@
 
 namespace rotahrs::motor {
 
+// A GPIO line's pull, set with the request (here, free of libgpiod, so the
+// daemon's configuration names it too). kAsIs leaves whatever the pin
+// controller has (no bias flag is passed: gpiolib's gpio_set_bias does
+// nothing, gpiolib.c:2649-2658); a chip without the setting ignores the
+// request (ENOTSUPP is optional, gpiolib.c:2615-2625), as gpio-sim does for
+// kDisable (gpio-sim.c:185-199).
+enum class GpioBias : std::uint8_t { kAsIs, kDisable, kPullUp, kPullDown };
+
 // Logical levels: true = asserted. Active-low wiring is the adapter's job.
 class StepLines {
  public:

@@ -19,6 +19,7 @@
 #include "record/log_writer.hpp"
 #include "record/replay.hpp"
 #include "tests/daemon/daemon_test_config.hpp"
+#include "tests/daemon/daemon_wait.hpp"
 #include "tests/support/scratch_dir.hpp"
 
 using namespace rotahrs;
@@ -33,12 +34,6 @@ std::string temp_dir(const char* name) {
   return rotahrs::testing::scratch_dir(std::string("rotahrsd-test-") + name).string();
 }
 
-bool saw(const std::vector<Transition>& ts, DaemonState from, DaemonState to) {
-  for (const auto& t : ts)
-    if (t.from == from && t.to == to) return true;
-  return false;
-}
-
 // Runs until `done` holds for the status and transitions (or the bound), then stops; returns the exit code.
 template <typename Done>
 int run_until(Daemon& d, Done done) {
@@ -48,15 +43,6 @@ int run_until(Daemon& d, Done done) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   d.request_stop("test");
   return d.join();
-}
-
-// Waits (bounded by kMaxWait) until `done` holds for the status; the status then.
-template <typename Done>
-DaemonStatus wait_for(const Daemon& d, Done done) {
-  const auto until = std::chrono::steady_clock::now() + kMaxWait;
-  while (!done(d.status()) && std::chrono::steady_clock::now() < until)
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  return d.status();
 }
 
 // The short test config with more keys in one of its sections ("[motor]", "[estimator]").
@@ -249,9 +235,12 @@ TEST(DaemonHeading, WithoutAReferenceTheHeadingIsUnknownUntilSetHeading) {
       parse_config(with_keys(short_daemon_config(dir, record_keys(dir)), "[estimator]", "heading_source = \"none\"\n"),
                    "no-heading"));
   ASSERT_EQ(d.start(), "");
-  DaemonStatus st = wait_for(d, [](const DaemonStatus& s) {
-    return s.state == DaemonState::kNavigating && s.last.state == NavState::kNavigating && s.uptime_s > 3.0;
-  });
+  DaemonStatus st = wait_for(
+      d,
+      [](const DaemonStatus& s) {
+        return s.state == DaemonState::kNavigating && s.last.state == NavState::kNavigating && s.uptime_s > 3.0;
+      },
+      kMaxWait);
   ASSERT_EQ(st.last.state, NavState::kNavigating);
   EXPECT_FALSE(st.last.flags.heading_known);
   EXPECT_EQ(st.last.sigma_deg[2], 180.0);
@@ -261,7 +250,8 @@ TEST(DaemonHeading, WithoutAReferenceTheHeadingIsUnknownUntilSetHeading) {
   EXPECT_NEAR(st.last.roll_deg, kTruthRoll, 0.1);
 
   d.commands().post({DaemonCommand::Kind::kSetHeading, kTruthHeading});
-  st = wait_for(d, [](const DaemonStatus& s) { return s.last.flags.heading_known; });
+  st = wait_for(
+      d, [](const DaemonStatus& s) { return s.last.flags.heading_known; }, kMaxWait);
   d.request_stop("test");
   EXPECT_EQ(d.join(), 0);
   EXPECT_TRUE(st.last.flags.heading_known);
@@ -299,15 +289,18 @@ TEST(DaemonScheme, TheConfiguredSchemeRunsAndSetsTheLevellingCycle) {
 TEST(DaemonCommands, CalibrateWhileParkingOrParkedIsRefusedAndTheTableStaysParked) {
   Daemon d(parse_config(short_daemon_config(temp_dir("park-cal")), "park-cal"));
   ASSERT_EQ(d.start(), "");
-  DaemonStatus st = wait_for(d, [](const DaemonStatus& s) { return s.state == DaemonState::kNavigating; });
+  DaemonStatus st = wait_for(
+      d, [](const DaemonStatus& s) { return s.state == DaemonState::kNavigating; }, kMaxWait);
   ASSERT_EQ(st.state, DaemonState::kNavigating);
   std::this_thread::sleep_for(std::chrono::milliseconds(1500));  // into the scheme's first 2 s step: turning
   d.commands().post({DaemonCommand::Kind::kPark, 0.0});
-  st = wait_for(d, [](const DaemonStatus& s) { return s.state == DaemonState::kParking; });
+  st = wait_for(
+      d, [](const DaemonStatus& s) { return s.state == DaemonState::kParking; }, kMaxWait);
   ASSERT_EQ(st.state, DaemonState::kParking);
 
   d.commands().post({DaemonCommand::Kind::kCalibrate, 0.0});  // while homing
-  st = wait_for(d, [](const DaemonStatus& s) { return s.state == DaemonState::kParked; });
+  st = wait_for(
+      d, [](const DaemonStatus& s) { return s.state == DaemonState::kParked; }, kMaxWait);
   EXPECT_EQ(st.state, DaemonState::kParked);
   EXPECT_TRUE(st.flags.parked);
   EXPECT_EQ(st.calibration, CalibrationState::kNone);
@@ -327,7 +320,8 @@ TEST(DaemonCommands, CalibrateWhileParkingOrParkedIsRefusedAndTheTableStaysParke
   EXPECT_FALSE(saw(d.transitions(), DaemonState::kParking, DaemonState::kNavigating));
 
   d.commands().post({DaemonCommand::Kind::kResume, 0.0});
-  st = wait_for(d, [](const DaemonStatus& s) { return s.state == DaemonState::kNavigating; });
+  st = wait_for(
+      d, [](const DaemonStatus& s) { return s.state == DaemonState::kNavigating; }, kMaxWait);
   EXPECT_EQ(st.state, DaemonState::kNavigating);
   d.request_stop("test");
   EXPECT_EQ(d.join(), 0);

@@ -27,6 +27,7 @@
 #include "motor/scheme.hpp"
 
 #include "tests/daemon/daemon_test_config.hpp"
+#include "tests/daemon/daemon_wait.hpp"
 #include "tests/hardware/fake_iio.hpp"
 #include "tests/hardware/kernel_iio.hpp"
 #include "tests/hardware/temp_tree.hpp"
@@ -311,20 +312,6 @@ class Feeder {
   std::atomic<bool> stop_{false};
   std::thread thread_;
 };
-
-template <typename Done>
-DaemonStatus wait_for(const Daemon& d, Done done, std::chrono::seconds bound) {
-  const auto until = std::chrono::steady_clock::now() + bound;
-  while (!done(d.status()) && std::chrono::steady_clock::now() < until)
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  return d.status();
-}
-
-bool saw(const std::vector<Transition>& ts, DaemonState from, DaemonState to) {
-  for (const auto& tr : ts)
-    if (tr.from == from && tr.to == to) return true;
-  return false;
-}
 
 }  // namespace
 
