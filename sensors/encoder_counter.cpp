@@ -44,12 +44,6 @@ std::vector<std::string> available(const fs::path& file) {
   return out;
 }
 
-std::string joined(const std::vector<std::string>& v) {
-  std::string s;
-  for (const std::string& x : v) s.append(s.empty() ? "" : ", ").append(x);
-  return s;
-}
-
 }  // namespace
 
 void CounterEncoder::set_function(const fs::path& count_dir) const {
@@ -64,7 +58,7 @@ void CounterEncoder::set_function(const fs::path& count_dir) const {
     const std::vector<std::string> offered = available(avail);
     if (std::find(offered.begin(), offered.end(), settings_.function) == offered.end())
       throw HardwareError(avail.string() + ": function '" + settings_.function +
-                          "' is not offered (offered: " + joined(offered) + ")");
+                          "' is not offered (offered: " + join_list(offered) + ")");
   }
   write_attr(function, settings_.function);
   // The driver may map it to another mode (function_read, counter-sysfs.c:204).

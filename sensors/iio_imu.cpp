@@ -69,12 +69,6 @@ std::string format_double(double v) {
   return os.str();
 }
 
-std::string join(const std::vector<std::string>& v) {
-  std::string out;
-  for (const std::string& s : v) out.append(out.empty() ? "" : ", ").append(s);
-  return out.empty() ? std::string("none") : out;
-}
-
 // Names of the IIO triggers the kernel has registered (trigger<M>/name,
 // industrialio-trigger.c:77 names the folders, :55 prints the name).
 std::vector<std::string> trigger_names(const fs::path& devices) {
@@ -145,7 +139,7 @@ fs::path find_iio_device(const fs::path& sysfs_root, const std::string& name_or_
   if (hits.size() == 1) return hits.front();
   if (hits.size() > 1)
     throw HardwareError(devices.string() + ": '" + name_or_dir + "' matches more than one IIO device (" +
-                        join(matched) + "): name the one to use");
+                        join_list(matched) + "): name the one to use");
   std::string hint;
   for (const std::string& n : seen) {
     // The kernel names each variant ("adis16475-2"), never the bare family.
@@ -153,7 +147,7 @@ fs::path find_iio_device(const fs::path& sysfs_root, const std::string& name_or_
       hint = std::string("; the kernel names the variant: use '").append(n).append("' or '").append(want).append("*'");
   }
   throw HardwareError(devices.string() + ": no IIO device " + (prefix ? "matching '" : "named '") + name_or_dir +
-                      "' (found: " + join(seen) + ")" + hint);
+                      "' (found: " + join_list(seen) + ")" + hint);
 }
 
 IioImu::IioImu(IioImuSettings settings) : settings_(std::move(settings)) {
@@ -317,7 +311,7 @@ void IioImu::select_trigger(Stream& s, const IioPart* part) {
     const std::vector<std::string> found = trigger_names(devices);
     if (std::find(found.begin(), found.end(), want) == found.end())
       throw HardwareError(devices.string() + ": no IIO trigger named '" + want + "' for " + s.info.name +
-                          " (triggers found: " + join(found) + "); the buffer cannot start without it");
+                          " (triggers found: " + join_list(found) + "); the buffer cannot start without it");
     write_attr(current, want);
     // An unknown name clears the trigger without an error
     // (industrialio-trigger.c:455-473): only the read-back tells.
@@ -330,7 +324,7 @@ void IioImu::select_trigger(Stream& s, const IioPart* part) {
       // The buffer would refuse to start with EINVAL
       // (industrialio-buffer.c:938-955).
       throw HardwareError(current.string() + ": no trigger selected for " + s.info.name +
-                          ", the buffer cannot start (triggers found: " + join(trigger_names(devices)) +
+                          ", the buffer cannot start (triggers found: " + join_list(trigger_names(devices)) +
                           "; set imu.iio.trigger)");
     }
   }

@@ -82,4 +82,10 @@ long long parse_int(std::string_view text, const std::string& where) {
 double read_attr_double(const std::filesystem::path& file) { return parse_double(read_attr(file), file.string()); }
 long long read_attr_int(const std::filesystem::path& file) { return parse_int(read_attr(file), file.string()); }
 
+std::string join_list(const std::vector<std::string>& items) {
+  std::string out;
+  for (const std::string& s : items) out.append(out.empty() ? "" : ", ").append(s);
+  return out.empty() ? std::string("none") : out;
+}
+
 }  // namespace rotahrs::sensors

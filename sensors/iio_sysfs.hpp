@@ -6,6 +6,7 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace rotahrs::sensors {
 
@@ -27,5 +28,8 @@ long long read_attr_int(const std::filesystem::path& file);
 // HardwareError "<where>: ..." on anything else.
 double parse_double(std::string_view text, const std::string& where);
 long long parse_int(std::string_view text, const std::string& where);
+
+// "a, b, c" for the lists in error messages (names found, values offered); "none" when empty.
+std::string join_list(const std::vector<std::string>& items);
 
 }  // namespace rotahrs::sensors
