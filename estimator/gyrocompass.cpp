@@ -1,6 +1,9 @@
 #include "estimator/gyrocompass.hpp"
 
 #include <cmath>
+#include <limits>
+
+#include <boost/math/distributions/students_t.hpp>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
@@ -31,6 +34,14 @@ Mat3 right_jacobian(const Vec3& phi) {
 
 }  // namespace
 
+double student_t_coverage_factor(double dof) {
+  if (!(dof >= 1.0)) return std::numeric_limits<double>::infinity();
+  // Two-sided, the normal's mass beyond 3 sigma: 2.6998e-3.
+  constexpr double kNormalTail3Sigma = 2.6997960632601866e-3;
+  const boost::math::students_t t(dof);
+  return boost::math::quantile(boost::math::complement(t, 0.5 * kNormalTail3Sigma)) / 3.0;
+}
+
 void Gyrocompass::reset() {
   all_ = whole_ = Sums{};
   cyc_dt_s_ = closed_dt_s_ = closed_yy_ = 0.0;
@@ -41,6 +52,7 @@ void Gyrocompass::reset() {
   closed_A_.setZero();
   closed_AA_.setZero();
   cycles_ = 0;
+  coverage_factor_ = 1.0;
   chain_open_ = broken_ = false;
   chain_dt_s_ = last_end_error_rad_ = 0.0;
 }
@@ -93,6 +105,7 @@ void Gyrocompass::commit(const Mat3& C_b_d_start, const Mat3& rotation_b, const 
   if (cyc_dt_s_ < cycle_s_ - 0.5 * dt_s) return;
   // A whole cycle: home again.
   ++cycles_;
+  if (cycles_ >= 2) coverage_factor_ = student_t_coverage_factor(3.0 * static_cast<double>(cycles_) - 3.0);
   closed_dt_s_ += cyc_dt_s_;
   closed_y_ += cyc_y_;
   closed_A_ += cyc_A_;
@@ -140,10 +153,12 @@ GyrocompassEstimate Gyrocompass::estimate(const Vec3& mean_f_d, double level_sig
     e.cycles = cycles_;
     e.noise_rad_s_rthz = std::sqrt(noise2);
     // An error scaled by an estimated sigma is Student-t with dof degrees of
-    // freedom, of variance dof / (dof - 2): the reported sigma carries that
-    // factor (1.22 with 3 cycles, 1.06 with 7), so it stays honest when few
-    // cycles give the noise.
-    if (dof > 2.0) noise2 *= dof / (dof - 2.0);
+    // freedom, whose tails are heavier than the normal's: with the variance
+    // factor dof / (dof - 2) alone 1.6 % of the estimates from 2 cycles lay
+    // beyond 3 sigma (0.27 % for a normal). The reported sigma carries the
+    // factor that puts as much of t inside 3 sigma as of a normal: 3.07 with
+    // 2 cycles, 1.63 with 3, 1.16 with 7 (docs/estimator.md sec. 8.2).
+    noise2 *= coverage_factor_ * coverage_factor_;
   }
   const Eigen::Matrix<double, 6, 6> P = ldlt.solve(Eigen::Matrix<double, 6, 6>::Identity()) * noise2;
   e.w_ie_d_rad_s = w;

@@ -112,6 +112,7 @@ class Gyrocompass {
   Vec3 cyc_y_ = Vec3::Zero();
   Mat3 cyc_A_ = Mat3::Zero();
   int cycles_ = 0;
+  double coverage_factor_ = 1.0;  // student_t_coverage_factor(3 cycles - 3), once per cycle, -
   double closed_dt_s_ = 0.0;
   Vec3 closed_y_ = Vec3::Zero();
   Mat3 closed_A_ = Mat3::Zero();
@@ -125,6 +126,11 @@ class Gyrocompass {
 // scale factor (up to this fraction of the Earth rate): the vehicle turned.
 inline constexpr double kGyrocompassTurnGateSigma = 4.0;
 inline constexpr double kGyrocompassScaleAllowance = 0.01;
+
+// How much wider than the estimated sigma a Student-t error with dof
+// degrees of freedom must be called for as much of it to lie within 3 sigma
+// as of a normal error (99.73 %): t_dof quantile at 0.99865 / 3, -.
+double student_t_coverage_factor(double dof);
 
 // The angle random walk limit of gyrocompassing: heading 1-sigma
 // N / (Omega_ie cos(latitude) sqrt(T)), deg.

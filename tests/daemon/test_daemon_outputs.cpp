@@ -352,7 +352,11 @@ TEST(DaemonOutputs, InvalidCommandsAreRejectedWithAReasonValidOnesApplied) {
 // north it publishes while aligning is within 3 of its 1-sigma of the
 // simulator's truth whenever it is marked known, and navigation resumes
 // with the truth within 3 sigma. A low-noise gyro and 0.5 s steps (an 8 s
-// cycle, a 40 s budget: five cycles) keep it short.
+// cycle, a 40 s budget: five cycles) keep it short. The estimates from 2-4
+// cycles take their noise from 3-9 degrees of freedom; with a 1-sigma that
+// allowed only for t's variance, one run in about 30 had one beyond 3
+// sigma (here: 4.09). The widened 1-sigma leaves about 1 % of runs with one
+// of its five estimates beyond 3 sigma, as a normal error would.
 TEST(DaemonOutputs, GyrocompassCommandFindsNorthAndSaysHowItAligns) {
   RunningDaemon d("gyrocompass", "gyro_noise_deg_s_rthz = 0.0002\n", "", "",
                   "level_mode = \"cycle\"\nheading_source = \"config\"\nheading_deg = 70.0\n"

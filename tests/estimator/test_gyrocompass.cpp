@@ -6,8 +6,12 @@
 // the angle random walk limit N / (Omega cos(lat) sqrt(T)).
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
+#include <functional>
+#include <iostream>
 #include <random>
+#include <vector>
 
 #include "estimator/ahrs.hpp"
 #include "estimator/gyrocompass.hpp"
@@ -43,8 +47,10 @@ struct Rig {
   // Feeds duration_s; the gyro sample of interval k is its exact rotation
   // increment / dt, plus bias and white noise of density noise (rad/s/sqrt(Hz)).
   // quantum_deg: encoder resolution (the angles the estimator is given are quantised).
+  // at_cycle_ends: if given, the estimate at each whole cycle's end too.
   GyrocompassEstimate run(double duration_s, const Vec3& bias_b, double noise, std::mt19937_64* rng,
-                          bool per_cycle_noise = false, double quantum_deg = 0.0) const {
+                          bool per_cycle_noise = false, double quantum_deg = 0.0,
+                          std::vector<GyrocompassEstimate>* at_cycle_ends = nullptr) const {
     Gyrocompass gc(C_b_r, per_cycle_noise ? seq.cycle_s() : 0.0, latitude_deg * kDegToRad);
     auto measured = [&](double t) {
       TableAngles a = table(t);
@@ -57,17 +63,19 @@ struct Rig {
     const double dt = 1.0 / rate_hz;
     const long n = std::lround(duration_s * rate_hz);
     std::normal_distribution<double> unit(0.0, 1.0);
+    // Gravity (up) in d: C_n_d e_up.
+    const Vec3 f_d = dcm_from_attitude(vehicle).transpose() * Vec3(0, 0, 9.8);
     Mat3 C_prev = C_b_i(0.0);
     for (long k = 0; k < n; ++k) {
       const double t0 = static_cast<double>(k) * dt, t1 = static_cast<double>(k + 1) * dt;
       const Mat3 C_next = C_b_i(t1);
       Vec3 gyro = log_so3(C_prev.transpose() * C_next) / dt + bias_b;
       if (rng) gyro += Vec3(unit(*rng), unit(*rng), unit(*rng)) * (noise / std::sqrt(dt));
+      const int cycles_before = gc.cycles();
       gc.add(gyro, measured(t0), measured(t1), dt);
+      if (at_cycle_ends && gc.cycles() != cycles_before) at_cycle_ends->push_back(gc.estimate(f_d, 0.0));
       C_prev = C_next;
     }
-    // Gravity (up) in d: C_n_d e_up.
-    const Vec3 f_d = dcm_from_attitude(vehicle).transpose() * Vec3(0, 0, 9.8);
     return gc.estimate(f_d, 0.0);
   }
 };
@@ -147,7 +155,72 @@ TEST(Gyrocompass, WhiteNoiseReachesTheRandomWalkLimitAndReportsIt) {
     // The reported sigma comes from the data: the noise, then the limit.
     // 10 cycles x 3 axes give the noise to ~13 % per run, ~1.3 % over 100.
     EXPECT_NEAR(mc.noise_est / noise, 1.0, per_cycle ? 0.06 : 0.01);
-    EXPECT_NEAR(mc.reported_deg / mc.limit_deg, 1.0, per_cycle ? 0.08 : 0.05);
+    // From the scatter of 10 cycles (27 degrees of freedom) it is widened
+    // so that Student-t is as often within 3 sigma as a normal error (the
+    // factor is checked against closed forms below).
+    const double widened = per_cycle ? student_t_coverage_factor(27.0) : 1.0;
+    EXPECT_NEAR(mc.reported_deg / (mc.limit_deg * widened), 1.0, per_cycle ? 0.08 : 0.05);
+  }
+}
+
+// Student-t's CDF in closed form for 1, 2 and 3 degrees of freedom
+// (Abramowitz and Stegun 26.7.3-4): as much of it beyond 3 x the factor as
+// of a normal beyond 3 (0.26998 %), and the factor tends to 1.
+TEST(Gyrocompass, CoverageFactorPutsAsMuchOfStudentTWithinThreeSigmaAsOfANormal) {
+  const double pi = std::acos(-1.0);
+  const std::array<std::function<double(double)>, 3> upper_tail = {
+      [&](double t) { return 0.5 - std::atan(t) / pi; },
+      [](double t) { return 0.5 - t / (2.0 * std::sqrt(2.0 + t * t)); },
+      [&](double t) {
+        const double x = t / std::sqrt(3.0);
+        return 0.5 - (std::atan(x) + x / (1.0 + x * x)) / pi;
+      }};
+  const double normal_beyond_3 = std::erfc(3.0 / std::sqrt(2.0));
+  for (int dof = 1; dof <= 3; ++dof) {
+    const double f = student_t_coverage_factor(dof);
+    EXPECT_NEAR(2.0 * upper_tail[static_cast<std::size_t>(dof - 1)](3.0 * f) / normal_beyond_3, 1.0, 1e-6) << dof;
+  }
+  EXPECT_NEAR(student_t_coverage_factor(1e7), 1.0, 1e-5);
+  EXPECT_GT(student_t_coverage_factor(3), student_t_coverage_factor(12));
+  EXPECT_TRUE(std::isinf(student_t_coverage_factor(0.0)));
+}
+
+// The estimates published from 2 cycles on get their noise from as few as
+// 3 degrees of freedom. Over 2,000 runs (an 8 s cycle, 5 cycles, the
+// daemon test's), each cycle's estimate must be beyond 3 of its 1-sigma as
+// often as a normal error is, 0.27 % (5.4 runs; at most 16, 4.5 Poisson
+// sigma above). With the variance factor nu / (nu - 2) alone it was 1.6 %
+// from 2 cycles and 1.0-1.2 % from 3 and 4.
+TEST(Gyrocompass, EstimatesFromFewCyclesAreBeyondThreeSigmaAsOftenAsANormalError) {
+  Rig rig;
+  rig.rate_hz = 20.0;
+  rig.seq = motor::Sequencer{motor::RotaryScheme::paper16(0.5)};
+  const double noise = 0.0002 * kDegToRad;  // rad/s/sqrt(Hz)
+  constexpr int kRuns = 2000, kCycles = 5;
+  std::mt19937_64 rng(11);
+  std::array<int, kCycles + 1> beyond{}, seen{};
+  int refused = 0;
+  for (int r = 0; r < kRuns; ++r) {
+    std::vector<GyrocompassEstimate> ends;
+    rig.run(kCycles * rig.seq.cycle_s(), Vec3(1e-4, -2e-4, 5e-5), noise, &rng, true, 0.0, &ends);
+    ASSERT_EQ(ends.size(), std::size_t{kCycles});
+    for (const GyrocompassEstimate& e : ends) {
+      // The turn gate (4 sigma of the Earth rate's two parts) may refuse a
+      // few by chance: those publish no heading, which is honest.
+      if (!e.valid) {
+        ++refused;
+        continue;
+      }
+      const auto k = static_cast<std::size_t>(e.cycles < 2 ? 1 : e.cycles);
+      ++seen[k];
+      beyond[k] += std::abs(wrap_deg_180(e.heading_deg - rig.vehicle.heading_deg)) > 3.0 * e.sigma_deg ? 1 : 0;
+    }
+  }
+  EXPECT_LE(refused, 10) << "estimates refused as turned, of " << kRuns * kCycles;
+  for (std::size_t k = 1; k <= kCycles; ++k) {
+    EXPECT_GE(seen[k], kRuns - refused) << k << " cycles";
+    EXPECT_LE(beyond[k], 16) << "of " << seen[k] << " estimates from " << k << " cycles";
+    std::cout << "[ coverage ] " << k << " cycles: " << beyond[k] << " of " << seen[k] << " beyond 3 sigma\n";
   }
 }
 

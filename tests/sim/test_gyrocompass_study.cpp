@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "estimator/gyrocompass.hpp"
 #include "sim/report.hpp"
 #include "sim/study.hpp"
 
@@ -38,7 +39,11 @@ void expect_at_the_limit(const std::vector<std::string>& overrides, double toler
   EXPECT_NEAR(a.spread_deg / limit_deg, 1.0, tolerance);
   // The mean of n errors has a 1-sigma of spread / sqrt(n): 3 of those.
   EXPECT_LT(std::abs(a.mean_error_deg), 3.0 * a.spread_deg / std::sqrt(static_cast<double>(sc.runs)));
-  EXPECT_NEAR(a.reported_sigma_deg / a.spread_deg, 1.0, tolerance);
+  // The reported 1-sigma is the spread, widened for the Student-t tails of
+  // the noise from K whole cycles' scatter (3 K - 3 degrees of freedom).
+  const double cycles = std::floor(sc.gyrocompass_budget_s / sc.scheme.cycle_s() + 1e-9);
+  const double widened = cycles >= 2.0 ? student_t_coverage_factor(3.0 * cycles - 3.0) : 1.0;
+  EXPECT_NEAR(a.reported_sigma_deg / (a.spread_deg * widened), 1.0, tolerance);
 }
 
 }  // namespace
@@ -70,8 +75,8 @@ TEST(GyrocompassStudy, MisalignedGyroAxesDoNotTurnNorth) {
 // limit column is N / (Omega cos(lat) sqrt(t)) at each row's time, and
 // from two whole cycles on (the noise from their scatter) the spread
 // follows it within 3 of its own 1-sigma (11 % with 40 runs), and so does
-// the reported 1-sigma, with the Student-t factor it carries for the few
-// cycles that gave it.
+// the reported 1-sigma, widened for the Student-t tails of the few cycles
+// that gave it.
 TEST(GyrocompassStudy, TheSigmaAgainstTimeFollowsTheLimit) {
   const Scenario sc = load_scenario("gyrocompass", default_scenario_dir(), kShortStudy);
   const StudyResult r = run_study(sc);
@@ -100,9 +105,10 @@ TEST(GyrocompassStudy, TheSigmaAgainstTimeFollowsTheLimit) {
     ++judged;
     EXPECT_NEAR(spread / limit, 1.0, 0.35) << t;
     // The noise from K cycles' scatter has 3 K - 3 degrees of freedom; the
-    // reported 1-sigma carries Student-t's sqrt(nu / (nu - 2)) for it.
+    // reported 1-sigma is widened for Student-t's tails (the factor is
+    // checked against closed forms in tests/estimator/test_gyrocompass.cpp).
     const double nu = 3.0 * cycles - 3.0;
-    EXPECT_NEAR(reported / (limit * std::sqrt(nu / (nu - 2.0))), 1.0, 0.35) << t;
+    EXPECT_NEAR(reported / (limit * student_t_coverage_factor(nu)), 1.0, 0.35) << t;
   }
   std::filesystem::remove(csv);
   EXPECT_EQ(rows, 16);  // every 10 s up to the 160 s budget
