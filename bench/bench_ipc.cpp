@@ -74,6 +74,24 @@ BENCHMARK(BM_SnapshotRead);
 void BM_SnapshotReadCore(benchmark::State& state) { snapshot_read<ipc::SnapshotCore>(state); }
 BENCHMARK(BM_SnapshotReadCore);
 
+// The core read through the C API, as a C or FFI consumer makes it.
+void BM_SnapshotReadCoreCApi(benchmark::State& state) {
+  ipc::SnapshotWriter writer({.name = kSegment, .mode = 0600, .group = {}});
+  writer.publish(ipc::test::make_pattern(1));
+  rotahrs_reader* reader = rotahrs_reader_create(kSegment.c_str(), 3'600'000'000'000, 0);  // no heartbeat here
+  if (reader == nullptr) {
+    state.SkipWithError("rotahrs_reader_create failed");
+    return;
+  }
+  rotahrs_snapshot_core out{};
+  for (auto _ : state) {
+    if (rotahrs_reader_read_core(reader, &out, nullptr) != ROTAHRS_READ_OK) state.SkipWithError("read failed");
+    benchmark::DoNotOptimize(out);
+  }
+  rotahrs_reader_destroy(reader);
+}
+BENCHMARK(BM_SnapshotReadCoreCApi);
+
 // A read of Out while another thread publishes every `period` (0: flat
 // out): the cost with retries.
 template <class Out>

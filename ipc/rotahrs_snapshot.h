@@ -198,6 +198,27 @@ typedef struct rotahrs_writer_info {
   uint64_t layout_version;  /* the segment's; with VERSION_MISMATCH the one found (0: not a rotahrs segment) */
 } rotahrs_writer_info;
 
+/* What a high-rate local consumer (a control loop) reads: the snapshot's
+ * words 0-11 (time to the vehicle rate), then state and status_flags, read
+ * under the same seqlock and checks as the whole snapshot but from fewer
+ * cache lines (docs/snapshot-layout.md, "Reading part of it"). */
+typedef struct rotahrs_snapshot_core {
+  int64_t t_ns;          /* as rotahrs_snapshot's */
+  uint64_t output_count; /* ... */
+  double q_d_n[4];
+  double pitch_rad;
+  double roll_rad;
+  double heading_rad;
+  double w_nd_d_rad_s[3];
+  uint64_t state;        /* the snapshot's word 20 */
+  uint64_t status_flags; /* the snapshot's word 23 */
+} rotahrs_snapshot_core; /* 112 bytes = 14 words */
+
+ROTAHRS_STATIC_ASSERT(sizeof(rotahrs_snapshot_core) == 8 * 14 &&
+                          offsetof(rotahrs_snapshot_core, w_nd_d_rad_s) == offsetof(rotahrs_snapshot, w_nd_d_rad_s) &&
+                          offsetof(rotahrs_snapshot_core, state) == offsetof(rotahrs_snapshot, accel_d_m_s2),
+                      "the core is the snapshot's leading words, then state and status_flags");
+
 typedef struct rotahrs_reader rotahrs_reader;
 
 /* name: segment name without '/', NULL for ROTAHRS_SHM_DEFAULT_NAME.
@@ -218,6 +239,11 @@ void rotahrs_reader_destroy(rotahrs_reader* reader);
  * Re-attaches by itself after a writer restart. Not thread-safe per reader:
  * use one reader per thread. */
 rotahrs_read_result rotahrs_reader_read(rotahrs_reader* reader, rotahrs_snapshot* out, rotahrs_writer_info* info);
+
+/* The same for the core words only (rotahrs_snapshot_core): the same
+ * results, reasons and *info. About half the cost of the whole read. */
+rotahrs_read_result rotahrs_reader_read_core(rotahrs_reader* reader, rotahrs_snapshot_core* out,
+                                             rotahrs_writer_info* info);
 
 /* "ok", "stale", "no writer", "version mismatch", "busy", "permission denied". */
 const char* rotahrs_read_result_name(rotahrs_read_result result);

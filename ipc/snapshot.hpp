@@ -19,19 +19,8 @@ namespace rotahrs::ipc {
 
 using Snapshot = ::rotahrs_snapshot;
 
-// What a high-rate local consumer (a control loop) reads: time, attitude,
-// rates, state and flags, the snapshot's words 0-11, 20 and 23, under the
-// same seqlock and checks as the whole snapshot, in fewer cache lines
-// (docs/snapshot-layout.md, "Reading part of it").
-struct SnapshotCore {
-  std::int64_t t_ns;
-  std::uint64_t output_count;
-  double q_d_n[4];
-  double pitch_rad, roll_rad, heading_rad;
-  double w_nd_d_rad_s[3];
-  std::uint64_t state;
-  std::uint64_t status_flags;
-};
+// The core words a control loop reads at high rate (ipc/rotahrs_snapshot.h).
+using SnapshotCore = ::rotahrs_snapshot_core;
 using WriterInfo = ::rotahrs_writer_info;
 
 enum class ReadResult {

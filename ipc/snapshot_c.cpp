@@ -8,6 +8,20 @@ struct rotahrs_reader {
   rotahrs::ipc::SnapshotReader impl;
 };
 
+namespace {
+
+template <class Out>
+rotahrs_read_result read_into(rotahrs_reader* reader, Out* out, rotahrs_writer_info* info) {
+  if (reader == nullptr || out == nullptr) return ROTAHRS_READ_NO_WRITER;
+  try {
+    return static_cast<rotahrs_read_result>(reader->impl.read(*out, info));
+  } catch (...) {
+    return ROTAHRS_READ_NO_WRITER;  // only allocation can throw here
+  }
+}
+
+}  // namespace
+
 extern "C" {
 
 rotahrs_reader* rotahrs_reader_create(const char* name, int64_t stale_after_ns, uint32_t max_retries) {
@@ -31,12 +45,12 @@ rotahrs_reader* rotahrs_reader_create_owned(const char* name, int64_t stale_afte
 void rotahrs_reader_destroy(rotahrs_reader* reader) { delete reader; }
 
 rotahrs_read_result rotahrs_reader_read(rotahrs_reader* reader, rotahrs_snapshot* out, rotahrs_writer_info* info) {
-  if (reader == nullptr || out == nullptr) return ROTAHRS_READ_NO_WRITER;
-  try {
-    return static_cast<rotahrs_read_result>(reader->impl.read(*out, info));
-  } catch (...) {
-    return ROTAHRS_READ_NO_WRITER;  // only allocation can throw here
-  }
+  return read_into(reader, out, info);
+}
+
+rotahrs_read_result rotahrs_reader_read_core(rotahrs_reader* reader, rotahrs_snapshot_core* out,
+                                             rotahrs_writer_info* info) {
+  return read_into(reader, out, info);
 }
 
 const char* rotahrs_reader_reason(const rotahrs_reader* reader) {

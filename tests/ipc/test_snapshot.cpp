@@ -697,6 +697,15 @@ TEST(SnapshotCApi, PlainCReaderSeesWhatWasPublished) {
   sent.heading_rad = 1.25;
   sent.state = ROTAHRS_STATE_RUNNING;
   sent.imu_samples = 77;
+  // Every word the core read takes, and its neighbours, distinct.
+  sent.output_count = 5;
+  for (int i = 0; i < 4; ++i) sent.q_d_n[i] = 0.5;
+  sent.pitch_rad = 0.1;
+  sent.roll_rad = -0.2;
+  for (int i = 0; i < 3; ++i) sent.w_nd_d_rad_s[i] = 1.0 + i;
+  for (int i = 0; i < 3; ++i) sent.accel_d_m_s2[i] = 9.0;
+  sent.mode = ROTAHRS_MODE_FIXED;
+  sent.status_flags = ROTAHRS_FLAG_GYRO_CAL;
   writer.publish(sent);
   char error[256] = {};
   EXPECT_EQ(rotahrs_c_reader_check(name.str().c_str(), error, sizeof error), 0) << error;

@@ -9,7 +9,9 @@ int rotahrs_c_reader_check(const char* name, char* error, unsigned long error_si
 
 int rotahrs_c_reader_check(const char* name, char* error, unsigned long error_size) {
   rotahrs_snapshot s;
+  rotahrs_snapshot_core core;
   rotahrs_writer_info info;
+  rotahrs_writer_info core_info;
   rotahrs_read_result r;
   rotahrs_reader* reader;
   rotahrs_reader* missing;
@@ -44,8 +46,30 @@ int rotahrs_c_reader_check(const char* name, char* error, unsigned long error_si
     rotahrs_reader_destroy(reader);
     return 1;
   }
+  /* The core read gives the same words as the whole one, with the same info. */
+  memset(&core, 0, sizeof core);
+  memset(&core_info, 0, sizeof core_info);
+  r = rotahrs_reader_read_core(reader, &core, &core_info);
+  if (r != ROTAHRS_READ_OK || core.t_ns != s.t_ns || core.output_count != s.output_count ||
+      memcmp(core.q_d_n, s.q_d_n, sizeof core.q_d_n) != 0 || core.pitch_rad != s.pitch_rad ||
+      core.roll_rad != s.roll_rad || core.heading_rad != s.heading_rad ||
+      memcmp(core.w_nd_d_rad_s, s.w_nd_d_rad_s, sizeof core.w_nd_d_rad_s) != 0 || core.state != s.state ||
+      core.status_flags != s.status_flags || core_info.generation != info.generation ||
+      core_info.writer_pid != info.writer_pid) {
+    snprintf(error, error_size, "core read: %s, t_ns %lld, state %llu, flags %llu", rotahrs_read_result_name(r),
+             (long long)core.t_ns, (unsigned long long)core.state, (unsigned long long)core.status_flags);
+    rotahrs_reader_destroy(reader);
+    return 1;
+  }
+  if (rotahrs_reader_read_core(reader, NULL, NULL) != ROTAHRS_READ_NO_WRITER ||
+      rotahrs_reader_read_core(NULL, &core, NULL) != ROTAHRS_READ_NO_WRITER) {
+    snprintf(error, error_size, "a core read into NULL or from no reader did not say no writer");
+    rotahrs_reader_destroy(reader);
+    return 1;
+  }
   rotahrs_reader_destroy(reader);
   if (s.t_ns != 1000 || s.heading_rad != 1.25 || s.state != ROTAHRS_STATE_RUNNING || s.imu_samples != 77 ||
+      s.w_nd_d_rad_s[2] != 3.0 || s.status_flags != ROTAHRS_FLAG_GYRO_CAL || s.mode != ROTAHRS_MODE_FIXED ||
       info.generation < 1) {
     snprintf(error, error_size, "unexpected content: t_ns %lld heading %g state %llu imu_samples %llu",
              (long long)s.t_ns, s.heading_rad, (unsigned long long)s.state, (unsigned long long)s.imu_samples);
