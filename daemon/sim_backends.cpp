@@ -66,7 +66,8 @@ ImuSource::Result SimImu::wait_sample(ImuSample& out) {
   const std::int64_t t_ns = loop_.wait();
   const double t1 = world_.t_s(t_ns), t0 = t1 - static_cast<double>(loop_.period_ns()) * 1e-9;
   const double dt = t1 - t0;
-  const sensors::IdealImu ideal = world_.rig().ideal_imu(t0, t1);
+  // A plan switch may stop the table at once (an injected stall).
+  const sensors::IdealImu ideal = world_.rig().ideal_imu(t0, t1, world_.plan().load().switch_s);
   out.t_ns = t_ns;
   out.gyro_rad_s = gyro_.apply(ideal.gyro_rad_s, dt);
   out.accel_m_s2 = accel_.apply(ideal.accel_m_s2, dt);

@@ -32,6 +32,7 @@ class SimWorld : public TruthSource {
   const sensors::SimRig& rig() const { return rig_; }
   motor::GimbalState table_at(double t_s) const { return plan_.load().at(seq_, t_s); }
   SharedPlan& plan() { return plan_; }
+  const SharedPlan& plan() const { return plan_; }
   const motor::Sequencer& sequencer() const { return seq_; }
   Attitude vehicle_attitude(std::int64_t t_ns) const override;
 

@@ -68,4 +68,12 @@ IdealImu SimRig::ideal_imu(double t0, double t1) const {
           (5.0 * a.f_b_m_s2 + 8.0 * b.f_b_m_s2 + 5.0 * c.f_b_m_s2) / 18.0};
 }
 
+IdealImu SimRig::ideal_imu(double t0, double t1, double kink) const {
+  if (!(kink > t0 && kink < t1)) return ideal_imu(t0, t1);
+  // Interval means: the whole one is the sides' weighted by their lengths.
+  const IdealImu before = ideal_imu(t0, kink), after = ideal_imu(kink, t1);
+  const double u = (kink - t0) / (t1 - t0);
+  return {u * before.gyro_rad_s + (1.0 - u) * after.gyro_rad_s, u * before.accel_m_s2 + (1.0 - u) * after.accel_m_s2};
+}
+
 }  // namespace rotahrs::sensors

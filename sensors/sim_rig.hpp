@@ -49,6 +49,11 @@ class SimRig {
   // Interval means by 3-point Gauss-Legendre: exact for rates polynomial to
   // degree 5 within the interval, which the smooth profiles are to ~1e-12.
   IdealImu ideal_imu(double t0_s, double t1_s) const;
+  // The same across a kink at kink_s (a table stopped or started at once:
+  // its rate steps there, and the rule, off by up to 0.22 of the sample's
+  // turn across such a step, holds on each side): the two sides are
+  // integrated apart. A kink outside (t0_s, t1_s) changes nothing.
+  IdealImu ideal_imu(double t0_s, double t1_s, double kink_s) const;
   // What the encoders report at t: the angles at t - delay, quantised.
   TableAngles encoder_angles(double t_s, const EncoderSettings& encoder) const {
     return quantise_table(at(t_s - encoder.delay_s).table.angles, encoder.resolution_deg);

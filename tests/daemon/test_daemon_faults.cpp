@@ -128,14 +128,13 @@ TEST(DaemonFaults, StallStopsRotationThenRecoversThroughHome) {
   EXPECT_TRUE(st.flags.parked);
   EXPECT_EQ(code, 0);
   // The injected stall stops the simulated table within one IMU sample, a
-  // rate step no real table makes: the simulator's 3-point Gauss rule for
-  // that sample's gyro integral (sensors/sim_rig.cpp) is then off by up to
-  // 0.22 of the sample's turn, 0.09 deg at the 80 deg/s the inner axis has
-  // there, and the estimator keeps that error (the paper filter holds it
-  // as a constant roll error; the ekf spreads it). Measured 0.016 / 0.032-
-  // 0.052 / 0.021-0.023 deg idle and under a -j2 build (7 runs); the bound is that
-  // worst case, 0.1 deg.
-  expect_every_record_near_truth(dir, 0.1);
+  // rate step no real table makes. The simulator integrates that sample on
+  // each side of the step (sensors/sim_rig.hpp); across it, its 3-point
+  // Gauss rule was off by up to 0.22 of the sample's turn, and the peaks
+  // here were 0.016 / 0.032-0.052 / 0.021-0.023 deg (7 runs). Now measured
+  // 0.0004 / 0.0005-0.0015 / 0.0004-0.0010 deg (3 runs beside a build);
+  // bound 0.01 deg, as for the other faults.
+  expect_every_record_near_truth(dir, 0.01);
 }
 
 TEST(DaemonFaults, ImuGapMakesTheImuStaleThenRecovers) {

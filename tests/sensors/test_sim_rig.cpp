@@ -4,6 +4,9 @@
 // body, and the interval means are those of the rates and forces.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+
 #include "sensors/sim_rig.hpp"
 
 using namespace rotahrs;
@@ -94,4 +97,35 @@ TEST(SimRig, IntervalMeanMatchesFineQuadratureWithTranslationAndLeverArms) {
   r.imu_offset_b_m = Vec3(0.05, 0.05, -0.05);
   const motor::Sequencer seq(motor::RotaryScheme::paper16());
   expect_means_match_fine_quadrature(SimRig(r, VehicleMotion(m), table_following(seq)));
+}
+
+// A table that turns about the outer axis at a constant rate and stops at
+// once at t_stop (an injected stall), on a vehicle at rest with the Earth
+// not turning: the mean rate over an interval across the stop is the rate
+// times the share of the interval before it, in closed form. The plain rule
+// is off there (a rate step is not a polynomial); split at the kink, it is
+// exact.
+TEST(SimRig, AnIntervalAcrossATableStopIsIntegratedOnEachSide) {
+  constexpr double kRate = 80.0 * kDegToRad, kStop = 1.0037;  // rad/s, s
+  const TableMotion stopping = [=](double t) {
+    motor::GimbalState g;
+    g.angles.outer_z_rad = kRate * std::min(t, kStop);
+    g.outer_z_rate_rad_s = t < kStop ? kRate : 0.0;
+    return g;
+  };
+  VehicleMotionSettings m;  // static, level
+  RigSettings r;
+  r.latitude_deg = 0.0;
+  const SimRig rig(r, VehicleMotion(m), stopping);
+  const double w_ie = 7.2921151467e-5;  // rad/s, the Earth's, north at the equator: in b it turns with the table
+  const double t0 = 1.0, t1 = 1.005;
+  const IdealImu split = rig.ideal_imu(t0, t1, kStop);
+  const double expected_z = kRate * (kStop - t0) / (t1 - t0);
+  EXPECT_NEAR(split.gyro_rad_s.z(), expected_z, 1e-12);
+  EXPECT_LT(split.gyro_rad_s.head<2>().norm(), 1.01 * w_ie);  // only the Earth's, across
+  const IdealImu plain = rig.ideal_imu(t0, t1);
+  EXPECT_GT(std::abs(plain.gyro_rad_s.z() - expected_z), 0.01 * kRate) << "the rule across the step (1.8 %)";
+  // A kink outside the interval, or none, leaves the rule as it is.
+  const IdealImu outside = rig.ideal_imu(t0, t1, 0.5);
+  EXPECT_EQ(outside.gyro_rad_s, plain.gyro_rad_s);
 }
