@@ -139,6 +139,14 @@ class OutputSink {
  public:
   virtual ~OutputSink() = default;
   virtual void on_output(const NavOutput& out, const DaemonStatus& status) = 0;
+  // The earliest record time (NavOutput::t_ns) at which this sink will act on
+  // a record (write it out) rather than only note it: the estimator wakes
+  // housekeeping for such a record at once, and leaves the others for the
+  // next period's drain. At 1 kHz records and a 50 Hz attitude topic that is
+  // 950 wake-ups a second spared. It may only grow as records are seen (a
+  // stale, earlier value makes a wake-up too many, never one too few);
+  // 0, the default, wants every record at once.
+  virtual std::int64_t next_record_due_ns() const { return 0; }
   virtual void on_state(const DaemonStatus& status) { (void)status; }
   // Once per housekeeping period (20 Hz), records or not: commands, timed outputs.
   virtual void on_tick(const DaemonStatus& status) { (void)status; }

@@ -188,8 +188,10 @@ struct Daemon::Impl {
   // angle after it, which comes with the next motor tick.
   WakeSignal samples_ready;
   // Estimator -> housekeeping: records in output_ring. The OutputSinks (DDS,
-  // NMEA) get them as they come, not at the next housekeeping period.
+  // NMEA) get the records they publish as they come, not at the next
+  // housekeeping period; records_due_ns (Publisher) says which those are.
   WakeSignal outputs_ready;
+  std::atomic<std::int64_t> records_due_ns{0};
 
   double cpu_start_s;
   TruthError truth_error;  // housekeeping writes (Publisher)
@@ -380,7 +382,7 @@ void Daemon::estimator_thread() {
         table.rotation_active != last_table.rotation_active || table.cycles_completed != last_table.cycles_completed;
     last_table = table;
     PassRecorder rec(m.recorder.get(), now_ns, table, table_changed);
-    bool produced = false;
+    bool produced_due = false;  // a record an OutputSink publishes: wake housekeeping
     estimator_step(
         nav, table,
         [&](EncoderSample& e) {
@@ -404,10 +406,10 @@ void Daemon::estimator_thread() {
           m.latency.add(monotonic_ns() - out.t_ns);
           m.output_ring.push(out);
           m.outputs.fetch_add(1, std::memory_order_relaxed);
-          produced = true;
+          produced_due = produced_due || out.t_ns >= m.records_due_ns.load(std::memory_order_relaxed);
           rec.produced(out);
         });
-    if (produced) m.outputs_ready.notify();  // once a pass: one wake-up for a burst of records
+    if (produced_due) m.outputs_ready.notify();  // once a pass: one wake-up for a burst of records
     const bool stale_now = now_ns - last_arrival_ns > stale_ns;
     if (stale_now != stale) {
       stale = stale_now;
@@ -459,7 +461,7 @@ void Daemon::housekeeping_thread() {
   pthread_setname_np(pthread_self(), "rotahrs-hk");
   SystemdNotifier systemd;
   Lifecycle lifecycle(cfg_.daemon.shutdown_bound_s);
-  Publisher publisher(m.output_ring, sinks_, rt_sinks_, m.truth(), m.truth_error, m.sink_latency);
+  Publisher publisher(m.output_ring, sinks_, rt_sinks_, m.truth(), m.truth_error, m.sink_latency, m.records_due_ns);
   CalibrationJob calibration(cfg_, calibration_path(), m.motor, m.calibration, m.estimator_requests);
   CommandJob commands(commands_, m.motor, m.estimator_requests, calibration);
   DaemonStatus st;

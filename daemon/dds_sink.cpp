@@ -160,6 +160,10 @@ void DdsSink::on_output(const NavOutput& out, const DaemonStatus& status) {
   }
 }
 
+std::int64_t DdsSink::next_record_due_ns() const {
+  return raw_period_ns_ > 0 ? std::min(next_attitude_ns_, next_raw_ns_) : next_attitude_ns_;
+}
+
 void DdsSink::publish_status(const DaemonStatus& status) {
   const ipc::Snapshot s =
       make_snapshot(have_record_ ? last_ : NavOutput{}, records_, published_status(status, saturated_));

@@ -39,6 +39,7 @@ class DdsSink : public OutputSink {
           const char* gyrocompass_unavailable = nullptr);
 
   void on_output(const NavOutput& out, const DaemonStatus& status) override;
+  std::int64_t next_record_due_ns() const override;
   void on_state(const DaemonStatus& status) override;
   void on_tick(const DaemonStatus& status) override;
   void add_counters(DaemonCounters& counters) const override;

@@ -13,6 +13,7 @@ class LogLineSink : public OutputSink {
   LogLineSink(double interval_s, const TruthSource* truth)
       : interval_ns_(static_cast<std::int64_t>(interval_s * 1e9)), truth_(truth) {}
   void on_output(const NavOutput& out, const DaemonStatus& status) override;
+  std::int64_t next_record_due_ns() const override { return last_ns_ + interval_ns_; }
   void on_state(const DaemonStatus& status) override;
 
  private:

@@ -42,6 +42,7 @@ class NmeaSink : public OutputSink {
   NmeaSink(const NmeaSettings& settings, std::vector<std::unique_ptr<NmeaTransport>> transports);
 
   void on_output(const NavOutput& out, const DaemonStatus& status) override;
+  std::int64_t next_record_due_ns() const override { return next_ns_; }
   void add_counters(DaemonCounters& counters) const override { counters.nmea = counts_; }
 
   const NmeaCounts& counts() const { return counts_; }

@@ -3,6 +3,8 @@
 // to the OutputSinks (with the latest status), the status to every sink once
 // per period and on every state change, and the error against the
 // simulator's truth where there is one.
+#include <atomic>
+#include <cstdint>
 #include <memory>
 #include <vector>
 
@@ -22,13 +24,17 @@ struct TruthError {
 class Publisher {
  public:
   // truth: nullptr without a simulator. The sink lists are read at each call.
+  // records_due_ns: where drain() leaves the sinks' earliest due record time
+  // (OutputSink::next_record_due_ns) for the estimator, which wakes
+  // housekeeping only for a record at or after it.
   Publisher(Ring<NavOutput>& outputs, const std::vector<std::unique_ptr<OutputSink>>& sinks,
             const std::vector<std::unique_ptr<RealtimeSink>>& realtime_sinks, const TruthSource* truth,
-            TruthError& error, LatencyHistogram& latency);
+            TruthError& error, LatencyHistogram& latency, std::atomic<std::int64_t>& records_due_ns);
 
   // The records queued since the last call to the sinks (st.last follows
-  // them), each one's IMU stamp -> sinks done into `latency`; then the
-  // sinks' own counters into st.
+  // them), the IMU stamp -> sinks done of each one a sink was due for into
+  // `latency` (the others wait for the period by design); then the sinks'
+  // own counters into st and their next due time into records_due_ns.
   void drain(DaemonStatus& st, DaemonState state);
   void state_changed(const DaemonStatus& st);
   // Timed outputs, liveness and commands of the sinks, once per period.
@@ -36,6 +42,7 @@ class Publisher {
 
  private:
   void track_error(const NavOutput& out);
+  std::int64_t next_record_due_ns() const;
 
   Ring<NavOutput>& outputs_;
   const std::vector<std::unique_ptr<OutputSink>>& sinks_;
@@ -43,6 +50,7 @@ class Publisher {
   const TruthSource* truth_;
   TruthError& error_;
   LatencyHistogram& latency_;
+  std::atomic<std::int64_t>& records_due_ns_;
 };
 
 }  // namespace rotahrs::daemon
