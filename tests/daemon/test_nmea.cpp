@@ -14,7 +14,9 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <memory>
 #include <string>
+#include <vector>
 
 #include "core/frames.hpp"
 #include "daemon/config.hpp"
@@ -269,4 +271,40 @@ TEST(NmeaSink, BadTransportsNameTheirKey) {
   }
   s.serial_device = "/dev/null";  // not a tty
   EXPECT_THROW(NmeaSink{s}, std::runtime_error);
+}
+
+// The estimator wakes housekeeping only for a record at or after
+// next_record_due_ns() (daemon/backends.hpp): exactly the records that
+// become epochs, or a subscriber would wait for the housekeeping period.
+TEST(NmeaSink, TheDueRecordTimeIsTheNextEpochs) {
+  class Counting : public NmeaTransport {
+   public:
+    explicit Counting(int& sent) : sent_(sent) {}
+    Result send(const std::string&) override {
+      ++sent_;
+      return Result::kSent;
+    }
+    const std::string& name() const override { return name_; }
+    const std::string& last_error() const override { return name_; }
+
+   private:
+    int& sent_;
+    std::string name_ = "counting";
+  };
+  int sent = 0;
+  std::vector<std::unique_ptr<NmeaTransport>> transports;
+  transports.push_back(std::make_unique<Counting>(sent));
+  NmeaSink sink(settings_at(10.0), std::move(transports));
+  DaemonStatus st;
+  NavOutput o = record(2.0, -1.0, 30.0);
+  int epochs = 0;
+  for (int i = 0; i < 1000; ++i) {  // 1 s at 1 kHz, with a 2 s gap halfway
+    o.t_ns = 1'000'000'000 + static_cast<std::int64_t>(i) * 1'000'000 + (i >= 500 ? 2'000'000'000 : 0);
+    const bool due = o.t_ns >= sink.next_record_due_ns();
+    const int before = sent;
+    sink.on_output(o, st);
+    EXPECT_EQ(sent - before, due ? 1 : 0) << "record " << i;
+    epochs += due ? 1 : 0;
+  }
+  EXPECT_EQ(epochs, 10);
 }
