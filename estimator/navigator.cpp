@@ -765,12 +765,10 @@ std::array<double, 3> Navigator::sigma_deg(double since_align_s, const Mat3& C_d
   if (state_ != NavState::kNavigating || flags_.table_unknown) return {kUnknown, kUnknown, kUnknown};
   if (ekf_on()) {
     // The filter's covariance, mapped to the angles (docs/estimator.md sec. 5).
-    // The encoders' count enters the vehicle attitude directly, beside it:
-    // each gimbal is rounded by up to half a count, uniform, a 1-sigma of a
-    // count / sqrt(12), and both reach each angle (the paper's 2 deg
-    // budget below dwarfs it).
+    // The encoders' count enters the vehicle attitude directly, beside it
+    // (the paper's 2 deg budget below dwarfs it).
     const Vec3 sigma = ekf_.euler_sigma_rad(C_d_n) * kRadToDeg;
-    const double q = std::hypot(s_.encoder_resolution_deg / std::sqrt(6.0), table_angle_sigma_deg_);
+    const double q = std::hypot(s_.encoder_resolution_deg, table_angle_sigma_deg_);
     return {std::hypot(sigma.x(), q), std::hypot(sigma.y(), q), heading_.known ? std::hypot(sigma.z(), q) : kUnknown};
   }
   const double arw_deg = s_.gyro_noise_rad_s_rthz * std::sqrt(std::max(0.0, since_align_s)) * kRadToDeg;
