@@ -19,6 +19,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -56,18 +57,24 @@ void BM_SnapshotPublish(benchmark::State& state) {
 }
 BENCHMARK(BM_SnapshotPublish);
 
+constexpr std::int64_t kNoHeartbeatStaleNs = 3'600'000'000'000;  // the writer here beats no heartbeat
+
 // One read of Out (the whole snapshot, or issue 15's core words: time,
-// attitude, rates, state, flags), no writer running.
-template <class Out>
-void snapshot_read(benchmark::State& state) {
+// attitude, rates, state, flags) by `read`, no writer running.
+template <class Out, class Read>
+void snapshot_read(benchmark::State& state, Read&& read) {
   ipc::SnapshotWriter writer({.name = kSegment, .mode = 0600, .group = {}});
   writer.publish(ipc::test::make_pattern(1));
-  ipc::SnapshotReader reader({.name = kSegment, .stale_after_ns = 3'600'000'000'000});  // no heartbeat here
   Out out{};
   for (auto _ : state) {
-    if (reader.read(out) != ipc::ReadResult::kOk) state.SkipWithError("read failed");
+    if (read(out) != ipc::ReadResult::kOk) state.SkipWithError("read failed");
     benchmark::DoNotOptimize(out);
   }
+}
+template <class Out>
+void snapshot_read(benchmark::State& state) {
+  ipc::SnapshotReader reader({.name = kSegment, .stale_after_ns = kNoHeartbeatStaleNs});
+  snapshot_read<Out>(state, [&](Out& out) { return reader.read(out); });
 }
 void BM_SnapshotRead(benchmark::State& state) { snapshot_read<ipc::Snapshot>(state); }
 BENCHMARK(BM_SnapshotRead);
@@ -76,19 +83,15 @@ BENCHMARK(BM_SnapshotReadCore);
 
 // The core read through the C API, as a C or FFI consumer makes it.
 void BM_SnapshotReadCoreCApi(benchmark::State& state) {
-  ipc::SnapshotWriter writer({.name = kSegment, .mode = 0600, .group = {}});
-  writer.publish(ipc::test::make_pattern(1));
-  rotahrs_reader* reader = rotahrs_reader_create(kSegment.c_str(), 3'600'000'000'000, 0);  // no heartbeat here
-  if (reader == nullptr) {
+  const std::unique_ptr<rotahrs_reader, void (*)(rotahrs_reader*)> reader(
+      rotahrs_reader_create(kSegment.c_str(), kNoHeartbeatStaleNs, 0), rotahrs_reader_destroy);
+  if (!reader) {
     state.SkipWithError("rotahrs_reader_create failed");
     return;
   }
-  rotahrs_snapshot_core out{};
-  for (auto _ : state) {
-    if (rotahrs_reader_read_core(reader, &out, nullptr) != ROTAHRS_READ_OK) state.SkipWithError("read failed");
-    benchmark::DoNotOptimize(out);
-  }
-  rotahrs_reader_destroy(reader);
+  snapshot_read<rotahrs_snapshot_core>(state, [&](rotahrs_snapshot_core& out) {
+    return static_cast<ipc::ReadResult>(rotahrs_reader_read_core(reader.get(), &out, nullptr));
+  });
 }
 BENCHMARK(BM_SnapshotReadCoreCApi);
 
