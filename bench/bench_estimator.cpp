@@ -77,6 +77,7 @@ static void BM_NavigatorPerImuSample(benchmark::State& state) {
   s.output_decimation = static_cast<int>(state.range(0));
   s.gyro_cal = state.range(1) != 0;
   s.filter = state.range(2) != 0 ? FilterKind::kEkf : FilterKind::kPaper;
+  s.table_tracking_deg = 0.0;  // as the daemon's simulated rig: told the commanded segment each pass
   Navigator nav(s);
   // One cycle of the scheme, computed before timing: the profile is the
   // table's cost, not the estimator's.
@@ -99,7 +100,7 @@ static void BM_NavigatorPerImuSample(benchmark::State& state) {
     gyro.y() = g.inner_y_rate_rad_s;
     bool enc = false, imu = false;
     estimator_step(
-        nav, TableStatus{true, cycles},
+        nav, TableStatus{true, cycles, seq.segment(static_cast<double>(t_ns) * 1e-9, 0)},
         [&](EncoderSample& e) {
           return !enc && (e = {t_ns, g.angles}, enc = true);
         },

@@ -60,6 +60,7 @@ Mat3 dcm_from_attitude(const Attitude& a);
 struct TableAngles {
   double outer_z_rad = 0.0;
   double inner_y_rad = 0.0;
+  bool operator==(const TableAngles&) const = default;
 };
 Mat3 C_r_d(const TableAngles& a);
 

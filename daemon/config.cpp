@@ -300,6 +300,9 @@ const KeyTable& table() {
              FIELD(motor.home_tolerance_deg));
     k.number("motor.encoder_resolution_deg", "deg", 0.0, 1.0, "encoder quantisation (simulated encoders)",
              FIELD(motor.encoder_resolution_deg));
+    k.number("motor.tracking_deg", "deg", 0.0, 10.0,
+             "a real table is this close to its commanded profile (the simulated one: exactly)",
+             FIELD(motor.tracking_deg));
     k.integer("motor.priority", "-", 0, 99, "SCHED_FIFO priority of the motor thread; 0 = ordinary",
               FIELD(motor.thread.priority));
     k.integer("motor.cpu", "-", -1, 1023, "CPU the motor thread is pinned to; -1 = any", FIELD(motor.thread.cpu));

@@ -199,8 +199,13 @@ struct MotorSettings {
   double home_rate_deg_s = 45.0;         // peak rate when homing and parking, deg/s
   double home_tolerance_deg = 0.2;       // parked when both encoders are this close to zero, deg
   double encoder_resolution_deg = 0.03;  // simulated encoder quantisation, deg
-  GpiodTableSettings gpiod;              // backend "gpiod"
-  EncoderSettings encoder;               // backend "gpiod": how the table angles are measured
+  // How far a real table may be off its commanded profile (microstep, lag),
+  // deg: the estimator takes the encoders' angles along the profile within
+  // it (NavigatorSettings::table_tracking_deg). The simulated table follows
+  // its plan exactly (0); a replayed one is another run's, not this plan's.
+  double tracking_deg = 0.1;
+  GpiodTableSettings gpiod;  // backend "gpiod"
+  EncoderSettings encoder;   // backend "gpiod": how the table angles are measured
   ThreadRtSettings thread{70, -1};
 };
 

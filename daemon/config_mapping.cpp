@@ -21,6 +21,11 @@ NavigatorSettings navigator_settings(const DaemonConfig& c) {
   // rig's quantisation, or a real encoder's 360 deg / counts per revolution.
   n.encoder_resolution_deg =
       c.motor.backend == MotorBackend::kSim ? c.motor.encoder_resolution_deg : 360.0 / c.motor.encoder.counts_per_rev;
+  // How closely the table follows the plan the estimator is told: the
+  // simulated one exactly; a replayed table's encoders are another run's.
+  n.table_tracking_deg = c.motor.backend == MotorBackend::kSim      ? 0.0
+                         : c.motor.backend == MotorBackend::kReplay ? -1.0
+                                                                    : c.motor.tracking_deg;
   // The table's top acceleration: its scheme's steps, or a homing, parking
   // or calibration move (motor/moves.hpp), whichever is faster.
   n.table_accel_max_rad_s2 = std::max({rotary_scheme(c.motor).accel_max_rad_s2(),

@@ -377,9 +377,8 @@ void Daemon::estimator_thread() {
     dwells.follow(m.motor.calibration_start_s());
     // The Navigator calls go through estimator_step(), as in `rotahrs replay`;
     // the recorder gets every input in the order consumed.
-    const TableStatus table{m.motor.rotation_active(), m.motor.activity().cycles};
-    const bool table_changed =
-        table.rotation_active != last_table.rotation_active || table.cycles_completed != last_table.cycles_completed;
+    const TableStatus table{m.motor.rotation_active(), m.motor.activity().cycles, m.motor.commanded_segment(now_ns)};
+    const bool table_changed = table != last_table;
     last_table = table;
     PassRecorder rec(m.recorder.get(), now_ns, table, table_changed);
     bool produced_due = false;  // a record an OutputSink publishes: wake housekeeping

@@ -28,11 +28,17 @@ MotorController::MotorController(const MotorSettings& settings, double encoder_d
       events_(events),
       t0_ns_(t0_ns) {
   driver_.plan_changed(plan_);
+  commanded_.store(plan_);
 }
 
 void MotorController::switch_to(const TablePlan& after, double switch_s) {
   plan_ = plan_.then(after, switch_s);
   driver_.plan_changed(plan_);
+  commanded_.store(plan_);
+}
+
+TableSegment MotorController::commanded_segment(std::int64_t t_ns) const {
+  return daemon::commanded_segment(commanded_.load(), seq_, t_s(t_ns), t0_ns_);
 }
 
 void MotorController::set_mode(Mode m, std::int64_t t_ns, const char* what, double a, double b) {

@@ -51,6 +51,9 @@ class MotorController {
   double calibration_progress() const { return calibration_progress_.load(std::memory_order_relaxed); }
   // What the latest tick commanded; lock-free, for any thread.
   TableActivity activity() const;
+  // The commanded segment in force at t_ns (the plan as last switched), for
+  // the estimator thread; lock-free.
+  TableSegment commanded_segment(std::int64_t t_ns) const;
 
  private:
   double t_s(std::int64_t t_ns) const { return static_cast<double>(t_ns - t0_ns_) * 1e-9; }
@@ -72,6 +75,7 @@ class MotorController {
   std::int64_t t0_ns_;
 
   PlanPair plan_;
+  SharedPlan commanded_;  // plan_, for the other threads
   std::atomic<Mode> mode_{Mode::kHold};
   std::atomic<bool> run_requested_{false}, park_requested_{false}, hold_requested_{false},
       calibration_requested_{false};

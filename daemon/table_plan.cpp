@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "motor/moves.hpp"
 
@@ -44,6 +45,32 @@ double rest_time_s(const TablePlan& plan, const motor::Sequencer& seq, double t_
       return std::max(t_s, plan.t0_s + plan.duration_s);
   }
   return t_s;
+}
+
+TableSegment commanded_segment(const PlanPair& pair, const motor::Sequencer& seq, double t_s, std::int64_t t0_ns) {
+  const bool before = t_s < pair.switch_s;
+  const TablePlan& plan = pair.plan_at(t_s);
+  TableSegment seg;
+  switch (plan.kind) {
+    case TablePlan::Kind::kScheme:
+      seg = seq.segment(std::max(0.0, t_s - plan.t0_s), motor::plan_ns(t0_ns, plan.t0_s));
+      break;
+    case TablePlan::Kind::kMove:
+    case TablePlan::Kind::kHold: {
+      // A move rests at its target, a hold where it is, until the next switch.
+      const bool move = plan.kind == TablePlan::Kind::kMove;
+      // The plan in force since the switch starts there (a hold's t0_s may predate it).
+      const double start_s = before ? plan.t0_s : std::max(plan.t0_s, pair.switch_s);
+      seg.t0_ns = motor::plan_ns(t0_ns, move ? plan.t0_s : start_s);
+      seg.end_ns = std::numeric_limits<std::int64_t>::max();
+      seg.duration_s = move ? plan.duration_s : 0.0;
+      seg.from = plan.from;
+      if (move) seg.delta = {plan.to.outer_z_rad - plan.from.outer_z_rad, plan.to.inner_y_rad - plan.from.inner_y_rad};
+      break;
+    }
+  }
+  if (before) seg.end_ns = std::min(seg.end_ns, motor::plan_ns(t0_ns, pair.switch_s));
+  return seg;
 }
 
 TablePlan move_plan(const TableAngles& from, const TableAngles& to, double t0_s, double max_rate_rad_s) {

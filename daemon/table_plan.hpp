@@ -40,6 +40,11 @@ struct PlanPair {
   PlanPair then(const TablePlan& next, double at_s) const { return {at_s <= switch_s ? before : after, next, at_s}; }
 };
 
+// The segment of the pair's plan in force at t_s (daemon time from t0_ns),
+// as the estimator takes it (TableStatus::commanded): a scheme's step, a
+// move or a hold, cut at the switch when it comes before the plan's own end.
+TableSegment commanded_segment(const PlanPair& plan, const motor::Sequencer& seq, double t_s, std::int64_t t0_ns);
+
 // The PlanPair the motor thread writes and the simulated IMU and table read
 // (both real-time threads: a store takes nanoseconds, so readers just retry).
 using SharedPlan = Seqlocked<PlanPair>;

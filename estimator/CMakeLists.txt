@@ -8,4 +8,4 @@ add_library(rotahrs_estimator
   attitude_ekf.cpp
   gyrocompass.cpp
   navigator.cpp)
-target_link_libraries(rotahrs_estimator PUBLIC rotahrs_core)
+target_link_libraries(rotahrs_estimator PUBLIC rotahrs_core rotahrs_motor)

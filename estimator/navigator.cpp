@@ -4,6 +4,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "motor/scheme.hpp"
+
 namespace rotahrs {
 namespace {
 
@@ -135,6 +137,7 @@ Navigator::Navigator(const NavigatorSettings& settings)
 }
 
 void Navigator::set_table_status(const TableStatus& table) {
+  if (table.commanded.valid()) add_segment(table.commanded);
   set_rotation_active(table.rotation_active);
   if (table.cycles_completed == cycles_seen_) return;
   cycles_seen_ = table.cycles_completed;
@@ -380,7 +383,64 @@ Navigator::Lookup Navigator::table_at(std::int64_t t_imu_ns) const {
   const double dy = wrap_rad_pi(b.angles.inner_y_rad - a.angles.inner_y_rad);
   r.angles.outer_z_rad = a.angles.outer_z_rad + dz * (u_s / span_s);
   r.angles.inner_y_rad = a.angles.inner_y_rad + dy * (u_s / span_s);
+  along_profile(a, b, t_imu_ns, inside_s / span_s, r);
   return r;
+}
+
+void Navigator::along_profile(const EncoderSample& a, const EncoderSample& b, std::int64_t t_imu_ns, double w,
+                              Lookup& r) const {
+  // The line through two encoder samples misses the table's acceleration
+  // between them (mid-turn at 200 Hz up to 0.01 deg; a gyrocompass fit
+  // started there took its jitter for Earth rate, north 9 deg off). The
+  // commanded profile has it: the angle is the profile's plus the encoders'
+  // offset from it, interpolated, and held beyond the pair.
+  if (s_.table_tracking_deg < 0.0) return;
+  TableAngles p, pa, pb;
+  if (!commanded_at(t_imu_ns, p) || !commanded_at(a.t_ns - encoder_delay_ns_, pa) ||
+      !commanded_at(b.t_ns - encoder_delay_ns_, pb))
+    return;
+  const double track_rad = s_.table_tracking_deg * kDegToRad;
+  const double off_z_a = wrap_rad_pi(a.angles.outer_z_rad - pa.outer_z_rad);
+  const double off_z_b = wrap_rad_pi(b.angles.outer_z_rad - pb.outer_z_rad);
+  const double off_y_a = wrap_rad_pi(a.angles.inner_y_rad - pa.inner_y_rad);
+  const double off_y_b = wrap_rad_pi(b.angles.inner_y_rad - pb.inner_y_rad);
+  // Offsets that moved by more than the tracking and a count allow: the
+  // table is not following its commands (stalled, or the plan told is not
+  // the one it runs).
+  // (1e-7 rad: the nanosecond stamps' rounding at the table's top rate, and more.)
+  const double allowed_rad = 2.0 * track_rad + s_.encoder_resolution_deg * kDegToRad + 1e-7;
+  const bool following = std::abs(off_z_b - off_z_a) <= allowed_rad && std::abs(off_y_b - off_y_a) <= allowed_rad;
+  if (!following) return;
+  // In the encoders' own convention (the profile's angles may be a turn apart).
+  r.angles.outer_z_rad += wrap_rad_pi(p.outer_z_rad + off_z_a + w * (off_z_b - off_z_a) - r.angles.outer_z_rad);
+  r.angles.inner_y_rad += wrap_rad_pi(p.inner_y_rad + off_y_a + w * (off_y_b - off_y_a) - r.angles.inner_y_rad);
+  r.error_rad = std::min(r.error_rad, 2.0 * track_rad);
+  r.inexact = r.error_rad > table_tolerance_rad_;
+}
+
+void Navigator::add_segment(const TableSegment& seg) {
+  // Told again each pass; a revised one (a switch cutting a hold short)
+  // replaces what started at or after it.
+  while (segment_count_ > 0 && segments_[segment_count_ - 1].t0_ns >= seg.t0_ns) {
+    if (segments_[segment_count_ - 1] == seg) return;
+    --segment_count_;
+  }
+  if (segment_count_ == kSegmentHistory) {
+    std::move(segments_.begin() + 1, segments_.end(), segments_.begin());
+    --segment_count_;
+  }
+  segments_[segment_count_++] = seg;
+}
+
+bool Navigator::commanded_at(std::int64_t t_ns, TableAngles& out) const {
+  for (std::size_t i = segment_count_; i-- > 0;) {
+    const TableSegment& g = segments_[i];
+    if (g.t0_ns > t_ns) continue;
+    if (t_ns > g.end_ns) return false;  // after its end and before the next one told: a segment missed
+    out = motor::segment_angles(g, t_ns);
+    return true;
+  }
+  return false;
 }
 
 void Navigator::start_navigating(std::int64_t t_ns, double level_sigma_deg, double heading_sigma_deg,

@@ -59,6 +59,15 @@ struct NavigatorSettings {
   // known (then only extrapolated angles are bounded, by the table's top
   // rate), rad/s^2.
   double table_accel_max_rad_s2 = 0.0;
+  // How far the table may be off its commanded profile (TableStatus::
+  // commanded: a stepper's microstep and lag), deg. Between encoder
+  // samples the angle is then the profile plus the encoders' offset from it,
+  // interpolated: off by at most twice this, where a straight line through
+  // the samples is off by a u (h - u) / 2 mid-turn (docs/design.md sec.
+  // 10.1). Encoder samples further off the profile than that say the table
+  // is not following it (a stall): the straight line then. Negative: the
+  // profile is not used.
+  double table_tracking_deg = -1.0;
   double max_encoder_wait_s = 0.02;  // hold an IMU sample at most this long (IMU time) for a later encoder sample, s
   // Do not hold an IMU sample whose time is at most this far past the newest
   // encoder sample (delay applied), that sample at most this far after the
@@ -128,15 +137,16 @@ struct NavigatorSettings {
 template <FieldsOf<NavigatorSettings> T, typename F>
 void for_each_field(T& n, F&& f) {
   auto& [imu_rate_hz, gyro_range_rad_s, accel_range_m_s2, saturation_fraction, encoder_delay_s, encoder_resolution_deg,
-         table_accel_max_rad_s2, max_encoder_wait_s, max_encoder_extrapolation_s, gap_factor, clock_jump_tolerance_s,
-         max_encoder_interval_s, max_bridge_s, vehicle_rate_bound_deg_s, initial_attitude, given_attitude,
-         level_window_s, level_whole_cycles, level_max_missing_fraction, heading_deg, heading_known, heading_source,
-         gyrocompass_budget_s, gyrocompass_target_sigma_deg, gyro_cal, gyro_cal_settings, filter, ekf,
+         table_accel_max_rad_s2, table_tracking_deg, max_encoder_wait_s, max_encoder_extrapolation_s, gap_factor,
+         clock_jump_tolerance_s, max_encoder_interval_s, max_bridge_s, vehicle_rate_bound_deg_s, initial_attitude,
+         given_attitude, level_window_s, level_whole_cycles, level_max_missing_fraction, heading_deg, heading_known,
+         heading_source, gyrocompass_budget_s, gyrocompass_target_sigma_deg, gyro_cal, gyro_cal_settings, filter, ekf,
          output_decimation, heading_sigma_deg, gyro_noise_rad_s_rthz, accel_noise_m_s2_rthz, accel_bias_m_s2,
          gyro_bias_rad_s, rotation_residual_deg, ahrs] = n;
   f("imu_rate_hz", imu_rate_hz), f("gyro_range_rad_s", gyro_range_rad_s), f("accel_range_m_s2", accel_range_m_s2);
   f("saturation_fraction", saturation_fraction), f("encoder_delay_s", encoder_delay_s);
   f("encoder_resolution_deg", encoder_resolution_deg), f("table_accel_max_rad_s2", table_accel_max_rad_s2);
+  f("table_tracking_deg", table_tracking_deg);
   f("max_encoder_wait_s", max_encoder_wait_s), f("max_encoder_extrapolation_s", max_encoder_extrapolation_s);
   f("gap_factor", gap_factor);
   f("clock_jump_tolerance_s", clock_jump_tolerance_s), f("max_encoder_interval_s", max_encoder_interval_s);
@@ -161,11 +171,15 @@ struct TableStatus {
   // to a nonzero value is a cycle end: the table is home at rest and every
   // scale-factor and misalignment term has cancelled (docs/design.md sec. 5.4).
   std::uint32_t cycles_completed = 0;
+  // What the table is commanded to do now (the motor's plan): the encoders'
+  // angles are taken along it between their samples. Default: not known.
+  TableSegment commanded;
+  bool operator==(const TableStatus&) const = default;
 };
 template <FieldsOf<TableStatus> T, typename F>
 void for_each_field(T& t, F&& f) {
-  auto& [rotation_active, cycles_completed] = t;
-  f("rotation_active", rotation_active), f("cycles_completed", cycles_completed);
+  auto& [rotation_active, cycles_completed, commanded] = t;
+  f("rotation_active", rotation_active), f("cycles_completed", cycles_completed), f("commanded", commanded);
 }
 
 enum class NavState : std::uint8_t { kWaiting, kAligning, kNavigating };
@@ -358,6 +372,9 @@ class Navigator {
   };
   // Encoder angles true at IMU time t_ns (delay applied).
   Lookup table_at(std::int64_t t_ns) const;
+  // r, the line through encoder samples a and b, w of the way from a (0..1,
+  // clamped) at t_imu_ns: taken along the commanded profile where it is told.
+  void along_profile(const EncoderSample& a, const EncoderSample& b, std::int64_t t_imu_ns, double w, Lookup& r) const;
   const EncoderSample& encoder(std::size_t age) const;  // 0 = newest
   // Integrates one sample; true when it makes a record (written to out).
   bool process(const Pending& p, NavOutput& out);
@@ -434,6 +451,14 @@ class Navigator {
 
   std::array<EncoderSample, kEncoderHistory> enc_{};
   std::size_t enc_count_ = 0, enc_head_ = 0;  // head: next write
+  // The commanded segments told (TableStatus::commanded), newest last: as
+  // many as pending samples and encoder history may reach back to.
+  static constexpr std::size_t kSegmentHistory = 8;
+  std::array<TableSegment, kSegmentHistory> segments_{};
+  std::size_t segment_count_ = 0;
+  void add_segment(const TableSegment& seg);
+  // The commanded angles at t_ns (false: no segment told covers it).
+  bool commanded_at(std::int64_t t_ns, TableAngles& out) const;
 
   std::array<Pending, kPending> pending_{};
   std::size_t pending_count_ = 0, pending_head_ = 0;  // head: oldest

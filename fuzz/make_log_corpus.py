@@ -8,7 +8,7 @@ import struct, zlib, pathlib
 out = pathlib.Path(__file__).parent / "corpus" / "log_reader"
 out.mkdir(parents=True, exist_ok=True)
 
-def header(index=0, version=11):
+def header(index=0, version=12):
     h = b"ROTAHRSL" + struct.pack("<HHIIq", version, 32, index, 0, 1_700_000_000_000_000_000)
     return h + struct.pack("<I", zlib.crc32(h))
 
@@ -28,7 +28,7 @@ files = {
     "bad_crc.rlog": valid[:40] + bytes([valid[40] ^ 0xFF]) + valid[41:],
     "garbage_between.rlog": header() + imu + b"\x00REC" * 5 + enc + b"REC1\xff\xff" + cmd,
     "no_header.rlog": imu + enc,
-    "newer_version.rlog": header(version=12) + imu,
+    "newer_version.rlog": header(version=13) + imu,
     "older_version.rlog": header(version=1) + imu,
     "bad_length.rlog": header() + record(1, 5, b"\x00" * 10) + record(3, 6, struct.pack("<HH", 1, 400)),
     "unknown_type.rlog": header() + record(99, 1, b"future") + imu,

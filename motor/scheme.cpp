@@ -118,6 +118,33 @@ double Sequencer::turn_end_s(double t_s) const {
   return turning ? t_s + (end - tc) : t_s;
 }
 
+TableSegment Sequencer::segment(double t_s, std::int64_t epoch_ns) const {
+  if (t_s < 0.0) t_s = 0.0;
+  const double cycles = std::floor(t_s / cycle_s_);
+  const double tc = t_s - cycles * cycle_s_;
+  const auto it = std::upper_bound(step_start_s_.begin(), step_start_s_.end(), tc);
+  const std::size_t i = static_cast<std::size_t>(std::max<std::ptrdiff_t>(0, (it - step_start_s_.begin()) - 1));
+  const SchemeStep& st = scheme_.steps[i];
+  const double start_s = cycles * cycle_s_ + step_start_s_[i];
+  TableSegment seg;
+  seg.t0_ns = plan_ns(epoch_ns, start_s);
+  seg.end_ns = plan_ns(epoch_ns, start_s + st.duration_s + st.dwell_s);
+  seg.duration_s = st.duration_s;
+  seg.from = angles_before_[i];
+  const double step_rad = st.sense * st.angle_deg * kDegToRad;
+  (st.gimbal == Gimbal::kOuterZ ? seg.delta.outer_z_rad : seg.delta.inner_y_rad) = step_rad;
+  return seg;
+}
+
+std::int64_t plan_ns(std::int64_t epoch_ns, double t_s) { return epoch_ns + std::llround(t_s * 1e9); }
+
+TableAngles segment_angles(const TableSegment& s, std::int64_t t_ns) {
+  // In double seconds from t0: exact to a nanosecond over any plan's span.
+  const double u = s.duration_s > 0.0 ? static_cast<double>(t_ns - s.t0_ns) * 1e-9 / s.duration_s : 1.0;
+  const double f = raised_cosine(u).fraction;  // clamped to [0, 1]
+  return {s.from.outer_z_rad + f * s.delta.outer_z_rad, s.from.inner_y_rad + f * s.delta.inner_y_rad};
+}
+
 GimbalState Sequencer::at(double t_s) const {
   GimbalState g;
   if (t_s < 0.0) t_s = 0.0;

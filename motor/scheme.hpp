@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "core/frames.hpp"
+#include "core/samples.hpp"
 
 namespace rotahrs::motor {
 
@@ -73,6 +74,12 @@ struct GimbalState {
   std::size_t cycle = 0;       // completed cycles
 };
 
+// Where a segment has the table at t_ns: before t0_ns at `from`, after the
+// turn at from + delta, rad.
+TableAngles segment_angles(const TableSegment& s, std::int64_t t_ns);
+// Seconds to a segment's nanoseconds from an epoch (the plan's time zero).
+std::int64_t plan_ns(std::int64_t epoch_ns, double t_s);
+
 // Commanded table motion for a scheme repeated forever from t = 0.
 class Sequencer {
  public:
@@ -81,6 +88,10 @@ class Sequencer {
   // When the turn in progress at t_s ends (rate and acceleration back to
   // zero); t_s itself while dwelling between turns.
   double turn_end_s(double t_s) const;
+  // The step in progress at t_s (its turn and the dwell after it) as a
+  // segment, for a scheme that started at home at epoch_ns: it ends where
+  // the next step starts.
+  TableSegment segment(double t_s, std::int64_t epoch_ns) const;
   const RotaryScheme& scheme() const { return scheme_; }
   double cycle_s() const { return cycle_s_; }
 

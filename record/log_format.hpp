@@ -38,9 +38,10 @@ inline constexpr std::array<std::uint8_t, 8> kFileMagic = {'R', 'O', 'T', 'A', '
 // filter's rate-reference settings (EkfSettings) and counters (NavCounters).
 // 9: the table's top acceleration (NavigatorSettings). 10: the
 // gyrocompassing flag (NavFlags). 11: the forward speed's correlation time
-// (EkfSettings).
+// (EkfSettings). 12: the commanded table segment per pass (TableStatus) and
+// the table's tracking of it (NavigatorSettings).
 // Older logs are refused with their version named.
-inline constexpr std::uint16_t kFormatVersion = 11;
+inline constexpr std::uint16_t kFormatVersion = 12;
 inline constexpr std::size_t kFileHeaderBytes = 32;
 inline constexpr std::array<std::uint8_t, 4> kRecordSync = {'R', 'E', 'C', '1'};
 inline constexpr std::size_t kRecordHeaderBytes = 16;

@@ -86,6 +86,7 @@ void run_once(const Scenario& sc, const Truth& tr, const Case& c, std::uint64_t 
   const double dt = sc.dt_s();
   // The encoders' reading at t = 0 brackets the first sample's interval.
   nav.add_encoder({0, tr.encoder_start});
+  const motor::Sequencer scheme(sc.scheme);
   std::size_t j = 0;
   const bool rotating = c.mode == TableMode::kRotating;
   for (std::size_t k = 0; k < tr.gyro_rad_s.size(); ++k) {
@@ -93,8 +94,10 @@ void run_once(const Scenario& sc, const Truth& tr, const Case& c, std::uint64_t 
     // One sample a pass through the daemon's own pass function.
     const auto cycles = rotating ? static_cast<std::uint32_t>((static_cast<long>(k) + 1) / tr.samples_per_cycle) : 0u;
     bool encoder_given = false, imu_given = false;
+    // The scheme as the motor thread would command it, from home at t = 0.
+    const TableSegment commanded = rotating ? scheme.segment(static_cast<double>(t_ns) * 1e-9, 0) : TableSegment{};
     estimator_step(
-        nav, TableStatus{rotating, cycles},
+        nav, TableStatus{rotating, cycles, commanded},
         [&](EncoderSample& e) {
           if (encoder_given) return false;
           e = {t_ns, tr.encoder_at_sample[k]};
@@ -130,6 +133,7 @@ NavigatorSettings study_navigator_settings(const Scenario& sc, const Mat3& C_b_r
   n.imu_rate_hz = sc.sample_rate_hz;
   n.encoder_resolution_deg = sc.encoder.resolution_deg;
   n.table_accel_max_rad_s2 = sc.scheme.accel_max_rad_s2();
+  n.table_tracking_deg = 0.0;  // the simulated table follows its scheme exactly
   // The paper starts from its calibrated turntable's attitude: error zero.
   n.initial_attitude = InitialAttitude::kGiven;
   n.given_attitude = start;

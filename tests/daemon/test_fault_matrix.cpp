@@ -145,7 +145,13 @@ class Harness {
         rig_(sim_rig_settings(cfg.sim), sim_vehicle(cfg.sim), [this](double t) { return table_at(t); }),
         gyro_(sim_gyro_errors(cfg.sim), sensors::derive_seed(cfg.sim.seed, 1)),
         accel_(sim_accel_errors(cfg.sim), sensors::derive_seed(cfg.sim.seed, 2)),
-        nav_(navigator_settings(cfg)) {}
+        nav_(navigator_settings(cfg)) {
+    // What the motor thread would command: the scheme from home, held where it stops.
+    const TableAngles stopped = seq_.at(stop_table_at_s_).angles;
+    plan_ = PlanPair{{TablePlan::Kind::kScheme, 0.0, {}, {}, 0.0},
+                     {TablePlan::Kind::kHold, stop_table_at_s_, stopped, stopped, 0.0},
+                     stop_table_at_s_};
+  }
 
   const motor::Sequencer& sequencer() const { return seq_; }
 
@@ -212,9 +218,9 @@ class Harness {
       TableStatus table;
       table.rotation_active = t < stop_table_at_s_;
       table.cycles_completed = static_cast<std::uint32_t>(std::min(t, stop_table_at_s_) / seq_.cycle_s());
+      table.commanded = commanded_segment(plan_, seq_, t, kT0Ns);
       // As the daemon's estimator thread records a pass (daemon/daemon.cpp).
-      const bool table_changed =
-          table.rotation_active != last_table.rotation_active || table.cycles_completed != last_table.cycles_completed;
+      const bool table_changed = table != last_table;
       last_table = table;
       PassRecorder rec(recorder ? &*recorder : nullptr, ns(t), table, table_changed);
       estimator_step(
@@ -308,6 +314,7 @@ class Harness {
   DaemonConfig cfg_;
   motor::Sequencer seq_;
   double stop_table_at_s_;
+  PlanPair plan_;  // the motor thread's plan: the table as it runs
   sensors::SimRig rig_;
   sensors::TriadErrorModel gyro_, accel_;
   Navigator nav_;

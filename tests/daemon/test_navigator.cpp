@@ -480,6 +480,22 @@ struct TwoTurns {
     return false;
   }
   static constexpr double kEndS = 8.0;
+  // The motor's plan as the navigator is told it (TableStatus::commanded):
+  // at rest until the first turn, each turn until the next, the last for good.
+  TableSegment commanded(double t_s) const {
+    TableSegment g;
+    g.end_ns = Feed::ns(turns[0].t0_s);
+    for (std::size_t i = 0; i < turns.size(); ++i) {
+      if (t_s < turns[i].t0_s) break;
+      const Turn& r = turns[i];
+      g.t0_ns = Feed::ns(r.t0_s);
+      g.end_ns = i + 1 < turns.size() ? Feed::ns(turns[i + 1].t0_s) : std::numeric_limits<std::int64_t>::max();
+      g.duration_s = r.duration_s;
+      g.from = at(r.t0_s);
+      g.delta = {r.outer_rad, r.inner_rad};
+    }
+    return g;
+  }
 };
 
 // Each IMU sample arrives before the encoder sample of its own tick (the
@@ -561,6 +577,91 @@ TEST(Navigator, HoldsASampleForItsEncoderAngleBeyondTheExtrapolationBound) {
   EXPECT_EQ(r.records_at_once, 0);
   EXPECT_EQ(r.flagged, 0);
   EXPECT_LT(r.worst_deg, 1e-9);  // the encoder sample is at the IMU time itself
+}
+
+namespace {
+
+// Encoder samples at a quarter of the IMU rate, each stamped up to 3 ms late
+// (a motor thread's wake-up under load), the angles read at the stamp; the
+// navigator told the commanded segment each pass, or not. stall_at_s: the
+// table stops there (its encoders hold) while the plan goes on. Returns the
+// worst |table angle - truth| (deg) and the records.
+struct SparseRun {
+  double worst_deg = 0.0;
+  double worst_after_stall_deg = 0.0;  // from 30 ms after the stall (the samples around it are past)
+  long records = 0;
+};
+SparseRun run_sparse_late_encoders(const TwoTurns& plan, bool told, double stall_at_s = 1e9) {
+  constexpr double kRateHz = 200.0;
+  NavigatorSettings s = extrapolation_settings(kRateHz, 0.0);
+  s.table_tracking_deg = told ? 0.0 : -1.0;
+  s.table_accel_max_rad_s2 = plan.peak_accel_rad_s2();
+  s.max_encoder_interval_s = 0.1;
+  Navigator nav(s);
+  const auto truth = [&](double t) { return plan.at(std::min(t, stall_at_s)); };
+  SparseRun r;
+  const auto check = [&](const NavOutput& out) {
+    const double t_s = static_cast<double>(out.t_ns - kT0Ns) * 1e-9;
+    const TableAngles want = truth(t_s);
+    const double err_deg = std::max(std::abs(out.table.outer_z_rad - want.outer_z_rad),
+                                    std::abs(out.table.inner_y_rad - want.inner_y_rad)) *
+                           kRadToDeg;
+    r.worst_deg = std::max(r.worst_deg, err_deg);
+    if (t_s > stall_at_s + 0.03) r.worst_after_stall_deg = std::max(r.worst_after_stall_deg, err_deg);
+    ++r.records;
+  };
+  std::uint64_t state = 7;
+  const auto uniform = [&] {
+    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+    return static_cast<double>(state >> 11) * 0x1.0p-53;
+  };
+  const double dt = 1.0 / kRateHz;
+  nav.add_encoder({Feed::ns(0.0), truth(0.0)});
+  for (long k = 1; static_cast<double>(k) * dt <= TwoTurns::kEndS; ++k) {
+    const double t = static_cast<double>(k) * dt;
+    nav.set_table_status({true, 0, told ? plan.commanded(t) : TableSegment{}});
+    nav.add_imu({Feed::ns(t), Vec3::Zero(), Vec3(0.0, 0.0, 9.80665)});
+    if (k % 4 == 0) {
+      const std::int64_t t_enc_ns = Feed::ns(t + 0.003 * uniform());
+      nav.add_encoder({t_enc_ns, truth(static_cast<double>(t_enc_ns - kT0Ns) * 1e-9)});
+    }
+    for (NavOutput out; nav.next(out);) check(out);
+  }
+  return r;
+}
+
+}  // namespace
+
+// Issue 15's table angle at the IMU time, within 0.001 deg of the closed
+// form at the start and end of a turn, on a switch of plan and mid-turn,
+// from encoder samples 20 ms apart and up to 3 ms late: the commanded
+// profile carries the table's acceleration between them, where the line
+// through them is off by up to 2.47 rad/s^2 x (20 ms)^2 / 8 = 0.007 deg.
+TEST(Navigator, AlongTheCommandedProfileTheTableAngleIsExactBetweenSparseLateEncoderSamples) {
+  const TwoTurns plan;
+  const SparseRun along = run_sparse_late_encoders(plan, true);
+  const SparseRun line = run_sparse_late_encoders(plan, false);
+  std::cout << "[ table angle ] along the profile: worst " << along.worst_deg
+            << " deg; the encoders' line: " << line.worst_deg << " deg\n";
+  EXPECT_EQ(along.records, std::lround(TwoTurns::kEndS * 200.0));
+  EXPECT_LE(along.worst_deg, 0.001);
+  EXPECT_GT(line.worst_deg, 0.003) << "the test would not see a navigator that ignores the profile";
+}
+
+// A table that stops mid-turn (a stall, at 90 deg/s) while its plan goes
+// on: the encoders leave the profile, and the angles are theirs, not the
+// plan's (which runs 90 deg further by the end of the turn). The samples
+// around the stop are off as the line through them is (the stop is a
+// kink, rate x spacing / 4 at worst); after them the still samples are exact.
+TEST(Navigator, ATableThatLeavesItsCommandedProfileIsTakenFromItsEncoders) {
+  const TwoTurns plan;
+  const SparseRun along = run_sparse_late_encoders(plan, true, 3.0);
+  const SparseRun line = run_sparse_late_encoders(plan, false, 3.0);
+  std::cout << "[ table angle ] stalled at 3 s: worst " << along.worst_deg << " deg (the encoders' line "
+            << line.worst_deg << "), after it " << along.worst_after_stall_deg << " deg\n";
+  EXPECT_EQ(along.records, std::lround(TwoTurns::kEndS * 200.0));
+  EXPECT_LE(along.worst_deg, line.worst_deg + 1e-9);
+  EXPECT_LE(along.worst_after_stall_deg, 1e-9);
 }
 
 TEST(Navigator, APairAcrossAHoleInTheEncodersWaitsInsteadOfMakingTheTableUnknown) {

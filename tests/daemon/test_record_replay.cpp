@@ -11,6 +11,7 @@
 #include <fstream>
 #include <functional>
 #include <iostream>
+#include <iterator>
 #include <thread>
 
 #include "daemon/config.hpp"
@@ -189,18 +190,27 @@ TEST(RecordReplay, AGyrocompassCommandFindsNorthAndReplaysBitIdentically) {
   // loaded machine the motor thread ran late once, the gyrocompass lost the
   // samples whose table angles were unknown or a guess, and it said so:
   // 0.31 deg off with a 1-sigma of 0.8; then its 1-sigma is what it is held to.
+  // (Between the encoder samples the angles come from the commanded profile:
+  // along the line through them, a command mid-turn with the motor thread a
+  // few ms late put north 2.27 deg off at a 1-sigma of 8 in a CI run, all
+  // samples there.)
   const daemon::SimSettings truth = daemon::DaemonConfig{}.sim;
   const NavOutput& end = live.back();
   const double north_error_deg = wrap_deg_180(end.heading_deg - truth.heading_deg);
   EXPECT_LE(std::abs(north_error_deg), 3.0 * end.sigma_deg[2]);
-  const auto realigned = std::find_if(live.begin(), live.end(), aligning_after_command);
+  // Counted from the last record before the alignment the command started.
+  const auto navigating =
+      std::find_if(live.begin(), live.end(), [](const NavOutput& o) { return o.state == NavState::kNavigating; });
+  const auto realigned =
+      std::find_if(navigating, live.end(), [](const NavOutput& o) { return o.state == NavState::kAligning; });
   ASSERT_NE(realigned, live.end());
-  const NavCounters& c0 = realigned->counters;
+  ASSERT_NE(realigned, live.begin());
+  const NavCounters& c0 = std::prev(realigned)->counters;
   const bool all_samples = end.counters.table_unknown == c0.table_unknown &&
                            end.counters.encoder_extrapolated == c0.encoder_extrapolated &&
                            end.counters.gaps == c0.gaps && end.counters.clock_jumps == c0.clock_jumps;
   if (all_samples) {
-    EXPECT_NEAR(north_error_deg, 0.0, 0.2);
+    EXPECT_NEAR(north_error_deg, 0.0, 0.02);
   }
   std::cout << "[ gyrocompass ] north " << north_error_deg << " deg off, 1-sigma " << end.sigma_deg[2]
             << (all_samples ? "" : " (samples lost under load)") << "\n";

@@ -52,7 +52,7 @@ struct SimRun {
     sensors::TriadErrorModel g(gyro, 11), a(accel, 12);
     const double dt = 1.0 / kRateHz;
     auto ns = [](double t) { return kT0Ns + std::llround(t * 1e9); };
-    nav.set_table_status({rotating, 0});
+    nav.set_table_status({rotating, 0, {}});
     nav.add_encoder({ns(0.0), r.at(0.0).table.angles});
     double encoders_until_s = 0.0;
     for (long k = 1; static_cast<double>(k) * dt <= duration_s; ++k) {

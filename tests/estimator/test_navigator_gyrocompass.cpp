@@ -239,3 +239,97 @@ TEST(NavigatorGyrocompass, RefusesNearThePoleAndWithoutABudgetSayingWhy) {
   s.ahrs.strapdown.latitude_deg = 85.0;
   EXPECT_EQ(navigator_settings_refusal(s), nullptr);
 }
+
+// The daemon's encoder samples come from the motor thread, late by its
+// wake-up (tens of us, milliseconds under load) and now and then missing.
+// Between two of them a straight line misses the table's acceleration
+// (up to 0.01 deg mid-turn at 200 Hz with 0.5 s steps), and the
+// gyrocompass, started mid-turn by the command, took that jitter at its
+// cycles' ends for Earth rate: from an error-free gyro, north 0.1-4.6 deg
+// off at a 1-sigma of 0.17-82 deg (printed below). Along the commanded profile
+// (TableStatus::commanded) the angles are exact wherever the table follows it.
+struct LateEncoders {
+  double restart_s = 10.0;    // the command, while navigating
+  double late_max_s = 0.005;  // each encoder sample late by up to this (uniform), s
+  double missing = 0.01;      // the chance that a motor tick starts a hole of 1-8 samples, -
+  bool told_profile = true;   // the navigator is told the commanded segment each pass
+};
+struct North {
+  bool found = false;
+  double error_deg = 0.0, sigma_deg = 180.0;
+};
+
+North north_with_late_encoders(const LateEncoders& c) {
+  const motor::RotaryScheme scheme = motor::RotaryScheme::paper16(0.5);  // the daemon test's 8 s cycle
+  constexpr double kRate = 200.0;
+  NavigatorSettings s;
+  s.imu_rate_hz = kRate;
+  s.filter = FilterKind::kEkf;
+  s.initial_attitude = InitialAttitude::kLevel;
+  s.level_window_s = scheme.cycle_s();
+  s.heading_known = true;
+  s.heading_deg = kTruth.heading_deg + 20.0;
+  s.gyrocompass_budget_s = 2 * scheme.cycle_s();
+  s.gyro_noise_rad_s_rthz = 1e-7;
+  s.ahrs.strapdown.latitude_deg = 30.0;
+  s.table_accel_max_rad_s2 = scheme.accel_max_rad_s2();
+  s.table_tracking_deg = c.told_profile ? 0.0 : -1.0;
+  sensors::VehicleMotionSettings at_rest;
+  at_rest.initial = kTruth;
+  const motor::Sequencer seq(scheme);
+  const sensors::SimRig rig(sensors::RigSettings{}, sensors::VehicleMotion(at_rest), sensors::table_following(seq));
+  Navigator nav(s);
+  const double dt = 1.0 / kRate;
+  auto ns = [](double t) { return kT0Ns + std::llround(t * 1e9); };
+  std::uint64_t state = 12345;
+  auto uniform = [&] {
+    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+    return static_cast<double>(state >> 11) * 0x1.0p-53;
+  };
+  nav.add_encoder({ns(0.0), rig.at(0.0).table.angles});
+  bool restarted = false;
+  int hole_left = 0;
+  for (long k = 1; static_cast<double>(k) * dt <= c.restart_s + 3.0 * scheme.cycle_s(); ++k) {
+    const double t = static_cast<double>(k) * dt;
+    if (!restarted && t >= c.restart_s) {
+      EXPECT_EQ(nav.start_gyrocompass(), nullptr);
+      restarted = true;
+    }
+    if (hole_left == 0 && uniform() < c.missing) hole_left = 1 + static_cast<int>(uniform() * 8.0);
+    if (hole_left > 0) {
+      --hole_left;
+    } else {
+      // Stamped when read, the angle read then: the stamp rounded to a nanosecond.
+      const std::int64_t t_enc_ns = ns(t + c.late_max_s * uniform());
+      nav.add_encoder({t_enc_ns, rig.at(static_cast<double>(t_enc_ns - kT0Ns) * 1e-9).table.angles});
+    }
+    nav.set_table_status({true, static_cast<std::uint32_t>(t / scheme.cycle_s()), seq.segment(t, kT0Ns)});
+    const sensors::IdealImu ideal = rig.ideal_imu(t - dt, t);
+    nav.add_imu({ns(t), ideal.gyro_rad_s, ideal.accel_m_s2});
+    for (NavOutput out; nav.next(out);) {
+      const bool after_command = static_cast<double>(out.t_ns - kT0Ns) * 1e-9 > c.restart_s + 1.0;
+      if (out.state != NavState::kNavigating || !after_command) continue;
+      return {true, wrap_deg_180(out.heading_deg - kTruth.heading_deg), out.sigma_deg[2]};
+    }
+  }
+  return {};
+}
+
+TEST(NavigatorGyrocompass, StartedMidTurnWithLateEncoderSamplesItFindsNorthAlongTheCommandedProfile) {
+  // At a step's start, a quarter and a half into it, and late in it.
+  for (const double restart_s : {10.0, 10.1, 10.25, 10.37}) {
+    SCOPED_TRACE(restart_s);
+    LateEncoders c;
+    c.restart_s = restart_s;
+    const North along = north_with_late_encoders(c);
+    c.told_profile = false;
+    const North line = north_with_late_encoders(c);
+    ASSERT_TRUE(along.found);
+    EXPECT_LE(std::abs(along.error_deg), 3.0 * along.sigma_deg);
+    // The gyro's own angle random walk (1e-7 rad/s/sqrt(Hz)) over 16 s: 0.002 deg.
+    EXPECT_LT(std::abs(along.error_deg), 0.01);
+    EXPECT_LT(along.sigma_deg, 0.01);
+    std::printf("command at %.2f s: north %.4f deg off at a 1-sigma of %.4f; along the encoders' line %.4f at %.4f\n",
+                restart_s, along.error_deg, along.sigma_deg, line.error_deg, line.sigma_deg);
+  }
+}

@@ -213,7 +213,7 @@ TEST(RecordReader, NewerFormatIsRefusedNotMisread) {
                                                  "/nonexistent/run.000001.rlog"});
   EXPECT_FALSE(r.next().has_value());
   ASSERT_EQ(r.issues().size(), 2u);
-  EXPECT_NE(r.issues()[0].message.find("format version 12 (32-byte header); this reader reads version 11"),
+  EXPECT_NE(r.issues()[0].message.find("format version 13 (32-byte header); this reader reads version 12"),
             std::string::npos)
       << r.issues()[0].message;
   EXPECT_NE(r.issues()[1].describe().find("/nonexistent/run.000001.rlog: offset 0: cannot open"), std::string::npos);
@@ -221,7 +221,7 @@ TEST(RecordReader, NewerFormatIsRefusedNotMisread) {
   LogReader old(std::vector<std::filesystem::path>{std::string(ROTAHRS_LOG_CORPUS) + "/older_version.rlog"});
   EXPECT_FALSE(old.next().has_value());
   ASSERT_EQ(old.issues().size(), 1u);
-  EXPECT_NE(old.issues()[0].message.find("format version 1 (32-byte header); this reader reads version 11 (the log "
+  EXPECT_NE(old.issues()[0].message.find("format version 1 (32-byte header); this reader reads version 12 (the log "
                                          "comes from an older rotahrsd)"),
             std::string::npos)
       << old.issues()[0].message;
