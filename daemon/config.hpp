@@ -227,6 +227,8 @@ struct EstimatorSettings {
     // recorded DaemonGyroCal run under load (8 s steps) with and without
     // 10 ms put a record 6.2 sigma off (roll 0.21 deg, 1-sigma 0.034)
     // against 0.59 sigma at most, and 2 s steps doubled the roll error.
+    // That is the line through the encoder samples: along the commanded
+    // profile (motor.tracking_deg) a sample waits for none anyway.
     n.max_encoder_extrapolation_s = 0.0;
     return n;
   }();

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include "motor/scheme.hpp"
@@ -120,7 +121,9 @@ Navigator::Navigator(const NavigatorSettings& settings)
       q_b_r_(Quat(settings.ahrs.C_b_r).normalized()),
       nominal_dt_ns_(std::llround(1e9 / settings.imu_rate_hz)),
       encoder_delay_ns_(std::llround(settings.encoder_delay_s * 1e9)),
-      max_extrapolation_ns_(std::llround(settings.max_encoder_extrapolation_s * 1e9)) {
+      max_extrapolation_ns_(std::llround(settings.max_encoder_extrapolation_s * 1e9)),
+      max_profile_extrapolation_ns_(
+          std::max<std::int64_t>(max_extrapolation_ns_, std::llround(settings.max_encoder_wait_s * 1e9))) {
   // A count, or what an interpolation between encoder samples as far apart
   // as an IMU gap (gap_factor periods) may be off by: more means a hole.
   const double hole_s = settings.gap_factor / settings.imu_rate_hz;
@@ -319,8 +322,9 @@ bool Navigator::next(NavOutput& out) {
     // over the pair's spacing is the line's slope error (table_at).
     const std::int64_t beyond_ns = t_query_ns - encoder(0).t_ns;
     const std::int64_t spacing_ns = enc_count_ > 1 ? encoder(0).t_ns - encoder(1).t_ns : 0;
-    const bool near = enc_count_ > 1 && beyond_ns <= max_extrapolation_ns_ && spacing_ns <= max_extrapolation_ns_ &&
-                      spacing_ns >= beyond_ns;
+    const bool near = (enc_count_ > 1 && beyond_ns <= max_extrapolation_ns_ && spacing_ns <= max_extrapolation_ns_ &&
+                       spacing_ns >= beyond_ns) ||
+                      (beyond_ns <= max_profile_extrapolation_ns_ && profile_holds_at(p.sample.t_ns));
     const bool waited_enough = static_cast<double>(newest_imu_t_ns_ - p.sample.t_ns) * kNsToS > s_.max_encoder_wait_s;
     if (!bracketed && !near && !waited_enough) return false;
     const bool wrote = process(p, out);
@@ -353,7 +357,7 @@ Navigator::Lookup Navigator::table_at(std::int64_t t_imu_ns) const {
   }
   const EncoderSample& b = encoder(age == enc_count_ - 1 ? age - 1 : age);
   const EncoderSample& a = encoder(age == enc_count_ - 1 ? age : age + 1);
-  r.extrapolated = t_ns > b.t_ns + max_extrapolation_ns_ || t_ns < a.t_ns;
+  r.extrapolated = t_ns > b.t_ns + max_extrapolation_ns_ || t_ns < a.t_ns;  // the line's; the profile's below
   r.beyond_s = static_cast<double>(std::max<std::int64_t>({0, t_ns - b.t_ns, a.t_ns - t_ns})) * kNsToS;
   // Interpolated over a hole, or extrapolated far: the table may have turned meanwhile.
   r.unknown = b.t_ns - a.t_ns > max_interval_ns || t_ns - b.t_ns > max_interval_ns || a.t_ns - t_ns > max_interval_ns;
@@ -383,22 +387,35 @@ Navigator::Lookup Navigator::table_at(std::int64_t t_imu_ns) const {
   const double dy = wrap_rad_pi(b.angles.inner_y_rad - a.angles.inner_y_rad);
   r.angles.outer_z_rad = a.angles.outer_z_rad + dz * (u_s / span_s);
   r.angles.inner_y_rad = a.angles.inner_y_rad + dy * (u_s / span_s);
-  along_profile(a, b, t_imu_ns, inside_s / span_s, r);
+  if (along_profile(a, b, t_imu_ns, inside_s / span_s, r))
+    r.extrapolated = t_ns > b.t_ns + max_profile_extrapolation_ns_ || t_ns < a.t_ns;
   return r;
 }
 
-void Navigator::along_profile(const EncoderSample& a, const EncoderSample& b, std::int64_t t_imu_ns, double w,
+bool Navigator::profile_holds_at(std::int64_t t_imu_ns) const {
+  // The newest pair follows the profile, which covers the sample's time,
+  // and within the tolerance of an exact angle: the angle needs no later
+  // encoder sample. (A stall that begins after the newest sample is not
+  // seen: those samples, one motor period at most, take the plan's angle.)
+  if (enc_count_ < 2 || s_.table_tracking_deg < 0.0) return false;
+  if (2.0 * s_.table_tracking_deg * kDegToRad > table_tolerance_rad_) return false;
+  Lookup probe;
+  probe.error_rad = std::numeric_limits<double>::infinity();
+  return along_profile(encoder(1), encoder(0), t_imu_ns, 1.0, probe);
+}
+
+bool Navigator::along_profile(const EncoderSample& a, const EncoderSample& b, std::int64_t t_imu_ns, double w,
                               Lookup& r) const {
   // The line through two encoder samples misses the table's acceleration
   // between them (mid-turn at 200 Hz up to 0.01 deg; a gyrocompass fit
   // started there took its jitter for Earth rate, north 9 deg off). The
   // commanded profile has it: the angle is the profile's plus the encoders'
   // offset from it, interpolated, and held beyond the pair.
-  if (s_.table_tracking_deg < 0.0) return;
+  if (s_.table_tracking_deg < 0.0) return false;
   TableAngles p, pa, pb;
   if (!commanded_at(t_imu_ns, p) || !commanded_at(a.t_ns - encoder_delay_ns_, pa) ||
       !commanded_at(b.t_ns - encoder_delay_ns_, pb))
-    return;
+    return false;
   const double track_rad = s_.table_tracking_deg * kDegToRad;
   const double off_z_a = wrap_rad_pi(a.angles.outer_z_rad - pa.outer_z_rad);
   const double off_z_b = wrap_rad_pi(b.angles.outer_z_rad - pb.outer_z_rad);
@@ -410,12 +427,13 @@ void Navigator::along_profile(const EncoderSample& a, const EncoderSample& b, st
   // (1e-7 rad: the nanosecond stamps' rounding at the table's top rate, and more.)
   const double allowed_rad = 2.0 * track_rad + s_.encoder_resolution_deg * kDegToRad + 1e-7;
   const bool following = std::abs(off_z_b - off_z_a) <= allowed_rad && std::abs(off_y_b - off_y_a) <= allowed_rad;
-  if (!following) return;
+  if (!following) return false;
   // In the encoders' own convention (the profile's angles may be a turn apart).
   r.angles.outer_z_rad += wrap_rad_pi(p.outer_z_rad + off_z_a + w * (off_z_b - off_z_a) - r.angles.outer_z_rad);
   r.angles.inner_y_rad += wrap_rad_pi(p.inner_y_rad + off_y_a + w * (off_y_b - off_y_a) - r.angles.inner_y_rad);
   r.error_rad = std::min(r.error_rad, 2.0 * track_rad);
   r.inexact = r.error_rad > table_tolerance_rad_;
+  return true;
 }
 
 void Navigator::add_segment(const TableSegment& seg) {

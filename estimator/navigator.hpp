@@ -65,8 +65,11 @@ struct NavigatorSettings {
   // interpolated: off by at most twice this, where a straight line through
   // the samples is off by a u (h - u) / 2 mid-turn (docs/design.md sec.
   // 10.1). Encoder samples further off the profile than that say the table
-  // is not following it (a stall): the straight line then. Negative: the
-  // profile is not used.
+  // is not following it (a stall): the straight line then. Where twice it
+  // is within an exact angle's tolerance (a count), a sample needs no later
+  // encoder sample: its angle is extrapolated along the profile at once, as
+  // far as max_encoder_wait_s or max_encoder_extrapolation_s, whichever is
+  // longer. Negative: the profile is not used.
   double table_tracking_deg = -1.0;
   double max_encoder_wait_s = 0.02;  // hold an IMU sample at most this long (IMU time) for a later encoder sample, s
   // Do not hold an IMU sample whose time is at most this far past the newest
@@ -374,7 +377,10 @@ class Navigator {
   Lookup table_at(std::int64_t t_ns) const;
   // r, the line through encoder samples a and b, w of the way from a (0..1,
   // clamped) at t_imu_ns: taken along the commanded profile where it is told.
-  void along_profile(const EncoderSample& a, const EncoderSample& b, std::int64_t t_imu_ns, double w, Lookup& r) const;
+  // False (r untouched) where it cannot.
+  bool along_profile(const EncoderSample& a, const EncoderSample& b, std::int64_t t_imu_ns, double w, Lookup& r) const;
+  // A sample at t_imu_ns may take its angles along the profile now, from the newest encoder pair.
+  bool profile_holds_at(std::int64_t t_imu_ns) const;
   const EncoderSample& encoder(std::size_t age) const;  // 0 = newest
   // Integrates one sample; true when it makes a record (written to out).
   bool process(const Pending& p, NavOutput& out);
@@ -448,6 +454,9 @@ class Navigator {
   std::int64_t nominal_dt_ns_;
   std::int64_t encoder_delay_ns_;
   std::int64_t max_extrapolation_ns_;
+  // Along the profile the angle stays exact however far it is extrapolated:
+  // as far as a sample would wait, not cut to the table's acceleration.
+  std::int64_t max_profile_extrapolation_ns_;
 
   std::array<EncoderSample, kEncoderHistory> enc_{};
   std::size_t enc_count_ = 0, enc_head_ = 0;  // head: next write

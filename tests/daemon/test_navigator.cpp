@@ -507,7 +507,9 @@ struct ExtrapolationRun {
   double worst_deg = 0.0, worst_near_switch_deg = 0.0;
   long records = 0, records_at_once = 0, flagged = 0;
 };
-ExtrapolationRun run_extrapolating(const NavigatorSettings& s, const TwoTurns& table, double rate_hz) {
+// told: each pass tells the navigator the commanded segment.
+ExtrapolationRun run_extrapolating(const NavigatorSettings& s, const TwoTurns& table, double rate_hz,
+                                   bool told = false) {
   Navigator nav(s);
   ExtrapolationRun r;
   const auto check = [&](const NavOutput& out, bool at_once) {
@@ -526,6 +528,7 @@ ExtrapolationRun run_extrapolating(const NavigatorSettings& s, const TwoTurns& t
   const Vec3 gravity(0.0, 0.0, 9.80665);  // the table angles are what is checked, not the attitude
   for (long k = 1; static_cast<double>(k) * dt <= TwoTurns::kEndS; ++k) {
     const double t = static_cast<double>(k) * dt;
+    nav.set_table_status({true, 0, told ? table.commanded(t) : TableSegment{}});
     nav.add_imu({Feed::ns(t), Vec3::Zero(), gravity});
     NavOutput out;
     if (nav.next(out)) check(out, true);
@@ -565,6 +568,31 @@ TEST(Navigator, ExtrapolatesTheTableAtOnceWithinTheProfilesBound) {
     EXPECT_GE(r.worst_deg, 0.5 * bound_deg);  // the bound is the error's size, not a loose ceiling
     // Where a turn starts or ends the acceleration is small: the 0.001 deg.
     EXPECT_LE(r.worst_near_switch_deg, 0.001);
+  }
+}
+
+// Along the commanded profile the angle a whole encoder interval past the
+// newest sample is exact (the simulated table follows its plan), so the
+// configured horizon is not cut to the acceleration: every sample at once,
+// mid-turn as at a switch, 1 kHz as 200 Hz.
+TEST(Navigator, AlongTheCommandedProfileEverySampleIsExtrapolatedAtOnceAndExact) {
+  const TwoTurns table;
+  for (const double rate_hz : {200.0, 1000.0}) {
+    SCOPED_TRACE(rate_hz);
+    const double dt = 1.0 / rate_hz;
+    NavigatorSettings s = extrapolation_settings(rate_hz, 1.5 * dt);
+    s.table_tracking_deg = 0.0;
+    s.table_accel_max_rad_s2 = table.peak_accel_rad_s2();
+    const ExtrapolationRun r = run_extrapolating(s, table, rate_hz, true);
+    const auto samples = std::lround(TwoTurns::kEndS * rate_hz);
+    EXPECT_EQ(r.records, samples);
+    EXPECT_EQ(r.records_at_once, samples - 2);
+    EXPECT_EQ(r.flagged, 0);
+    std::cout << "[ extrapolation ] along the profile, " << rate_hz << " Hz: worst " << r.worst_deg << " deg\n";
+    EXPECT_LE(r.worst_deg, 1e-9);
+    // Without the profile the acceleration cuts the horizon: the samples wait.
+    s.table_tracking_deg = -1.0;
+    EXPECT_LT(run_extrapolating(s, table, rate_hz, true).records_at_once, samples / 2);
   }
 }
 
