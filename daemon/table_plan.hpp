@@ -43,6 +43,7 @@ struct PlanPair {
 // The segment of the pair's plan in force at t_s (daemon time from t0_ns),
 // as the estimator takes it (TableStatus::commanded): a scheme's step, a
 // move or a hold, cut at the switch when it comes before the plan's own end.
+// A scheme plan is taken from its start on, as the motor thread switches to it.
 TableSegment commanded_segment(const PlanPair& plan, const motor::Sequencer& seq, double t_s, std::int64_t t0_ns);
 
 // The PlanPair the motor thread writes and the simulated IMU and table read

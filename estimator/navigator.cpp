@@ -408,7 +408,7 @@ bool Navigator::along_profile(const EncoderSample& a, const EncoderSample& b, st
                               Lookup& r) const {
   // The line through two encoder samples misses the table's acceleration
   // between them (mid-turn at 200 Hz up to 0.01 deg; a gyrocompass fit
-  // started there took its jitter for Earth rate, north 9 deg off). The
+  // started there took its jitter for Earth rate, north 4.6 deg off). The
   // commanded profile has it: the angle is the profile's plus the encoders'
   // offset from it, interpolated, and held beyond the pair.
   if (s_.table_tracking_deg < 0.0) return false;
