@@ -187,6 +187,11 @@ struct Daemon::Impl {
   // encoder_ring. The motor's too: an IMU sample is held until the encoder
   // angle after it, which comes with the next motor tick.
   WakeSignal samples_ready;
+  // The navigator holds IMU samples for an encoder sample: only then does
+  // the motor thread's push wake the estimator (along the commanded
+  // profile none waits, and at 1 kHz against an IMU 100 ppm off its two
+  // wake-ups a sample took 3.5 % of a core instead of 1.4).
+  std::atomic<bool> encoder_awaited{true};
   // Estimator -> housekeeping: records in output_ring. The OutputSinks (DDS,
   // NMEA) get the records they publish as they come, not at the next
   // housekeeping period; records_due_ns (Publisher) says which those are.
@@ -336,7 +341,9 @@ void Daemon::motor_thread() {
   PeriodicLoop loop(m.t0_ns, std::llround(1e9 / cfg_.motor.rate_hz), m.motor_loop);
   while (!stop_threads_.load(std::memory_order_relaxed)) {
     m.motor.tick(loop.wait());
-    m.samples_ready.notify();
+    // Against the estimator's store of the flag and its look at the ring: one of the two sees the other.
+    std::atomic_thread_fence(std::memory_order_seq_cst);
+    if (m.encoder_awaited.load(std::memory_order_relaxed)) m.samples_ready.notify();
   }
 }
 
@@ -359,8 +366,9 @@ void Daemon::estimator_thread() {
   TableAngles table_now;   // latest encoder angles (the table holds still while a dwell is averaged)
   TableStatus last_table;  // what the previous pass told the navigator
   const double imu_dt_s = 1.0 / cfg_.imu.rate_hz;
+  bool encoder_arrived = false;  // an encoder sample the held IMU samples wait for came before the flag was up
   while (!stop_threads_.load(std::memory_order_relaxed)) {
-    const std::int64_t notified_ns = m.samples_ready.wait(wait_bound_ns);
+    const std::int64_t notified_ns = encoder_arrived ? -1 : m.samples_ready.wait(wait_bound_ns);
     const std::int64_t now_ns = monotonic_ns();
     if (notified_ns >= 0) note_wakeup(m.estimator_loop, now_ns - notified_ns, imu_period_ns);
     m.estimator_loop.iterations.fetch_add(1, std::memory_order_relaxed);
@@ -419,6 +427,10 @@ void Daemon::estimator_thread() {
     }
     m.imu_stale.store(stale, std::memory_order_relaxed);
     m.nav_state.store(nav.state(), std::memory_order_relaxed);
+    const bool awaiting = nav.pending_samples() > 0;
+    m.encoder_awaited.store(awaiting, std::memory_order_relaxed);
+    std::atomic_thread_fence(std::memory_order_seq_cst);
+    encoder_arrived = awaiting && !m.encoder_ring.empty();
   }
 }
 

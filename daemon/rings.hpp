@@ -22,6 +22,7 @@ class Ring {
   }
   // Consumer side.
   bool pop(T& v) { return q_.pop(v); }
+  bool empty() const { return q_.read_available() == 0; }  // consumer side
   std::uint64_t overflows() const { return overflows_.load(std::memory_order_relaxed); }
 
  private:

@@ -122,8 +122,7 @@ Navigator::Navigator(const NavigatorSettings& settings)
       nominal_dt_ns_(std::llround(1e9 / settings.imu_rate_hz)),
       encoder_delay_ns_(std::llround(settings.encoder_delay_s * 1e9)),
       max_extrapolation_ns_(std::llround(settings.max_encoder_extrapolation_s * 1e9)),
-      max_profile_extrapolation_ns_(
-          std::max<std::int64_t>(max_extrapolation_ns_, std::llround(settings.max_encoder_wait_s * 1e9))) {
+      max_profile_extrapolation_ns_(max_extrapolation_ns_) {
   // A count, or what an interpolation between encoder samples as far apart
   // as an IMU gap (gap_factor periods) may be off by: more means a hole.
   const double hole_s = settings.gap_factor / settings.imu_rate_hz;

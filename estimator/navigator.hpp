@@ -66,10 +66,12 @@ struct NavigatorSettings {
   // the samples is off by a u (h - u) / 2 mid-turn (docs/design.md sec.
   // 10.1). Encoder samples further off the profile than that say the table
   // is not following it (a stall): the straight line then. Where twice it
-  // is within an exact angle's tolerance (a count), a sample needs no later
-  // encoder sample: its angle is extrapolated along the profile at once, as
-  // far as max_encoder_wait_s or max_encoder_extrapolation_s, whichever is
-  // longer. Negative: the profile is not used.
+  // is within an exact angle's tolerance (a count), a sample within
+  // max_encoder_extrapolation_s of the newest encoder sample needs no later
+  // one: its angle is extrapolated along the profile at once, that horizon
+  // not cut to the table's acceleration (a stall that begins after the
+  // newest sample is then not seen, which is why that stays 0 by default).
+  // Negative: the profile is not used.
   double table_tracking_deg = -1.0;
   double max_encoder_wait_s = 0.02;  // hold an IMU sample at most this long (IMU time) for a later encoder sample, s
   // Do not hold an IMU sample whose time is at most this far past the newest
@@ -340,6 +342,8 @@ class Navigator {
   bool next(NavOutput& out);
 
   NavState state() const { return state_; }
+  // IMU samples held for a later encoder sample (next() returned false with them queued).
+  std::size_t pending_samples() const { return pending_count_; }
   const NavCounters& counters() const { return counters_; }
   const NavFlags& flags() const { return flags_; }
   const NavigatorSettings& settings() const { return s_; }
@@ -455,7 +459,7 @@ class Navigator {
   std::int64_t encoder_delay_ns_;
   std::int64_t max_extrapolation_ns_;
   // Along the profile the angle stays exact however far it is extrapolated:
-  // as far as a sample would wait, not cut to the table's acceleration.
+  // the configured horizon, not cut to the table's acceleration.
   std::int64_t max_profile_extrapolation_ns_;
 
   std::array<EncoderSample, kEncoderHistory> enc_{};
