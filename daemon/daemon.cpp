@@ -188,9 +188,9 @@ struct Daemon::Impl {
   // angle after it, which comes with the next motor tick.
   WakeSignal samples_ready;
   // The navigator holds IMU samples for an encoder sample: only then does
-  // the motor thread's push wake the estimator (along the commanded
-  // profile none waits, and at 1 kHz against an IMU 100 ppm off its two
-  // wake-ups a sample took 3.5 % of a core instead of 1.4).
+  // the motor thread's push wake the estimator (a sample taken along the
+  // commanded profile at once waits for none; at 1 kHz against an IMU
+  // 100 ppm off, two wake-ups a sample took 3.5 % of a core, one 1.6 %).
   std::atomic<bool> encoder_awaited{true};
   // Estimator -> housekeeping: records in output_ring. The OutputSinks (DDS,
   // NMEA) get the records they publish as they come, not at the next
