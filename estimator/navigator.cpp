@@ -321,11 +321,13 @@ bool Navigator::next(NavOutput& out) {
     // over the pair's spacing is the line's slope error (table_at).
     const std::int64_t beyond_ns = t_query_ns - encoder(0).t_ns;
     const std::int64_t spacing_ns = enc_count_ > 1 ? encoder(0).t_ns - encoder(1).t_ns : 0;
-    const bool near = (enc_count_ > 1 && beyond_ns <= max_extrapolation_ns_ && spacing_ns <= max_extrapolation_ns_ &&
-                       spacing_ns >= beyond_ns) ||
-                      (beyond_ns <= max_profile_extrapolation_ns_ && profile_holds_at(p.sample.t_ns));
+    const bool near = enc_count_ > 1 && beyond_ns <= max_extrapolation_ns_ && spacing_ns <= max_extrapolation_ns_ &&
+                      spacing_ns >= beyond_ns;
     const bool waited_enough = static_cast<double>(newest_imu_t_ns_ - p.sample.t_ns) * kNsToS > s_.max_encoder_wait_s;
-    if (!bracketed && !near && !waited_enough) return false;
+    // The profile's check last: it evaluates three segments, and table_at does again.
+    const bool along_profile_now = !bracketed && !near && !waited_enough &&
+                                   beyond_ns <= max_profile_extrapolation_ns_ && profile_holds_at(p.sample.t_ns);
+    if (!bracketed && !near && !waited_enough && !along_profile_now) return false;
     const bool wrote = process(p, out);
     pending_head_ = (pending_head_ + 1) % kPending;
     --pending_count_;

@@ -108,24 +108,31 @@ Sequencer::Sequencer(RotaryScheme scheme) : scheme_(std::move(scheme)) {
   cycle_s_ = t;
 }
 
+Sequencer::Place Sequencer::place(double t_s) const {
+  // upper_bound - 1: the last step that started at or before the time within the cycle.
+  Place p;
+  p.cycles = std::floor(std::max(0.0, t_s) / cycle_s_);
+  p.in_cycle_s = std::max(0.0, t_s) - p.cycles * cycle_s_;
+  const auto it = std::upper_bound(step_start_s_.begin(), step_start_s_.end(), p.in_cycle_s);
+  p.step = static_cast<std::size_t>(std::max<std::ptrdiff_t>(0, (it - step_start_s_.begin()) - 1));
+  return p;
+}
+
 double Sequencer::turn_end_s(double t_s) const {
   if (t_s < 0.0) t_s = 0.0;
-  const double tc = t_s - std::floor(t_s / cycle_s_) * cycle_s_;
-  const auto it = std::upper_bound(step_start_s_.begin(), step_start_s_.end(), tc);
-  const std::size_t i = static_cast<std::size_t>(std::max<std::ptrdiff_t>(0, (it - step_start_s_.begin()) - 1));
+  const Place here = place(t_s);
+  const double tc = here.in_cycle_s;
+  const std::size_t i = here.step;
   const double end = step_start_s_[i] + scheme_.steps[i].duration_s;
   const bool turning = tc > step_start_s_[i] && tc < end;  // at a step's start the table is still at rest
   return turning ? t_s + (end - tc) : t_s;
 }
 
 TableSegment Sequencer::segment(double t_s, std::int64_t epoch_ns) const {
-  if (t_s < 0.0) t_s = 0.0;
-  const double cycles = std::floor(t_s / cycle_s_);
-  const double tc = t_s - cycles * cycle_s_;
-  const auto it = std::upper_bound(step_start_s_.begin(), step_start_s_.end(), tc);
-  const std::size_t i = static_cast<std::size_t>(std::max<std::ptrdiff_t>(0, (it - step_start_s_.begin()) - 1));
+  const Place here = place(t_s);
+  const std::size_t i = here.step;
   const SchemeStep& st = scheme_.steps[i];
-  const double start_s = cycles * cycle_s_ + step_start_s_[i];
+  const double start_s = here.cycles * cycle_s_ + step_start_s_[i];
   TableSegment seg;
   seg.t0_ns = plan_ns(epoch_ns, start_s);
   seg.end_ns = plan_ns(epoch_ns, start_s + st.duration_s + st.dwell_s);
@@ -147,13 +154,10 @@ TableAngles segment_angles(const TableSegment& s, std::int64_t t_ns) {
 
 GimbalState Sequencer::at(double t_s) const {
   GimbalState g;
-  if (t_s < 0.0) t_s = 0.0;
-  const double cycles = std::floor(t_s / cycle_s_);
-  g.cycle = static_cast<std::size_t>(cycles);
-  const double tc = t_s - cycles * cycle_s_;
-  // upper_bound - 1: the last step that started at or before tc.
-  const auto it = std::upper_bound(step_start_s_.begin(), step_start_s_.end(), tc);
-  const std::size_t i = static_cast<std::size_t>(std::max<std::ptrdiff_t>(0, (it - step_start_s_.begin()) - 1));
+  const Place here = place(t_s);
+  g.cycle = static_cast<std::size_t>(here.cycles);
+  const double tc = here.in_cycle_s;
+  const std::size_t i = here.step;
   const SchemeStep& st = scheme_.steps[i];
   const double u = (tc - step_start_s_[i]) / st.duration_s;
   const ProfilePoint p = raised_cosine(u);

@@ -97,6 +97,12 @@ class Sequencer {
 
  private:
   RotaryScheme scheme_;
+  // Where t_s (clamped at 0) falls: whole cycles done, time into this one, s, and the step.
+  struct Place {
+    double cycles = 0.0, in_cycle_s = 0.0;
+    std::size_t step = 0;
+  };
+  Place place(double t_s) const;
   std::vector<double> step_start_s_;        // within a cycle
   std::vector<TableAngles> angles_before_;  // at each step start
   double cycle_s_ = 0.0;
