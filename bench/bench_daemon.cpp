@@ -108,12 +108,14 @@ CyclictestResult run_cyclictest(double rate_hz, int priority, bool lock_memory, 
   return r;
 }
 
-DaemonConfig realtime_path_config(double rate_hz, bool fifo, const std::string& shm_name, double seconds) {
+DaemonConfig realtime_path_config(double rate_hz, bool fifo, bool follow_imu, const std::string& shm_name,
+                                  double seconds) {
   std::ostringstream t;
   // The priorities are the daemon's defaults (docs/daemon.md); 0 is ordinary scheduling.
   t << "[daemon]\nlock_memory = " << (fifo ? "true" : "false") << "\n"
     << "[imu]\nrate_hz = " << rate_hz << "\npriority = " << (fifo ? 80 : 0) << "\n"
-    << "[motor]\nrate_hz = " << rate_hz << "\npriority = " << (fifo ? 70 : 0) << "\n"
+    << "[motor]\nrate_hz = " << rate_hz << "\npriority = " << (fifo ? 70 : 0)
+    << "\nfollow_imu = " << (follow_imu ? "true" : "false") << "\n"
     << "[estimator]\npoll_rate_hz = " << rate_hz << "\npriority = " << (fifo ? 60 : 0)
     << "\nlevel_mode = \"static\"\nstatic_level_s = 1.0\n"
     << "[outputs]\nshm_name = \"" << shm_name << "\"\n";
@@ -168,18 +170,20 @@ static void BM_DaemonUnderLoad(benchmark::State& state) {
 BENCHMARK(BM_DaemonUnderLoad)->Arg(0)->Arg(2)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
 
 // Args: IMU (and motor, estimator) rate in Hz; 1 = SCHED_FIFO at the daemon's
-// default priorities, 0 = ordinary scheduling. cyclictest runs at the IMU
-// thread's rate and priority: the first wake-up of the daemon's chain.
+// default priorities, 0 = ordinary scheduling; motor.follow_imu (1, the
+// default; 0 to see what it saves). cyclictest runs at the IMU thread's rate
+// and priority: the first wake-up of the daemon's chain.
 static void BM_RealtimePath(benchmark::State& state) {
   const auto rate_hz = static_cast<double>(state.range(0));
   const bool fifo = state.range(1) != 0;
+  const bool follow_imu = state.range(2) != 0;
   const double seconds = bench_seconds();
   const std::string shm_name = "rotahrs-bench-" + std::to_string(::getpid());
   RunSummary sum;
   DaemonStatus st;
   CyclictestResult ct;
   for (auto _ : state) {
-    Daemon d(realtime_path_config(rate_hz, fifo, shm_name, seconds));
+    Daemon d(realtime_path_config(rate_hz, fifo, follow_imu, shm_name, seconds));
     d.add_realtime_sink(std::make_unique<SnapshotSink>(ipc::WriterOptions{shm_name, 0600, ""}));
     if (const std::string err = d.start(); !err.empty()) {
       state.SkipWithError(err.c_str());
@@ -212,11 +216,12 @@ static void BM_RealtimePath(benchmark::State& state) {
   state.counters["ct_samples"] = static_cast<double>(ct.samples);
 }
 BENCHMARK(BM_RealtimePath)
-    ->ArgNames({"rate_hz", "fifo"})
-    ->Args({200, 0})
-    ->Args({200, 1})
-    ->Args({1000, 0})
-    ->Args({1000, 1})
+    ->ArgNames({"rate_hz", "fifo", "follow_imu"})
+    ->Args({200, 0, 1})
+    ->Args({200, 1, 1})
+    ->Args({1000, 0, 1})
+    ->Args({1000, 1, 1})
+    ->Args({1000, 1, 0})
     ->Iterations(1)
     ->Unit(benchmark::kSecond)
     ->UseRealTime();

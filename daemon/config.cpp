@@ -303,6 +303,9 @@ const KeyTable& table() {
     k.number("motor.tracking_deg", "deg", 0.0, 10.0,
              "a real table is this close to its commanded profile (the simulated one: exactly)",
              FIELD(motor.tracking_deg));
+    k.boolean("motor.follow_imu",
+              "keep the loop's deadlines just after the IMU's samples (rate_hz a whole multiple of imu.rate_hz)",
+              FIELD(motor.follow_imu));
     k.integer("motor.priority", "-", 0, 99, "SCHED_FIFO priority of the motor thread; 0 = ordinary",
               FIELD(motor.thread.priority));
     k.integer("motor.cpu", "-", -1, 1023, "CPU the motor thread is pinned to; -1 = any", FIELD(motor.thread.cpu));

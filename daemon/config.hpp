@@ -204,6 +204,10 @@ struct MotorSettings {
   // it (NavigatorSettings::table_tracking_deg). The simulated table follows
   // its plan exactly (0); a replayed one is another run's, not this plan's.
   double tracking_deg = 0.1;
+  // Keep the loop's deadlines just after the IMU's samples (daemon/rt.hpp
+  // PhaseLock) when rate_hz is a whole multiple of the IMU's: an IMU on its
+  // own clock then waits a wake-up for its encoder sample, not a phase walk.
+  bool follow_imu = true;
   GpiodTableSettings gpiod;  // backend "gpiod"
   EncoderSettings encoder;   // backend "gpiod": how the table angles are measured
   ThreadRtSettings thread{70, -1};
@@ -227,8 +231,10 @@ struct EstimatorSettings {
     // recorded DaemonGyroCal run under load (8 s steps) with and without
     // 10 ms put a record 6.2 sigma off (roll 0.21 deg, 1-sigma 0.034)
     // against 0.59 sigma at most, and 2 s steps doubled the roll error.
-    // That is the line through the encoder samples: along the commanded
-    // profile (motor.tracking_deg) a sample waits for none anyway.
+    // That is the line through the encoder samples. Along the commanded
+    // profile the angle past the newest encoder sample is exact unless the
+    // table stalled since, which no sample before the next one shows; the
+    // motor loop follows the IMU's clock instead (motor.follow_imu).
     n.max_encoder_extrapolation_s = 0.0;
     return n;
   }();

@@ -192,6 +192,9 @@ struct Daemon::Impl {
   // commanded profile at once waits for none; at 1 kHz against an IMU
   // 100 ppm off, two wake-ups a sample took 3.5 % of a core, one 1.6 %).
   std::atomic<bool> encoder_awaited{true};
+  // The newest IMU sample's stamp (ns; -1 before the first), which the motor
+  // loop keeps its deadlines just after (motor.follow_imu).
+  std::atomic<std::int64_t> imu_latest_t_ns{-1};
   // Estimator -> housekeeping: records in output_ring. The OutputSinks (DDS,
   // NMEA) get the records they publish as they come, not at the next
   // housekeeping period; records_due_ns (Publisher) says which those are.
@@ -328,6 +331,7 @@ void Daemon::imu_thread() {
     if (r == ImuSource::Result::kStop) break;
     if (r != ImuSource::Result::kSample) continue;
     m.imu_ring.push(s);
+    m.imu_latest_t_ns.store(s.t_ns, std::memory_order_relaxed);
     m.samples_ready.notify();  // a full ring too: the estimator is behind, all the more reason to wake it
   }
 }
@@ -338,12 +342,23 @@ void Daemon::motor_thread() {
       "motor",
       setup_thread("rotahrs-motor", cfg_.motor.thread, static_cast<std::size_t>(cfg_.daemon.prefault_stack_kib) * 1024),
       m.realtime_ok);
-  PeriodicLoop loop(m.t0_ns, std::llround(1e9 / cfg_.motor.rate_hz), m.motor_loop);
+  const std::int64_t period_ns = std::llround(1e9 / cfg_.motor.rate_hz);
+  PeriodicLoop loop(m.t0_ns, period_ns, m.motor_loop);
+  // Deadlines just after the IMU's samples, whose clock may be its own: each
+  // sample's encoder sample then comes a wake-up after it, not up to a
+  // period. The margin takes up a data-ready stamp's jitter.
+  constexpr std::int64_t kFollowMarginNs = 5'000;
+  PhaseLock follow(period_ns, std::llround(1e9 / cfg_.imu.rate_hz),
+                   std::llround(cfg_.estimator.nav.encoder_delay_s * 1e9) + kFollowMarginNs);
+  const bool following = cfg_.motor.follow_imu && follow.on();
   while (!stop_threads_.load(std::memory_order_relaxed)) {
-    m.motor.tick(loop.wait());
+    const std::int64_t deadline_ns = loop.wait();
+    m.motor.tick(deadline_ns);
     // Against the estimator's store of the flag and its look at the ring: one of the two sees the other.
     std::atomic_thread_fence(std::memory_order_seq_cst);
     if (m.encoder_awaited.load(std::memory_order_relaxed)) m.samples_ready.notify();
+    if (following)
+      loop.shift(follow.shift_ns(deadline_ns, m.imu_latest_t_ns.load(std::memory_order_relaxed), monotonic_ns()));
   }
 }
 

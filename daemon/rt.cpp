@@ -92,6 +92,40 @@ std::int64_t PeriodicLoop::wait() {
   return next_ns_;
 }
 
+namespace {
+// ref_ns a whole multiple of period_ns, within the two periods' rounding to ns.
+bool whole_multiple(std::int64_t ref_ns, std::int64_t period_ns) {
+  if (period_ns <= 0 || ref_ns < period_ns) return false;
+  const std::int64_t n = std::llround(static_cast<double>(ref_ns) / static_cast<double>(period_ns));
+  return std::abs(ref_ns - n * period_ns) <= n;
+}
+}  // namespace
+
+PhaseLock::PhaseLock(std::int64_t period_ns, std::int64_t ref_period_ns, std::int64_t offset_ns)
+    : period_ns_(period_ns),
+      ref_period_ns_(ref_period_ns),
+      offset_ns_(offset_ns),
+      max_step_ns_(std::max<std::int64_t>(1, period_ns / 100)),
+      on_(whole_multiple(ref_period_ns, period_ns)) {}
+
+std::int64_t PhaseLock::shift_ns(std::int64_t deadline_ns, std::int64_t ref_t_ns, std::int64_t now_ns) {
+  if (!on_ || ref_t_ns < 0) return 0;
+  const std::int64_t age_ns = now_ns - ref_t_ns;
+  if (age_ns < -ref_period_ns_ || age_ns > 3 * ref_period_ns_) return 0;
+  // Phase error in (-period/2, period/2]: positive when the deadline is late.
+  std::int64_t e_ns = (deadline_ns - ref_t_ns - offset_ns_) % period_ns_;
+  if (e_ns < 0) e_ns += period_ns_;
+  if (e_ns > period_ns_ / 2) e_ns -= period_ns_;
+  // Gains 0.5 and 0.1: the closed loop's poles at |z| = 0.71, no overshoot
+  // to speak of; the integral no more than 2000 ppm of the period.
+  constexpr double kP = 0.5, kI = 0.1;
+  const double e = static_cast<double>(e_ns);
+  const double max_step = static_cast<double>(max_step_ns_);
+  integral_ns_ = std::clamp(integral_ns_ + kI * e, -2e-3 * static_cast<double>(period_ns_),
+                            2e-3 * static_cast<double>(period_ns_));
+  return -std::llround(std::clamp(kP * e + integral_ns_, -max_step, max_step));
+}
+
 WakeSignal::WakeSignal() : fd_(::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC)) {
   if (fd_ < 0) throw std::system_error(errno, std::generic_category(), "eventfd for a thread's wake-up");
 }

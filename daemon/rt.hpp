@@ -42,12 +42,41 @@ class PeriodicLoop {
   // Sleeps until the next deadline; returns that deadline (ns).
   std::int64_t wait();
   std::int64_t period_ns() const { return period_ns_; }
+  // Moves the deadlines from the next one on (PhaseLock).
+  void shift(std::int64_t ns) { next_ns_ += ns; }
 
  private:
   std::int64_t next_ns_;
   std::int64_t period_ns_;
   LoopStats& stats_;
   bool catch_up_;
+};
+
+// Keeps a loop's deadlines a fixed offset after another clock's ticks: the
+// motor loop's after the IMU's sample stamps, so the encoder sample an IMU
+// sample waits for comes a kernel wake-up after it, not up to a motor period
+// (an IMU on its own crystal, 100 ppm off, walks through a 1 kHz period in
+// 10 s: docs/performance.md). A proportional-integral law on the phase error,
+// taken modulo the loop period, so a stamp one reference tick old gives the
+// same error; the integral takes up a constant rate difference, which a
+// proportional law alone would leave as a lag of twice the drift a tick.
+// Each shift is at most a hundredth of the period. Off (no shift) when the
+// reference period is not a whole multiple of the loop's, and at a tick
+// without a recent stamp (none yet, a stalled IMU, a stamp off the clock).
+class PhaseLock {
+ public:
+  PhaseLock(std::int64_t period_ns, std::int64_t ref_period_ns, std::int64_t offset_ns);
+  bool on() const { return on_; }
+  // The shift (ns) for the deadlines after deadline_ns, the one just
+  // reached, given the newest reference stamp ref_t_ns (< 0: none yet) as
+  // seen at now_ns. Judged at the same time as the stamp, the phase error
+  // is not that of a tick ahead, which would lag a rate difference's tick.
+  std::int64_t shift_ns(std::int64_t deadline_ns, std::int64_t ref_t_ns, std::int64_t now_ns);
+
+ private:
+  std::int64_t period_ns_, ref_period_ns_, offset_ns_, max_step_ns_;
+  bool on_;
+  double integral_ns_ = 0.0;  // the shift a tick that a rate difference needs
 };
 
 // Producers tell one consumer that they pushed data (an eventfd): the consumer

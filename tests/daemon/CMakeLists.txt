@@ -28,6 +28,8 @@ rotahrs_test(test_output_mapping SOURCES test_output_mapping.cpp LIBS rotahrs_da
 rotahrs_test(test_nmea SOURCES test_nmea.cpp LIBS rotahrs_daemon_outputs LABELS unit)
 # The motor thread's logic on a perfect table, tick by tick (pure).
 rotahrs_test(test_motor_control SOURCES test_motor_control.cpp LIBS rotahrs_daemon LABELS unit)
+# The motor loop's lock onto the IMU's clock, around a reference clock of known rate (pure).
+rotahrs_test(test_phase_lock SOURCES test_phase_lock.cpp LIBS rotahrs_daemon LABELS unit)
 rotahrs_test(test_seqlock SOURCES test_seqlock.cpp LIBS rotahrs_daemon LABELS unit)
 # Online gyro calibration in the daemon, and its replay; the 10-minute run of
 # the paper's scheme is labelled long (ctest -L long).
