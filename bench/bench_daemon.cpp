@@ -108,15 +108,15 @@ CyclictestResult run_cyclictest(double rate_hz, int priority, bool lock_memory, 
   return r;
 }
 
-DaemonConfig realtime_path_config(double rate_hz, bool fifo, bool follow_imu, const std::string& shm_name,
+DaemonConfig realtime_path_config(double rate_hz, bool fifo, bool follow_imu, int cpu, const std::string& shm_name,
                                   double seconds) {
   std::ostringstream t;
   // The priorities are the daemon's defaults (docs/daemon.md); 0 is ordinary scheduling.
   t << "[daemon]\nlock_memory = " << (fifo ? "true" : "false") << "\n"
-    << "[imu]\nrate_hz = " << rate_hz << "\npriority = " << (fifo ? 80 : 0) << "\n"
-    << "[motor]\nrate_hz = " << rate_hz << "\npriority = " << (fifo ? 70 : 0)
+    << "[imu]\nrate_hz = " << rate_hz << "\npriority = " << (fifo ? 80 : 0) << "\ncpu = " << cpu << "\n"
+    << "[motor]\nrate_hz = " << rate_hz << "\npriority = " << (fifo ? 70 : 0) << "\ncpu = " << cpu
     << "\nfollow_imu = " << (follow_imu ? "true" : "false") << "\n"
-    << "[estimator]\npoll_rate_hz = " << rate_hz << "\npriority = " << (fifo ? 60 : 0)
+    << "[estimator]\npoll_rate_hz = " << rate_hz << "\npriority = " << (fifo ? 60 : 0) << "\ncpu = " << cpu
     << "\nlevel_mode = \"static\"\nstatic_level_s = 1.0\n"
     << "[outputs]\nshm_name = \"" << shm_name << "\"\n";
   DaemonConfig cfg = parse_config(t.str(), "bench");
@@ -171,19 +171,22 @@ BENCHMARK(BM_DaemonUnderLoad)->Arg(0)->Arg(2)->Iterations(1)->Unit(benchmark::kS
 
 // Args: IMU (and motor, estimator) rate in Hz; 1 = SCHED_FIFO at the daemon's
 // default priorities, 0 = ordinary scheduling; motor.follow_imu (1, the
-// default; 0 to see what it saves). cyclictest runs at the IMU thread's rate
+// default; 0 to see what it saves); the CPU the three real-time threads are
+// pinned to, -1 = any (on one CPU the estimator's wake-up is a context
+// switch, not a cross-CPU interrupt). cyclictest runs at the IMU thread's rate
 // and priority: the first wake-up of the daemon's chain.
 static void BM_RealtimePath(benchmark::State& state) {
   const auto rate_hz = static_cast<double>(state.range(0));
   const bool fifo = state.range(1) != 0;
   const bool follow_imu = state.range(2) != 0;
+  const auto cpu = static_cast<int>(state.range(3));
   const double seconds = bench_seconds();
   const std::string shm_name = "rotahrs-bench-" + std::to_string(::getpid());
   RunSummary sum;
   DaemonStatus st;
   CyclictestResult ct;
   for (auto _ : state) {
-    Daemon d(realtime_path_config(rate_hz, fifo, follow_imu, shm_name, seconds));
+    Daemon d(realtime_path_config(rate_hz, fifo, follow_imu, cpu, shm_name, seconds));
     d.add_realtime_sink(std::make_unique<SnapshotSink>(ipc::WriterOptions{shm_name, 0600, ""}));
     if (const std::string err = d.start(); !err.empty()) {
       state.SkipWithError(err.c_str());
@@ -216,12 +219,14 @@ static void BM_RealtimePath(benchmark::State& state) {
   state.counters["ct_samples"] = static_cast<double>(ct.samples);
 }
 BENCHMARK(BM_RealtimePath)
-    ->ArgNames({"rate_hz", "fifo", "follow_imu"})
-    ->Args({200, 0, 1})
-    ->Args({200, 1, 1})
-    ->Args({1000, 0, 1})
-    ->Args({1000, 1, 1})
-    ->Args({1000, 1, 0})
+    ->ArgNames({"rate_hz", "fifo", "follow_imu", "cpu"})
+    ->Args({200, 0, 1, -1})
+    ->Args({200, 1, 1, -1})
+    ->Args({200, 1, 1, 1})
+    ->Args({1000, 0, 1, -1})
+    ->Args({1000, 1, 1, -1})
+    ->Args({1000, 1, 1, 1})
+    ->Args({1000, 1, 0, -1})
     ->Iterations(1)
     ->Unit(benchmark::kSecond)
     ->UseRealTime();

@@ -304,7 +304,7 @@ const KeyTable& table() {
              "a real table is this close to its commanded profile (the simulated one: exactly)",
              FIELD(motor.tracking_deg));
     k.boolean("motor.follow_imu",
-              "keep the loop's deadlines just after the IMU's samples (rate_hz a whole multiple of imu.rate_hz)",
+              "read the encoders just before each IMU sample (rate_hz a whole multiple of imu.rate_hz)",
               FIELD(motor.follow_imu));
     k.integer("motor.priority", "-", 0, 99, "SCHED_FIFO priority of the motor thread; 0 = ordinary",
               FIELD(motor.thread.priority));

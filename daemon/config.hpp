@@ -204,9 +204,10 @@ struct MotorSettings {
   // it (NavigatorSettings::table_tracking_deg). The simulated table follows
   // its plan exactly (0); a replayed one is another run's, not this plan's.
   double tracking_deg = 0.1;
-  // Keep the loop's deadlines just after the IMU's samples (daemon/rt.hpp
-  // PhaseLock) when rate_hz is a whole multiple of the IMU's: an IMU on its
-  // own clock then waits a wake-up for its encoder sample, not a phase walk.
+  // Keep the loop's deadlines just before the IMU's samples (daemon/rt.hpp
+  // PhaseLock) when rate_hz is a whole multiple of the IMU's: a sample's
+  // encoder sample is then there when the estimator wakes for it, on an IMU
+  // on its own clock too (no phase walk).
   bool follow_imu = true;
   GpiodTableSettings gpiod;  // backend "gpiod"
   EncoderSettings encoder;   // backend "gpiod": how the table angles are measured

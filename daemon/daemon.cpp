@@ -344,12 +344,14 @@ void Daemon::motor_thread() {
       m.realtime_ok);
   const std::int64_t period_ns = std::llround(1e9 / cfg_.motor.rate_hz);
   PeriodicLoop loop(m.t0_ns, period_ns, m.motor_loop);
-  // Deadlines just after the IMU's samples, whose clock may be its own: each
-  // sample's encoder sample then comes a wake-up after it, not up to a
-  // period. The margin takes up a data-ready stamp's jitter.
-  constexpr std::int64_t kFollowMarginNs = 5'000;
+  // Deadlines just before the IMU's samples, whose clock may be its own:
+  // the encoder sample a sample's table angle needs is then there when the
+  // estimator wakes for it, not up to a period later, and an angle that
+  // little past the newest encoder sample is exact whatever the table did
+  // (Navigator::just_past_ns: 83 us at 90 deg/s with a 0.03 deg count).
+  constexpr std::int64_t kFollowLeadNs = 10'000;
   PhaseLock follow(period_ns, std::llround(1e9 / cfg_.imu.rate_hz),
-                   std::llround(cfg_.estimator.nav.encoder_delay_s * 1e9) + kFollowMarginNs);
+                   std::llround(cfg_.estimator.nav.encoder_delay_s * 1e9) - kFollowLeadNs);
   const bool following = cfg_.motor.follow_imu && follow.on();
   while (!stop_threads_.load(std::memory_order_relaxed)) {
     const std::int64_t deadline_ns = loop.wait();

@@ -52,9 +52,9 @@ class PeriodicLoop {
   bool catch_up_;
 };
 
-// Keeps a loop's deadlines a fixed offset after another clock's ticks: the
-// motor loop's after the IMU's sample stamps, so the encoder sample an IMU
-// sample waits for comes a kernel wake-up after it, not up to a motor period
+// Keeps a loop's deadlines a fixed offset from another clock's ticks: the
+// motor loop's just before the IMU's sample stamps, so the encoder sample an
+// IMU sample needs is there when it is, not up to a motor period later
 // (an IMU on its own crystal, 100 ppm off, walks through a 1 kHz period in
 // 10 s: docs/performance.md). A proportional-integral law on the phase error,
 // taken modulo the loop period, so a stamp one reference tick old gives the

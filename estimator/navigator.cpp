@@ -324,10 +324,13 @@ bool Navigator::next(NavOutput& out) {
     const bool near = enc_count_ > 1 && beyond_ns <= max_extrapolation_ns_ && spacing_ns <= max_extrapolation_ns_ &&
                       spacing_ns >= beyond_ns;
     const bool waited_enough = static_cast<double>(newest_imu_t_ns_ - p.sample.t_ns) * kNsToS > s_.max_encoder_wait_s;
+    // Microseconds past the newest encoder sample (the daemon's motor loop
+    // reads the encoders just before each IMU sample): exact without a wait.
+    const bool just_past = !bracketed && enc_count_ > 0 && beyond_ns <= just_past_ns(p.sample.t_ns);
     // The profile's check last: it evaluates three segments, and table_at does again.
-    const bool along_profile_now = !bracketed && !near && !waited_enough &&
+    const bool along_profile_now = !bracketed && !near && !waited_enough && !just_past &&
                                    beyond_ns <= max_profile_extrapolation_ns_ && profile_holds_at(p.sample.t_ns);
-    if (!bracketed && !near && !waited_enough && !along_profile_now) return false;
+    if (!bracketed && !near && !waited_enough && !just_past && !along_profile_now) return false;
     const bool wrote = process(p, out);
     pending_head_ = (pending_head_ + 1) % kPending;
     --pending_count_;
@@ -358,7 +361,9 @@ Navigator::Lookup Navigator::table_at(std::int64_t t_imu_ns) const {
   }
   const EncoderSample& b = encoder(age == enc_count_ - 1 ? age - 1 : age);
   const EncoderSample& a = encoder(age == enc_count_ - 1 ? age : age + 1);
-  r.extrapolated = t_ns > b.t_ns + max_extrapolation_ns_ || t_ns < a.t_ns;  // the line's; the profile's below
+  const std::int64_t past_ns = t_ns > b.t_ns ? just_past_ns(t_imu_ns) : 0;
+  // The line's; the profile's below.
+  r.extrapolated = t_ns > b.t_ns + std::max(max_extrapolation_ns_, past_ns) || t_ns < a.t_ns;
   r.beyond_s = static_cast<double>(std::max<std::int64_t>({0, t_ns - b.t_ns, a.t_ns - t_ns})) * kNsToS;
   // Interpolated over a hole, or extrapolated far: the table may have turned meanwhile.
   r.unknown = b.t_ns - a.t_ns > max_interval_ns || t_ns - b.t_ns > max_interval_ns || a.t_ns - t_ns > max_interval_ns;
@@ -389,15 +394,35 @@ Navigator::Lookup Navigator::table_at(std::int64_t t_imu_ns) const {
   r.angles.outer_z_rad = a.angles.outer_z_rad + dz * (u_s / span_s);
   r.angles.inner_y_rad = a.angles.inner_y_rad + dy * (u_s / span_s);
   if (along_profile(a, b, t_imu_ns, inside_s / span_s, r))
-    r.extrapolated = t_ns > b.t_ns + max_profile_extrapolation_ns_ || t_ns < a.t_ns;
+    r.extrapolated = t_ns > b.t_ns + std::max(max_profile_extrapolation_ns_, past_ns) || t_ns < a.t_ns;
   return r;
+}
+
+double Navigator::table_rate_cap_rad_s(std::int64_t from_ns, std::int64_t t_imu_ns) const {
+  double rate_rad_s = table_rate_max_rad_s_;
+  const std::int64_t from_imu_ns = from_ns - encoder_delay_ns_;
+  for (std::size_t i = 0; i < segment_count_; ++i) {
+    const TableSegment& g = segments_[i];
+    if (g.t0_ns > t_imu_ns || g.end_ns < from_imu_ns || g.duration_s <= 0.0) continue;
+    // The raised cosine's peak is twice its mean rate.
+    const double turn_rad = std::max(std::abs(g.delta.outer_z_rad), std::abs(g.delta.inner_y_rad));
+    rate_rad_s = std::max(rate_rad_s, 2.0 * turn_rad / g.duration_s);
+  }
+  return 2.0 * rate_rad_s;
+}
+
+std::int64_t Navigator::just_past_ns(std::int64_t t_imu_ns) const {
+  if (enc_count_ == 0) return 0;
+  const double rate_rad_s = table_rate_cap_rad_s(encoder(0).t_ns, t_imu_ns);
+  if (!(rate_rad_s > 0.0)) return 0;
+  return static_cast<std::int64_t>(table_tolerance_rad_ / (2.0 * rate_rad_s) * 1e9);
 }
 
 bool Navigator::profile_holds_at(std::int64_t t_imu_ns) const {
   // The newest pair follows the profile, which covers the sample's time,
   // and within the tolerance of an exact angle: the angle needs no later
   // encoder sample. (A stall that begins after the newest sample is not
-  // seen: those samples, one motor period at most, take the plan's angle.)
+  // seen by the samples before the next one: their bound covers it.)
   if (enc_count_ < 2 || s_.table_tracking_deg < 0.0) return false;
   if (2.0 * s_.table_tracking_deg * kDegToRad > table_tolerance_rad_) return false;
   Lookup probe;
@@ -432,7 +457,19 @@ bool Navigator::along_profile(const EncoderSample& a, const EncoderSample& b, st
   // In the encoders' own convention (the profile's angles may be a turn apart).
   r.angles.outer_z_rad += wrap_rad_pi(p.outer_z_rad + off_z_a + w * (off_z_b - off_z_a) - r.angles.outer_z_rad);
   r.angles.inner_y_rad += wrap_rad_pi(p.inner_y_rad + off_y_a + w * (off_y_b - off_y_a) - r.angles.inner_y_rad);
-  r.error_rad = std::min(r.error_rad, 2.0 * track_rad);
+  // Past the newest encoder sample the table may have stopped since (a
+  // stall that no sample shows yet): off by up to the profile's motion
+  // since then, or than twice what it may turn in that time. (The line's
+  // bounds there assume no stall.)
+  if (t_imu_ns > b.t_ns - encoder_delay_ns_) {
+    const double motion_rad = std::max(std::abs(wrap_rad_pi(p.outer_z_rad - pb.outer_z_rad)),
+                                       std::abs(wrap_rad_pi(p.inner_y_rad - pb.inner_y_rad)));
+    const double beyond_s = static_cast<double>(t_imu_ns + encoder_delay_ns_ - b.t_ns) * kNsToS;
+    const double by_rate = 2.0 * table_rate_cap_rad_s(b.t_ns, t_imu_ns) * beyond_s;
+    r.error_rad = by_rate > 0.0 ? std::min(2.0 * track_rad + motion_rad, by_rate) : 2.0 * track_rad + motion_rad;
+  } else {
+    r.error_rad = std::min(r.error_rad, 2.0 * track_rad);
+  }
   r.inexact = r.error_rad > table_tolerance_rad_;
   return true;
 }

@@ -69,8 +69,11 @@ struct NavigatorSettings {
   // is within an exact angle's tolerance (a count), a sample within
   // max_encoder_extrapolation_s of the newest encoder sample needs no later
   // one: its angle is extrapolated along the profile at once, that horizon
-  // not cut to the table's acceleration (a stall that begins after the
-  // newest sample is then not seen, which is why that stays 0 by default).
+  // not cut to the table's acceleration. A stall that begins after the
+  // newest sample is not seen by then, so an angle past it is off by up to
+  // the profile's motion since it, and its 1-sigma says so: mid-turn such
+  // angles are inexact, which is why the horizon stays 0 by default (the
+  // daemon's motor loop follows the IMU's clock instead).
   // Negative: the profile is not used.
   double table_tracking_deg = -1.0;
   double max_encoder_wait_s = 0.02;  // hold an IMU sample at most this long (IMU time) for a later encoder sample, s
@@ -385,6 +388,15 @@ class Navigator {
   bool along_profile(const EncoderSample& a, const EncoderSample& b, std::int64_t t_imu_ns, double w, Lookup& r) const;
   // A sample at t_imu_ns may take its angles along the profile now, from the newest encoder pair.
   bool profile_holds_at(std::int64_t t_imu_ns) const;
+  // The fastest the table may turn between encoder time from_ns and IMU
+  // time t_imu_ns: twice the faster of what the encoders have shown and the
+  // commanded segments' peaks (a stepper catching up a lag), rad/s; 0 when
+  // neither is known.
+  double table_rate_cap_rad_s(std::int64_t from_ns, std::int64_t t_imu_ns) const;
+  // How far past the newest encoder sample (encoder time) an angle is exact
+  // whatever the table did since, a stall included: where twice the rate
+  // cap times that stays within an exact angle's tolerance, ns; 0: not known.
+  std::int64_t just_past_ns(std::int64_t t_imu_ns) const;
   const EncoderSample& encoder(std::size_t age) const;  // 0 = newest
   // Integrates one sample; true when it makes a record (written to out).
   bool process(const Pending& p, NavOutput& out);

@@ -505,25 +505,34 @@ struct TwoTurns {
 // next() gave right after their sample's add_imu.
 struct ExtrapolationRun {
   double worst_deg = 0.0, worst_near_switch_deg = 0.0;
+  double worst_table_sigmas = 0.0;  // |table angle error| / the tilt's 1-sigma
   long records = 0, records_at_once = 0, flagged = 0;
-};
-// told: each pass tells the navigator the commanded segment.
-ExtrapolationRun run_extrapolating(const NavigatorSettings& s, const TwoTurns& table, double rate_hz,
-                                   bool told = false) {
-  Navigator nav(s);
-  ExtrapolationRun r;
-  const auto check = [&](const NavOutput& out, bool at_once) {
+
+  template <typename Truth>
+  void judge(const NavOutput& out, const TwoTurns& table, const Truth& truth_at, bool at_once) {
     const double t_s = static_cast<double>(out.t_ns - kT0Ns) * 1e-9;
-    const TableAngles truth = table.at(t_s);
+    const TableAngles truth = truth_at(t_s);
     const double err_deg = std::max(std::abs(out.table.outer_z_rad - truth.outer_z_rad),
                                     std::abs(out.table.inner_y_rad - truth.inner_y_rad)) *
                            kRadToDeg;
-    r.worst_deg = std::max(r.worst_deg, err_deg);
-    if (table.near_switch(t_s, 0.05)) r.worst_near_switch_deg = std::max(r.worst_near_switch_deg, err_deg);
-    ++r.records;
-    r.records_at_once += at_once ? 1 : 0;
-    r.flagged += out.flags.encoder_extrapolated ? 1 : 0;
-  };
+    worst_deg = std::max(worst_deg, err_deg);
+    // The tilt's 1-sigma holds the table angle's (the ideal IMU's vehicle
+    // attitude is not the point here: its gyro does not see the table turn).
+    worst_table_sigmas = std::max(worst_table_sigmas, err_deg / out.sigma_deg[0]);
+    if (table.near_switch(t_s, 0.05)) worst_near_switch_deg = std::max(worst_near_switch_deg, err_deg);
+    ++records;
+    records_at_once += at_once ? 1 : 0;
+    flagged += out.flags.encoder_extrapolated ? 1 : 0;
+  }
+};
+// told: each pass tells the navigator the commanded segment. stall_at_s:
+// the table (and its encoders) stop there while the plan goes on.
+ExtrapolationRun run_extrapolating(const NavigatorSettings& s, const TwoTurns& table, double rate_hz, bool told = false,
+                                   double stall_at_s = 1e9) {
+  Navigator nav(s);
+  ExtrapolationRun r;
+  const auto truth_at = [&](double t) { return table.at(std::min(t, stall_at_s)); };
+  const auto check = [&](const NavOutput& out, bool at_once) { r.judge(out, table, truth_at, at_once); };
   const double dt = 1.0 / rate_hz;
   const Vec3 gravity(0.0, 0.0, 9.80665);  // the table angles are what is checked, not the attitude
   for (long k = 1; static_cast<double>(k) * dt <= TwoTurns::kEndS; ++k) {
@@ -532,7 +541,7 @@ ExtrapolationRun run_extrapolating(const NavigatorSettings& s, const TwoTurns& t
     nav.add_imu({Feed::ns(t), Vec3::Zero(), gravity});
     NavOutput out;
     if (nav.next(out)) check(out, true);
-    nav.add_encoder({Feed::ns(t), table.at(t)});
+    nav.add_encoder({Feed::ns(t), truth_at(t)});
     while (nav.next(out)) check(out, false);
   }
   return r;
@@ -544,6 +553,14 @@ NavigatorSettings extrapolation_settings(double rate_hz, double max_extrapolatio
   s.initial_attitude = InitialAttitude::kGiven;
   s.given_attitude = kTruth;
   s.max_encoder_extrapolation_s = max_extrapolation_s;
+  return s;
+}
+
+// The same, the table told to follow its plan exactly (the simulated one).
+NavigatorSettings along_profile_settings(const TwoTurns& table, double rate_hz, double max_extrapolation_s) {
+  NavigatorSettings s = extrapolation_settings(rate_hz, max_extrapolation_s);
+  s.table_tracking_deg = 0.0;
+  s.table_accel_max_rad_s2 = table.peak_accel_rad_s2();
   return s;
 }
 
@@ -580,9 +597,7 @@ TEST(Navigator, AlongTheCommandedProfileEverySampleIsExtrapolatedAtOnceAndExact)
   for (const double rate_hz : {200.0, 1000.0}) {
     SCOPED_TRACE(rate_hz);
     const double dt = 1.0 / rate_hz;
-    NavigatorSettings s = extrapolation_settings(rate_hz, 1.5 * dt);
-    s.table_tracking_deg = 0.0;
-    s.table_accel_max_rad_s2 = table.peak_accel_rad_s2();
+    NavigatorSettings s = along_profile_settings(table, rate_hz, 1.5 * dt);
     const ExtrapolationRun r = run_extrapolating(s, table, rate_hz, true);
     const auto samples = std::lround(TwoTurns::kEndS * rate_hz);
     EXPECT_EQ(r.records, samples);
@@ -594,6 +609,92 @@ TEST(Navigator, AlongTheCommandedProfileEverySampleIsExtrapolatedAtOnceAndExact)
     s.table_tracking_deg = -1.0;
     EXPECT_LT(run_extrapolating(s, table, rate_hz, true).records_at_once, samples / 2);
   }
+}
+
+// The same with the table stalling mid-turn (at 90 deg/s) just after an
+// encoder sample: the samples before the next one take the plan's angle,
+// up to 0.45 deg off at 200 Hz, and their 1-sigma covers what the table
+// may have failed to do since the newest sample (|error| <= 3 sigma).
+TEST(Navigator, AlongTheCommandedProfileAStallSinceTheNewestEncoderSampleIsInTheSigma) {
+  const TwoTurns table;
+  for (const double rate_hz : {200.0, 1000.0}) {
+    SCOPED_TRACE(rate_hz);
+    const double dt = 1.0 / rate_hz;
+    NavigatorSettings s = along_profile_settings(table, rate_hz, 1.5 * dt);
+    // The tilt's 1-sigma then is the table angle's and the encoders' count alone.
+    s.rotation_residual_deg = 0.0;
+    s.gyro_noise_rad_s_rthz = 0.0;
+    const ExtrapolationRun r = run_extrapolating(s, table, rate_hz, true, 3.0 + 0.1 * dt);
+    std::cout << "[ extrapolation ] stall after the newest encoder sample, " << rate_hz << " Hz: worst " << r.worst_deg
+              << " deg, " << r.worst_table_sigmas << " sigma\n";
+    EXPECT_GT(r.worst_deg, 0.5 * (kPi / 2.0) * dt * kRadToDeg) << "the stall is about a rate x period off";
+    EXPECT_LE(r.worst_table_sigmas, 3.0);
+  }
+}
+
+namespace {
+
+// The daemon's motor loop reads the encoders lead_s before each IMU sample
+// (motor.follow_imu): each encoder sample is there when its IMU sample
+// comes. The table follows the plan, or stops at stall_at_s while the plan
+// goes on. Every record is judged against the truth.
+ExtrapolationRun run_just_past(const TwoTurns& plan, double rate_hz, double lead_s, double tracking_deg,
+                               double stall_at_s = 1e9) {
+  NavigatorSettings s = extrapolation_settings(rate_hz, 0.0);  // the daemon's default: no extrapolation
+  s.table_tracking_deg = tracking_deg;
+  s.table_accel_max_rad_s2 = plan.peak_accel_rad_s2();
+  s.encoder_resolution_deg = 0.03;
+  s.rotation_residual_deg = 0.0;  // the tilt's 1-sigma: the table angle's and the count alone
+  s.gyro_noise_rad_s_rthz = 0.0;
+  Navigator nav(s);
+  const auto truth = [&](double t) { return plan.at(std::min(t, stall_at_s)); };
+  ExtrapolationRun r;
+  // At once: the record of the IMU sample just added, made by that add.
+  const auto check = [&](const NavOutput& out, std::int64_t newest_imu_t_ns) {
+    r.judge(out, plan, truth, out.t_ns == newest_imu_t_ns);
+  };
+  const double dt = 1.0 / rate_hz;
+  for (long k = 1; static_cast<double>(k) * dt <= TwoTurns::kEndS; ++k) {
+    const double t = static_cast<double>(k) * dt;
+    nav.set_table_status({true, 0, plan.commanded(t)});
+    nav.add_encoder({Feed::ns(t - lead_s), truth(t - lead_s)});
+    nav.add_imu({Feed::ns(t), Vec3::Zero(), Vec3(0.0, 0.0, 9.80665)});
+    NavOutput out;
+    while (nav.next(out)) check(out, Feed::ns(t));
+  }
+  return r;
+}
+
+}  // namespace
+
+// 10 us past the newest encoder sample an angle is exact whatever the
+// table did (twice its top rate times that is within a count), so no sample
+// waits and none is flagged, on a real table (0.1 deg tracking) as on the
+// simulated one; a table that stalls just after an encoder sample is off
+// by less than a count, inside the 1-sigma. 1 ms past, a sample waits.
+TEST(Navigator, JustPastTheNewestEncoderSampleNoSampleWaitsAndEveryAngleIsExact) {
+  const TwoTurns plan;
+  for (const double rate_hz : {200.0, 1000.0})
+    for (const double tracking_deg : {0.0, 0.1}) {
+      SCOPED_TRACE(testing::Message() << rate_hz << " Hz, tracking " << tracking_deg << " deg");
+      const auto samples = std::lround(TwoTurns::kEndS * rate_hz);
+      const ExtrapolationRun r = run_just_past(plan, rate_hz, 10e-6, tracking_deg);
+      EXPECT_EQ(r.records, samples);
+      // Before the first turn neither the plan nor the encoders give the table's rate.
+      EXPECT_GE(r.records_at_once, samples - std::lround(plan.turns[0].t0_s * rate_hz));
+      EXPECT_EQ(r.flagged, 0);
+      EXPECT_LE(r.worst_deg, 1e-9);
+      // At 3 s the table turns its fastest (90 deg/s); it stops 1 us after
+      // that sample's encoder sample, 9 us before the sample.
+      const ExtrapolationRun stalled = run_just_past(plan, rate_hz, 10e-6, tracking_deg, 3.0 - 9e-6);
+      std::cout << "[ just past ] " << rate_hz << " Hz, tracking " << tracking_deg << ": at once " << r.records_at_once
+                << " of " << samples << "; stalled 1 us after an encoder sample: worst " << stalled.worst_deg
+                << " deg, " << stalled.worst_table_sigmas << " sigma\n";
+      EXPECT_GT(stalled.worst_deg, 0.5 * (kPi / 2.0) * 9e-6 * kRadToDeg) << "the stall shows";
+      EXPECT_LE(stalled.worst_table_sigmas, 3.0);
+      EXPECT_LE(stalled.worst_deg, 0.03);
+      EXPECT_EQ(run_just_past(plan, rate_hz, 1e-3, tracking_deg).records_at_once, 0);
+    }
 }
 
 TEST(Navigator, HoldsASampleForItsEncoderAngleBeyondTheExtrapolationBound) {

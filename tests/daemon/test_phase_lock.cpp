@@ -76,20 +76,27 @@ LockRun run_lock(double loop_hz, double ref_hz, double ppm, std::int64_t offset_
 
 }  // namespace
 
-TEST(PhaseLock, AnImuOnItsOwnCrystalHasEachMotorDeadlineJustAfterItsSamples) {
+TEST(PhaseLock, AnImuOnItsOwnCrystalHasEachMotorDeadlineAtItsOffsetFromItsSamples) {
   // 10 minutes at 1 kHz and 200 Hz, the IMU 100 and 1000 ppm off either
-  // way, the loop started anywhere in its period: after 2 s every deadline
-  // is within 100 ns of its target, an IMU tick plus the offset.
+  // way, the loop started anywhere in its period, its deadlines 5 us after
+  // the IMU's ticks or 10 us before (the daemon's): after 2 s every deadline
+  // is within 100 ns of its target, an IMU tick plus the offset. Before the
+  // tick, a wake-up may come before the tick's push and judge the phase by
+  // the tick before, one tick's drift off: 0.5 us at 200 Hz and 100 ppm.
   for (const double hz : {1000.0, 200.0})
     for (const double ppm : {100.0, -100.0, 1000.0, -1000.0})
-      for (const double phase : {0.0, 0.3, 0.5, 0.93}) {
-        const int ticks = static_cast<int>(600.0 * hz);
-        const LockRun r = run_lock(hz, hz, ppm, 5'000, phase, ticks, static_cast<int>(2.0 * hz));
-        SCOPED_TRACE(testing::Message() << hz << " Hz, " << ppm << " ppm, start phase " << phase);
-        EXPECT_LE(r.worst_late_ns, 100);
-        EXPECT_LE(r.worst_early_ns, 100);
-        EXPECT_LE(r.max_step_ns, std::llround(1e9 / hz) / 100);
-      }
+      for (const double phase : {0.0, 0.3, 0.5, 0.93})
+        for (const std::int64_t offset_ns : {5'000, -10'000}) {
+          const int ticks = static_cast<int>(600.0 * hz);
+          const LockRun r = run_lock(hz, hz, ppm, offset_ns, phase, ticks, static_cast<int>(2.0 * hz));
+          SCOPED_TRACE(testing::Message()
+                       << hz << " Hz, " << ppm << " ppm, start phase " << phase << ", offset " << offset_ns << " ns");
+          const auto drift_ns = std::llround(std::abs(ppm) * 1e-6 * 1e9 / hz);
+          const std::int64_t bound_ns = 100 + (offset_ns < 0 ? drift_ns : 0);
+          EXPECT_LE(r.worst_late_ns, bound_ns);
+          EXPECT_LE(r.worst_early_ns, bound_ns);
+          EXPECT_LE(r.max_step_ns, std::llround(1e9 / hz) / 100);
+        }
 }
 
 TEST(PhaseLock, WithoutTheLockTheSameClockWalksThroughThePeriod) {
