@@ -413,9 +413,9 @@ double Navigator::table_rate_cap_rad_s(std::int64_t from_ns, std::int64_t t_imu_
 
 std::int64_t Navigator::just_past_ns(std::int64_t t_imu_ns) const {
   if (enc_count_ == 0) return 0;
-  const double rate_rad_s = table_rate_cap_rad_s(encoder(0).t_ns, t_imu_ns);
-  if (!(rate_rad_s > 0.0)) return 0;
-  return static_cast<std::int64_t>(table_tolerance_rad_ / (2.0 * rate_rad_s) * 1e9);
+  const double cap_rad_s = table_rate_cap_rad_s(encoder(0).t_ns, t_imu_ns);
+  if (!(cap_rad_s > 0.0)) return 0;
+  return static_cast<std::int64_t>(table_tolerance_rad_ / (2.0 * cap_rad_s) * 1e9);
 }
 
 bool Navigator::profile_holds_at(std::int64_t t_imu_ns) const {

@@ -556,6 +556,12 @@ NavigatorSettings extrapolation_settings(double rate_hz, double max_extrapolatio
   return s;
 }
 
+// The tilt's 1-sigma then is the table angle's and the encoders' count alone.
+void table_sigma_alone(NavigatorSettings& s) {
+  s.rotation_residual_deg = 0.0;
+  s.gyro_noise_rad_s_rthz = 0.0;
+}
+
 // The same, the table told to follow its plan exactly (the simulated one).
 NavigatorSettings along_profile_settings(const TwoTurns& table, double rate_hz, double max_extrapolation_s) {
   NavigatorSettings s = extrapolation_settings(rate_hz, max_extrapolation_s);
@@ -621,9 +627,7 @@ TEST(Navigator, AlongTheCommandedProfileAStallSinceTheNewestEncoderSampleIsInThe
     SCOPED_TRACE(rate_hz);
     const double dt = 1.0 / rate_hz;
     NavigatorSettings s = along_profile_settings(table, rate_hz, 1.5 * dt);
-    // The tilt's 1-sigma then is the table angle's and the encoders' count alone.
-    s.rotation_residual_deg = 0.0;
-    s.gyro_noise_rad_s_rthz = 0.0;
+    table_sigma_alone(s);
     const ExtrapolationRun r = run_extrapolating(s, table, rate_hz, true, 3.0 + 0.1 * dt);
     std::cout << "[ extrapolation ] stall after the newest encoder sample, " << rate_hz << " Hz: worst " << r.worst_deg
               << " deg, " << r.worst_table_sigmas << " sigma\n";
@@ -640,12 +644,10 @@ namespace {
 // goes on. Every record is judged against the truth.
 ExtrapolationRun run_just_past(const TwoTurns& plan, double rate_hz, double lead_s, double tracking_deg,
                                double stall_at_s = 1e9) {
-  NavigatorSettings s = extrapolation_settings(rate_hz, 0.0);  // the daemon's default: no extrapolation
+  NavigatorSettings s = along_profile_settings(plan, rate_hz, 0.0);  // the daemon's default: no extrapolation
   s.table_tracking_deg = tracking_deg;
-  s.table_accel_max_rad_s2 = plan.peak_accel_rad_s2();
   s.encoder_resolution_deg = 0.03;
-  s.rotation_residual_deg = 0.0;  // the tilt's 1-sigma: the table angle's and the count alone
-  s.gyro_noise_rad_s_rthz = 0.0;
+  table_sigma_alone(s);
   Navigator nav(s);
   const auto truth = [&](double t) { return plan.at(std::min(t, stall_at_s)); };
   ExtrapolationRun r;
